@@ -1,0 +1,69 @@
+cmake_minimum_required(VERSION 3.22)
+project(ringflow VERSION 0.1.0 LANGUAGES C CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(RINGFLOW_NATIVE "Compile with -march=native" OFF)
+option(RINGFLOW_BUILD_TESTS "Build the test suite" ON)
+option(RINGFLOW_BUILD_BENCH "Build the micro benchmarks" ON)
+
+set(RINGFLOW_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+if(CMAKE_BUILD_TYPE STREQUAL "Release")
+  add_compile_options(-O3)
+endif()
+if(RINGFLOW_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(tomlplusplus REQUIRED)
+
+# The solver core: particles, neighbour search, kernels, MPS, scene and output.
+# It must never link Bullet, assimp or FCL (a dam break does not pay for them).
+add_library(ringflow_core
+  src/core/particles.cpp
+  src/neighbor/cell_list.cpp
+  src/kernels/registry.cpp
+  src/mps/lattice.cpp
+  src/mps/operators.cpp
+  src/mps/pressure_solver.cpp
+  src/mps/mps_solver.cpp
+  src/io/scene.cpp
+  src/io/scene_overrides.cpp
+  src/io/hdf5_writer.cpp
+  src/io/text_output.cpp
+  src/io/reference_data.cpp
+  src/sim/scene_builder.cpp
+  src/sim/probes.cpp
+  src/sim/runner.cpp
+)
+target_include_directories(ringflow_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_include_directories(ringflow_core SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
+target_link_libraries(ringflow_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus ${HDF5_C_LIBRARIES})
+target_compile_definitions(ringflow_core PUBLIC RINGFLOW_VERSION="${PROJECT_VERSION}" ${HDF5_DEFINITIONS})
+target_compile_options(ringflow_core PRIVATE ${RINGFLOW_WARNINGS})
+
+add_executable(ringflow src/app/main.cpp)
+target_link_libraries(ringflow PRIVATE ringflow_core)
+target_compile_options(ringflow PRIVATE ${RINGFLOW_WARNINGS})
+
+if(RINGFLOW_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+if(RINGFLOW_BUILD_BENCH)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  endif()
+endif()

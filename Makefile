@@ -1,0 +1,36 @@
+# ringflow: `make run` (install what is missing, build Release, run the default case) and
+# `make test` (install, build, run the test suite).
+BUILD_DIR ?= build
+BUILD_TYPE ?= Release
+JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+CASE ?= cases/dam_break_2d.toml
+CASE_NAME = $(basename $(notdir $(CASE)))
+OUT ?= out/$(CASE_NAME)
+CMAKE_FLAGS ?=
+
+.PHONY: all deps configure build run test bench clean
+
+all: build
+
+deps:
+	@scripts/install-deps.sh
+
+configure: deps
+	@cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) $(CMAKE_FLAGS) > $(BUILD_DIR).configure.log 2>&1 \
+	  || { cat $(BUILD_DIR).configure.log; exit 1; }
+
+build: configure
+	@cmake --build $(BUILD_DIR) -j $(JOBS)
+
+run: build
+	@$(BUILD_DIR)/ringflow run $(CASE) --out $(OUT); status=$$?; \
+	  /usr/bin/python3 scripts/report.py $(OUT) || true; exit $$status
+
+test: build
+	@cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
+
+bench: build
+	@bench/run_dam_break.sh
+
+clean:
+	rm -rf $(BUILD_DIR) $(BUILD_DIR).configure.log

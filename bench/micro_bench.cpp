@@ -1,0 +1,39 @@
+// Micro benchmarks of the hot pieces on the 2D dam-break geometry (l0 = 0.008 m, 2,682 particles).
+#include <benchmark/benchmark.h>
+
+#include "io/scene.hpp"
+#include "mps/mps_solver.hpp"
+#include "sim/scene_builder.hpp"
+
+using namespace ringflow;
+
+namespace {
+Scene dam_break_scene() {
+  return load_scene(RINGFLOW_SOURCE_DIR "/cases/dam_break_2d.toml");
+}
+}  // namespace
+
+static void BM_NeighbourList(benchmark::State& state) {
+  auto built = build_scene(dam_break_scene());
+  auto& ps = built.particles;
+  CellList cells;
+  NeighborList nl;
+  for (auto _ : state) {
+    cells.build(ps.x.data(), ps.y.data(), ps.z.data(), ps.size(), 3.2 * 0.008, 2);
+    cells.neighbor_list(ps.x.data(), ps.y.data(), ps.z.data(), 3.2 * 0.008, nl);
+    benchmark::DoNotOptimize(nl.indices.data());
+  }
+  state.counters["pairs"] = static_cast<double>(nl.pairs());
+}
+BENCHMARK(BM_NeighbourList);
+
+static void BM_MpsStep(benchmark::State& state) {
+  const Scene scene = dam_break_scene();
+  auto built = build_scene(scene);
+  mps::MpsSolver solver(mps::MpsSettings::from_scene(scene), built.particles);
+  solver.prepare();
+  for (auto _ : state) benchmark::DoNotOptimize(solver.step(5e-4));
+}
+BENCHMARK(BM_MpsStep)->Unit(benchmark::kMillisecond);
+
+BENCHMARK_MAIN();

@@ -1,0 +1,32 @@
+#!/usr/bin/python3
+"""Prints a short result of a finished run from its summary.json (used by `make run`)."""
+import json
+import os
+import sys
+
+
+def main(out_dir: str) -> int:
+    path = os.path.join(out_dir, "summary.json")
+    if not os.path.exists(path):
+        print(f"no summary at {path}")
+        return 1
+    with open(path) as f:
+        s = json.load(f)
+    p = s["particles"]
+    print("\n== ringflow result ==")
+    print(f"case {s['case']} ({s['method']}, {s['dimension']}D, kernel {s['kernel']}): status {s['status']}")
+    print(f"particles: {p['fluid']} fluid, {p['wall']} wall, {p['dummy']} dummy; lost over the top: {s['lost_particles']}")
+    print(f"steps {s['steps']}, simulated {s['simulated_time']:.3f} s, wall {s['wall_time_s']:.2f} s, "
+          f"{s['particle_steps_per_s']:.3g} particle-steps/s")
+    v = s.get("validation")
+    if v:
+        print(f"Martin & Moyce front error (no shift): RMS {100 * v['martin_moyce_rms']:.1f} %, "
+              f"max {100 * v['martin_moyce_max']:.1f} % over {v['martin_moyce_points']} points")
+        print(f"  with the customary +0.175 shift in T: RMS {100 * v['martin_moyce_rms_shift_0.175']:.1f} %, "
+              f"max {100 * v['martin_moyce_max_shift_0.175']:.1f} %")
+    print(f"results: {out_dir}/ particles.h5 particles.xdmf (ParaView) timeseries.csv summary.json")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1] if len(sys.argv) > 1 else "out/dam_break_2d"))

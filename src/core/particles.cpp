@@ -1,0 +1,84 @@
+#include "core/particles.hpp"
+
+#include <algorithm>
+
+namespace ringflow {
+
+void ParticleSet::reserve(std::size_t count) {
+  for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &p, &n}) v->reserve(count);
+  kind.reserve(count);
+  free_surface.reserve(count);
+  id.reserve(count);
+  body.reserve(count);
+}
+
+void ParticleSet::add(const Vec3& position, ParticleKind k, std::int32_t body_index) {
+  x.push_back(position[0]);
+  y.push_back(position[1]);
+  z.push_back(position[2]);
+  for (auto* v : {&vx, &vy, &vz, &p, &n}) v->push_back(0.0);
+  kind.push_back(static_cast<std::uint8_t>(k));
+  free_surface.push_back(0);
+  id.push_back(next_id_++);
+  body.push_back(body_index);
+}
+
+std::size_t ParticleSet::count(ParticleKind k) const {
+  const auto code = static_cast<std::uint8_t>(k);
+  return static_cast<std::size_t>(std::count(kind.begin(), kind.end(), code));
+}
+
+namespace {
+template <class T, class Scratch>
+void permute_column(std::vector<T>& column, const std::vector<std::uint32_t>& order, Scratch& scratch) {
+  const std::size_t count = order.size();
+  scratch.resize(count);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < count; ++i) scratch[i] = static_cast<typename Scratch::value_type>(column[order[i]]);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < count; ++i) column[i] = static_cast<T>(scratch[i]);
+}
+}  // namespace
+
+void ParticleSet::permute(const std::vector<std::uint32_t>& order) {
+  for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &p, &n}) permute_column(*v, order, scratch_real_);
+  // Small integer columns go through the 32-bit scratch buffer (values fit exactly).
+  permute_column(kind, order, scratch_u32_);
+  permute_column(free_surface, order, scratch_u32_);
+  permute_column(id, order, scratch_u32_);
+  permute_column(body, order, scratch_u32_);
+}
+
+void ParticleSet::assign_state(const ParticleSet& o) {
+  x = o.x; y = o.y; z = o.z;
+  vx = o.vx; vy = o.vy; vz = o.vz;
+  p = o.p; n = o.n;
+  kind = o.kind; free_surface = o.free_surface;
+  id = o.id; body = o.body;
+  next_id_ = o.next_id_;
+}
+
+std::size_t ParticleSet::remove_flagged(const std::vector<std::uint8_t>& flag) {
+  std::size_t kept = 0;
+  const std::size_t count = size();
+  for (std::size_t i = 0; i < count; ++i) {
+    if (flag[i]) continue;
+    if (kept != i) {
+      x[kept] = x[i]; y[kept] = y[i]; z[kept] = z[i];
+      vx[kept] = vx[i]; vy[kept] = vy[i]; vz[kept] = vz[i];
+      p[kept] = p[i]; n[kept] = n[i];
+      kind[kept] = kind[i]; free_surface[kept] = free_surface[i];
+      id[kept] = id[i]; body[kept] = body[i];
+    }
+    ++kept;
+  }
+  const std::size_t removed = count - kept;
+  for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &p, &n}) v->resize(kept);
+  kind.resize(kept);
+  free_surface.resize(kept);
+  id.resize(kept);
+  body.resize(kept);
+  return removed;
+}
+
+}  // namespace ringflow

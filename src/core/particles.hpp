@@ -1,0 +1,47 @@
+#pragma once
+// Structure-of-arrays particle storage, one code path for 2D and 3D (z = 0 in 2D).
+#include <cstdint>
+#include <vector>
+
+#include "core/types.hpp"
+
+namespace ringflow {
+
+class ParticleSet {
+ public:
+  // Columns. Every per-particle quantity lives here so that reordering moves all of them.
+  std::vector<Real> x, y, z;      // position [m]
+  std::vector<Real> vx, vy, vz;   // velocity [m/s]
+  std::vector<Real> p;            // pressure [Pa]
+  std::vector<Real> n;            // particle number density (MPS) [-]
+  std::vector<std::uint8_t> kind; // ParticleKind
+  std::vector<std::uint8_t> free_surface;  // 1 where the particle is on the free surface
+  std::vector<std::uint32_t> id;  // stable id, assigned at creation
+  std::vector<std::int32_t> body; // body index, -1 for none
+
+  std::size_t size() const { return x.size(); }
+  void reserve(std::size_t count);
+  void add(const Vec3& position, ParticleKind k, std::int32_t body_index = -1);
+  std::size_t count(ParticleKind k) const;
+
+  // Applies new_index -> old_index, i.e. after the call particle i is the old particle order[i].
+  // scratch buffers are kept between calls (no allocation once sized).
+  void permute(const std::vector<std::uint32_t>& order);
+
+  // Copies every column of `other` (sizes adjust; no allocation when the capacity suffices).
+  void assign_state(const ParticleSet& other);
+
+  // Removes the particles whose flag is set, keeping the order of the others.
+  std::size_t remove_flagged(const std::vector<std::uint8_t>& flag);
+
+ private:
+  std::vector<Real> scratch_real_;
+  std::vector<std::uint32_t> scratch_u32_;
+  std::uint32_t next_id_ = 0;
+};
+
+inline bool is_fluid(std::uint8_t k) { return k == static_cast<std::uint8_t>(ParticleKind::Fluid); }
+inline bool is_wall(std::uint8_t k) { return k == static_cast<std::uint8_t>(ParticleKind::Wall); }
+inline bool is_dummy(std::uint8_t k) { return k == static_cast<std::uint8_t>(ParticleKind::Dummy); }
+
+}  // namespace ringflow

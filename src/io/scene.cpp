@@ -1,0 +1,500 @@
+#include "io/scene.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "io/scene_overrides.hpp"
+#include "kernels/registry.hpp"
+#include "mps/pressure_solver.hpp"
+
+namespace ringflow {
+
+Real MpsParams::largest_radius() const {
+  return std::max({radius_density, radius_gradient, radius_laplacian});
+}
+
+namespace {
+
+std::string type_name(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::table: return "a table";
+    case toml::node_type::array: return "an array";
+    case toml::node_type::string: return "a string";
+    case toml::node_type::integer: return "an integer";
+    case toml::node_type::floating_point: return "a float";
+    case toml::node_type::boolean: return "a boolean";
+    default: return "a date/time";
+  }
+}
+
+std::string join(const std::vector<std::string>& items) {
+  std::string s;
+  for (const auto& i : items) s += (s.empty() ? "" : ", ") + ("\"" + i + "\"");
+  return s;
+}
+
+// A view of one TOML table that remembers which keys were read, so that the unread ones can be
+// reported as unknown.
+class Reader {
+ public:
+  Reader(const toml::table& table, std::string prefix, std::string file)
+      : table_(table), prefix_(std::move(prefix)), file_(std::move(file)) {}
+
+  std::string key(const std::string& k) const { return prefix_.empty() ? k : prefix_ + "." + k; }
+  [[noreturn]] void fail(const std::string& k, const std::string& reason) const { throw InputError(file_, key(k), reason); }
+  bool has(const std::string& k) {
+    used_.insert(k);
+    return table_.contains(k);
+  }
+
+  Real real(const std::string& k, std::optional<Real> fallback = std::nullopt) {
+    const toml::node* n = get(k, fallback.has_value());
+    if (!n) return *fallback;
+    return to_real(*n, k);
+  }
+  std::optional<Real> optional_real(const std::string& k) {
+    const toml::node* n = get(k, true);
+    if (!n) return std::nullopt;
+    return to_real(*n, k);
+  }
+  int integer(const std::string& k, std::optional<int> fallback = std::nullopt) {
+    const toml::node* n = get(k, fallback.has_value());
+    if (!n) return *fallback;
+    if (!n->is_integer()) fail(k, "expected an integer, got " + type_name(*n));
+    const auto v = n->as_integer()->get();
+    if (v < INT32_MIN || v > INT32_MAX) fail(k, "integer out of range");
+    return static_cast<int>(v);
+  }
+  bool boolean(const std::string& k, bool fallback) {
+    const toml::node* n = get(k, true);
+    if (!n) return fallback;
+    if (!n->is_boolean()) fail(k, "expected true or false, got " + type_name(*n));
+    return n->as_boolean()->get();
+  }
+  std::string string(const std::string& k, std::optional<std::string> fallback = std::nullopt) {
+    const toml::node* n = get(k, fallback.has_value());
+    if (!n) return *fallback;
+    if (!n->is_string()) fail(k, "expected a string, got " + type_name(*n));
+    return n->as_string()->get();
+  }
+  std::string choice(const std::string& k, const std::vector<std::string>& allowed,
+                     std::optional<std::string> fallback = std::nullopt) {
+    std::string v = string(k, fallback);
+    if (std::find(allowed.begin(), allowed.end(), v) == allowed.end())
+      fail(k, "\"" + v + "\" is not one of " + join(allowed));
+    return v;
+  }
+  Vec3 vec(const std::string& k, int dimension, std::optional<Vec3> fallback = std::nullopt) {
+    const toml::node* n = get(k, fallback.has_value());
+    if (!n) return *fallback;
+    const toml::array* a = n->as_array();
+    if (!a) fail(k, "expected an array of " + std::to_string(dimension) + " numbers, got " + type_name(*n));
+    if (static_cast<int>(a->size()) != dimension)
+      fail(k, "expected " + std::to_string(dimension) + " components (dimension = " + std::to_string(dimension) +
+                  "), got " + std::to_string(a->size()));
+    Vec3 v{0.0, 0.0, 0.0};
+    for (int i = 0; i < dimension; ++i) {
+      const toml::node& e = *a->get(static_cast<std::size_t>(i));
+      if (!e.is_number()) fail(k, "component " + std::to_string(i) + " is " + type_name(e) + ", expected a number");
+      v[i] = e.value<double>().value();
+      if (!std::isfinite(v[i])) fail(k, "component " + std::to_string(i) + " is not finite");
+    }
+    return v;
+  }
+  const toml::table* subtable(const std::string& k) {
+    const toml::node* n = get(k, true);
+    if (!n) return nullptr;
+    if (!n->is_table()) fail(k, "expected a table, got " + type_name(*n));
+    return n->as_table();
+  }
+
+  void finish() const {
+    for (const auto& [k, v] : table_) {
+      const std::string name(k.str());
+      if (!used_.count(name)) fail(name, "unknown key");
+    }
+  }
+
+ private:
+  const toml::node* get(const std::string& k, bool optional) {
+    used_.insert(k);
+    const toml::node* n = table_.get(k);
+    if (!n && !optional) fail(k, "required key is missing");
+    return n;
+  }
+  Real to_real(const toml::node& n, const std::string& k) const {
+    if (!n.is_number()) fail(k, "expected a number, got " + type_name(n));
+    const Real v = n.value<double>().value();
+    if (!std::isfinite(v)) fail(k, "value is not finite");
+    return v;
+  }
+
+  const toml::table& table_;
+  std::string prefix_;
+  std::string file_;
+  std::set<std::string> used_;
+};
+
+void require(bool ok, Reader& r, const std::string& k, const std::string& reason) {
+  if (!ok) r.fail(k, reason);
+}
+
+const toml::array* array_of_tables(Reader& root, const toml::table& t, const std::string& k) {
+  root.has(k);
+  const toml::node* n = t.get(k);
+  if (!n) return nullptr;
+  const toml::array* a = n->as_array();
+  if (!a || !a->is_array_of_tables()) root.fail(k, "expected an array of tables ([[" + k + "]])");
+  return a;
+}
+
+std::string format_vec(const Vec3& v, int d) {
+  std::ostringstream os;
+  os << "[" << v[0] << ", " << v[1];
+  if (d == 3) os << ", " << v[2];
+  os << "]";
+  return os.str();
+}
+
+void parse_simulation(Reader& r, Scene& s, const std::filesystem::path& file) {
+  auto& sim = s.simulation;
+  sim.method = r.choice("method", {"mps", "sph"});
+  if (sim.method == "sph") r.fail("method", "\"sph\" is planned (SPH solver issue) and not available yet");
+  sim.dimension = r.integer("dimension");
+  require(sim.dimension == 2 || sim.dimension == 3, r, "dimension", "must be 2 or 3");
+  sim.name = r.string("name", file.stem().string());
+  require(!sim.name.empty() && sim.name.find('/') == std::string::npos, r, "name",
+          "must be a non-empty name without '/'");
+  sim.spacing = r.real("spacing");
+  require(sim.spacing > 0.0, r, "spacing", "must be positive");
+  sim.end_time = r.real("end_time");
+  require(sim.end_time > 0.0, r, "end_time", "must be positive");
+  sim.cfl = r.real("cfl", 0.2);
+  require(sim.cfl > 0.0 && sim.cfl <= 1.0, r, "cfl", "must be in (0, 1]");
+  sim.dt_max = r.real("dt_max", 1.0e-3);
+  require(sim.dt_max > 0.0, r, "dt_max", "must be positive");
+  sim.output_interval = r.real("output_interval", 0.02);
+  require(sim.output_interval >= 0.0, r, "output_interval", "must be >= 0 (0 = first and last frame only)");
+  sim.timeseries_interval = r.real("timeseries_interval", 0.0);
+  require(sim.timeseries_interval >= 0.0, r, "timeseries_interval", "must be >= 0 (0 = every step)");
+  sim.speed_limit = r.real("speed_limit", 0.0);
+  require(sim.speed_limit >= 0.0, r, "speed_limit", "must be >= 0 (0 = 10 x the expected maximum speed)");
+}
+
+void parse_fluid(Reader& r, Scene& s) {
+  auto& f = s.fluid;
+  const int d = s.simulation.dimension;
+  f.density = r.real("density", 1000.0);
+  require(f.density > 0.0, r, "density", "must be positive");
+  f.kinematic_viscosity = r.real("kinematic_viscosity", 1.0e-6);
+  require(f.kinematic_viscosity >= 0.0, r, "kinematic_viscosity", "must be >= 0");
+  f.gravity = r.vec("gravity", d, d == 2 ? Vec3{0.0, -9.8, 0.0} : Vec3{0.0, -9.8, 0.0});
+}
+
+void parse_mps(Reader& r, Scene& s) {
+  auto& m = s.mps;
+  const auto kernels_known = kernels::mps_weight_names();
+  const std::vector<std::string> planned = {"log", "hyperbolic", "cubic", "kondo"};
+  m.kernel = r.string("kernel", "standard");
+  if (std::find(planned.begin(), planned.end(), m.kernel) != planned.end() &&
+      std::find(kernels_known.begin(), kernels_known.end(), m.kernel) == kernels_known.end())
+    r.fail("kernel", "\"" + m.kernel + "\" is planned (stabilised MPS issue) and not available yet");
+  if (std::find(kernels_known.begin(), kernels_known.end(), m.kernel) == kernels_known.end())
+    r.fail("kernel", "\"" + m.kernel + "\" is not one of " + join(kernels_known));
+  for (auto [key, ptr] : {std::pair{"radius_density", &m.radius_density}, std::pair{"radius_gradient", &m.radius_gradient},
+                          std::pair{"radius_laplacian", &m.radius_laplacian}}) {
+    *ptr = r.real(key, *ptr);
+    require(*ptr > 1.0 && *ptr <= 6.0, r, key, "must be in (1, 6] spacings");
+  }
+  m.source = r.choice("source", {"standard", "kondo-koshizuka"}, "standard");
+  if (m.source == "kondo-koshizuka")
+    r.fail("source", "\"kondo-koshizuka\" is planned (stabilised MPS issue) and not available yet");
+  m.source_beta = r.real("source_beta", 0.5);
+  require(m.source_beta >= 0.0, r, "source_beta", "must be >= 0");
+  m.source_gamma = r.real("source_gamma", 0.05);
+  require(m.source_gamma >= 0.0, r, "source_gamma", "must be >= 0");
+  m.source_relaxation = r.real("source_relaxation", 1.0);
+  require(m.source_relaxation > 0.0 && m.source_relaxation <= 1.0, r, "source_relaxation", "must be in (0, 1]");
+  m.surface_threshold = r.real("surface_threshold", 0.0);
+  require(m.surface_threshold >= 0.0 && m.surface_threshold < 1.0, r, "surface_threshold",
+          "must be in [0, 1) (0 = 0.97 in 2D, 0.98 in 3D)");
+  m.collision_distance = r.real("collision_distance", 0.5);
+  require(m.collision_distance >= 0.0 && m.collision_distance < 1.0, r, "collision_distance",
+          "must be in [0, 1) spacings (0 = no collision model)");
+  m.collision_restitution = r.real("collision_restitution", 0.2);
+  require(m.collision_restitution >= 0.0 && m.collision_restitution <= 1.0, r, "collision_restitution",
+          "must be in [0, 1]");
+  m.clamp_negative_pressure = r.boolean("clamp_negative_pressure", true);
+  m.compressibility = r.real("compressibility", 0.0);
+  require(m.compressibility >= 0.0, r, "compressibility", "must be >= 0 [1/Pa]");
+  m.preconditioner = r.choice("preconditioner", {"jacobi", "incomplete-cholesky"}, "jacobi");
+  m.solver_tolerance = r.real("solver_tolerance", 1.0e-8);
+  require(m.solver_tolerance > 0.0 && m.solver_tolerance < 1.0, r, "solver_tolerance", "must be in (0, 1)");
+  m.solver_max_iterations = r.integer("solver_max_iterations", 2000);
+  require(m.solver_max_iterations >= 1, r, "solver_max_iterations", "must be >= 1");
+}
+
+void parse_sph(Reader& r, Scene& s) {
+  SphParams p;
+  p.kernel = r.choice("kernel", {"gaussian", "cubic-spline", "quintic-spline", "wendland-c2", "hyperbolic"}, p.kernel);
+  p.smoothing_ratio = r.real("smoothing_ratio", p.smoothing_ratio);
+  require(p.smoothing_ratio > 0.0, r, "smoothing_ratio", "must be positive");
+  p.sound_speed = r.real("sound_speed", p.sound_speed);
+  require(p.sound_speed >= 0.0, r, "sound_speed", "must be >= 0");
+  p.artificial_viscosity = r.real("artificial_viscosity", p.artificial_viscosity);
+  require(p.artificial_viscosity >= 0.0, r, "artificial_viscosity", "must be >= 0");
+  p.density_diffusion = r.real("density_diffusion", p.density_diffusion);
+  require(p.density_diffusion >= 0.0, r, "density_diffusion", "must be >= 0");
+  p.integrator = r.choice("integrator", {"symplectic", "verlet"}, p.integrator);
+  s.sph = p;
+}
+
+void parse_box(Reader& r, int d, Vec3& mn, Vec3& mx) {
+  mn = r.vec("min", d);
+  mx = r.vec("max", d);
+  for (int a = 0; a < d; ++a)
+    if (!(mx[a] > mn[a])) r.fail("max", "must exceed min along every axis (axis " + std::to_string(a) + ")");
+}
+
+bool boxes_overlap(const Vec3& amin, const Vec3& amax, const Vec3& bmin, const Vec3& bmax, int d, Real tol) {
+  for (int a = 0; a < d; ++a)
+    if (amax[a] <= bmin[a] + tol || bmax[a] <= amin[a] + tol) return false;
+  return true;
+}
+
+}  // namespace
+
+Scene parse_scene_text(const std::string& text, const std::filesystem::path& file_path,
+                       const std::vector<std::string>& overrides) {
+  const std::string file = file_path.string();
+  toml::table root;
+  try {
+    root = toml::parse(text, file);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream os;
+    os << "line " << e.source().begin.line << ", column " << e.source().begin.column << ": " << e.description();
+    throw InputError(file, "(syntax)", "malformed TOML at " + os.str());
+  }
+  for (const auto& o : overrides) apply_override(root, o, file);
+
+  Scene s;
+  s.file = file_path;
+  Reader top(root, "", file);
+
+  const toml::table* sim = top.subtable("simulation");
+  if (!sim) top.fail("simulation", "required table is missing");
+  Reader sim_r(*sim, "simulation", file);
+  parse_simulation(sim_r, s, file_path);
+  sim_r.finish();
+  const int d = s.simulation.dimension;
+
+  toml::table empty;
+  const toml::table* fluid = top.subtable("fluid");
+  Reader fluid_r(fluid ? *fluid : empty, "fluid", file);
+  parse_fluid(fluid_r, s);
+  fluid_r.finish();
+
+  const toml::table* mps = top.subtable("mps");
+  Reader mps_r(mps ? *mps : empty, "mps", file);
+  parse_mps(mps_r, s);
+  mps_r.finish();
+
+  if (const toml::table* sph = top.subtable("sph")) {
+    Reader sph_r(*sph, "sph", file);
+    parse_sph(sph_r, s);
+    sph_r.finish();
+  }
+
+  if (top.has("body")) top.fail("body", "rigid bodies are planned (rigid-body issue) and not available yet");
+  if (top.has("pump")) top.fail("pump", "the parametric pump is planned and not available yet");
+
+  const Real l0 = s.simulation.spacing;
+  const Real tol = 1e-9 * std::max<Real>(1.0, l0);
+
+  if (const toml::array* regions = array_of_tables(top, root, "fluid_region")) {
+    for (std::size_t i = 0; i < regions->size(); ++i) {
+      Reader r(*regions->get(i)->as_table(), "fluid_region[" + std::to_string(i) + "]", file);
+      FluidRegion fr;
+      fr.shape = r.string("shape", "box");
+      if (fr.shape == "cylinder" || fr.shape == "annulus" || fr.shape == "mesh")
+        r.fail("shape", "\"" + fr.shape + "\" fluid regions are planned and not available yet (use \"box\")");
+      if (fr.shape != "box") r.fail("shape", "\"" + fr.shape + "\" is not one of \"box\"");
+      parse_box(r, d, fr.min, fr.max);
+      for (int a = 0; a < d; ++a)
+        if (fr.max[a] - fr.min[a] < l0 * (1.0 - 1e-9))
+          r.fail("max", "region thinner than one spacing along axis " + std::to_string(a) + ": it holds no particle");
+      r.finish();
+      s.fluid_regions.push_back(fr);
+    }
+  }
+  if (s.fluid_regions.empty()) top.fail("fluid_region", "at least one [[fluid_region]] is required");
+
+  if (const toml::array* walls = array_of_tables(top, root, "wall")) {
+    for (std::size_t i = 0; i < walls->size(); ++i) {
+      Reader r(*walls->get(i)->as_table(), "wall[" + std::to_string(i) + "]", file);
+      WallSpec w;
+      w.shape = r.string("shape", "tank");
+      if (w.shape == "box" || w.shape == "cylinder" || w.shape == "mesh")
+        r.fail("shape", "\"" + w.shape + "\" walls are planned (geometry issue) and not available yet (use \"tank\")");
+      if (w.shape != "tank") r.fail("shape", "\"" + w.shape + "\" is not one of \"tank\"");
+      parse_box(r, d, w.min, w.max);
+      r.finish();
+      s.walls.push_back(w);
+    }
+  }
+
+  // Fluid regions must lie inside every tank (within its inner faces and below the top of its
+  // walls) and must not overlap one another.
+  for (std::size_t i = 0; i < s.fluid_regions.size(); ++i) {
+    const auto& fr = s.fluid_regions[i];
+    const std::string key = "fluid_region[" + std::to_string(i) + "]";
+    for (std::size_t k = 0; k < s.walls.size(); ++k) {
+      const auto& w = s.walls[k];
+      bool inside = true, touches = false;
+      for (int a = 0; a < d; ++a) {
+        if (fr.min[a] < w.min[a] - tol || fr.max[a] > w.max[a] + tol) inside = false;
+        if (fr.max[a] > w.min[a] - tol && fr.min[a] < w.max[a] + tol) touches = true;
+      }
+      (void)touches;
+      if (!inside) {
+        const bool disjoint = !boxes_overlap(fr.min, fr.max, w.min, w.max, d, 0.0);
+        throw InputError(file, key + ".max",
+                         std::string(disjoint ? "region lies outside" : "region overlaps the walls of") + " wall[" +
+                             std::to_string(k) + "] (tank inner box " + format_vec(w.min, d) + " to " +
+                             format_vec(w.max, d) + ")");
+      }
+    }
+    for (std::size_t j = 0; j < i; ++j) {
+      const auto& other = s.fluid_regions[j];
+      if (boxes_overlap(fr.min, fr.max, other.min, other.max, d, tol))
+        throw InputError(file, key + ".min", "region overlaps fluid_region[" + std::to_string(j) + "]");
+    }
+  }
+
+  if (const toml::array* probes = array_of_tables(top, root, "probe")) {
+    std::map<std::string, int> per_type;
+    std::set<std::string> names;
+    for (std::size_t i = 0; i < probes->size(); ++i) {
+      Reader r(*probes->get(i)->as_table(), "probe[" + std::to_string(i) + "]", file);
+      ProbeSpec p;
+      p.type = r.string("type");
+      if (p.type == "body_load") r.fail("type", "\"body_load\" needs rigid bodies, which are planned and not available yet");
+      if (p.type == "water_level" || p.type == "water_ring")
+        r.fail("type", "\"" + p.type + "\" probes are planned and not available yet");
+      if (p.type != "surge_front" && p.type != "pressure")
+        r.fail("type", "\"" + p.type + "\" is not one of \"surge_front\", \"pressure\"");
+      const int k = per_type[p.type]++;
+      p.name = r.string("name", p.type + std::to_string(k));
+      require(!p.name.empty() && p.name.find(',') == std::string::npos, r, "name", "must be non-empty without commas");
+      if (!names.insert(p.type + ":" + p.name).second) r.fail("name", "duplicate probe name \"" + p.name + "\"");
+      if (p.type == "surge_front") {
+        p.wall = r.optional_real("wall");
+        p.direction = r.integer("direction", 1);
+        require(p.direction == 1 || p.direction == -1, r, "direction", "must be +1 or -1");
+        p.floor = r.optional_real("floor");
+        p.column_width = r.optional_real("column_width");
+        if (p.column_width) require(*p.column_width > 0.0, r, "column_width", "must be positive");
+        p.reference = r.string("reference", "");
+        if (!p.reference.empty()) {
+          std::filesystem::path ref = file_path.parent_path() / p.reference;
+          if (!std::filesystem::is_regular_file(ref)) r.fail("reference", "file not found: " + ref.string());
+          p.reference = ref.string();
+        }
+      } else {
+        p.position = r.vec("position", d);
+        p.radius = r.optional_real("radius");
+        if (p.radius) require(*p.radius > 0.0, r, "radius", "must be positive");
+      }
+      r.finish();
+      s.probes.push_back(p);
+    }
+  }
+  top.finish();
+  return s;
+}
+
+Scene load_scene(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file.string(), "(file)", "cannot open the scene file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_scene_text(text.str(), file, overrides);
+}
+
+std::string resolved_scene_toml(const Scene& s) {
+  const int d = s.simulation.dimension;
+  auto vec = [d](const Vec3& v) {
+    toml::array a;
+    for (int i = 0; i < d; ++i) a.push_back(v[i]);
+    return a;
+  };
+  toml::table root;
+  const auto& sim = s.simulation;
+  root.insert("simulation", toml::table{{"name", sim.name},
+                                        {"method", sim.method},
+                                        {"dimension", sim.dimension},
+                                        {"spacing", sim.spacing},
+                                        {"end_time", sim.end_time},
+                                        {"cfl", sim.cfl},
+                                        {"dt_max", sim.dt_max},
+                                        {"output_interval", sim.output_interval},
+                                        {"timeseries_interval", sim.timeseries_interval},
+                                        {"speed_limit", sim.speed_limit}});
+  root.insert("fluid", toml::table{{"density", s.fluid.density},
+                                   {"kinematic_viscosity", s.fluid.kinematic_viscosity},
+                                   {"gravity", vec(s.fluid.gravity)}});
+  const auto& m = s.mps;
+  root.insert("mps", toml::table{{"kernel", m.kernel},
+                                 {"radius_density", m.radius_density},
+                                 {"radius_gradient", m.radius_gradient},
+                                 {"radius_laplacian", m.radius_laplacian},
+                                 {"source", m.source},
+                                 {"source_beta", m.source_beta},
+                                 {"source_gamma", m.source_gamma},
+                                 {"source_relaxation", m.source_relaxation},
+                                 {"surface_threshold", m.surface_threshold},
+                                 {"collision_distance", m.collision_distance},
+                                 {"collision_restitution", m.collision_restitution},
+                                 {"clamp_negative_pressure", m.clamp_negative_pressure},
+                                 {"compressibility", m.compressibility},
+                                 {"preconditioner", m.preconditioner},
+                                 {"solver_tolerance", m.solver_tolerance},
+                                 {"solver_max_iterations", m.solver_max_iterations}});
+  toml::array regions;
+  for (const auto& fr : s.fluid_regions)
+    regions.push_back(toml::table{{"shape", fr.shape}, {"min", vec(fr.min)}, {"max", vec(fr.max)}});
+  root.insert("fluid_region", regions);
+  if (!s.walls.empty()) {
+    toml::array walls;
+    for (const auto& w : s.walls) walls.push_back(toml::table{{"shape", w.shape}, {"min", vec(w.min)}, {"max", vec(w.max)}});
+    root.insert("wall", walls);
+  }
+  if (!s.probes.empty()) {
+    toml::array probes;
+    for (const auto& p : s.probes) {
+      toml::table t{{"type", p.type}, {"name", p.name}};
+      if (p.type == "surge_front") {
+        if (p.wall) t.insert("wall", *p.wall);
+        t.insert("direction", p.direction);
+        if (p.floor) t.insert("floor", *p.floor);
+        if (p.column_width) t.insert("column_width", *p.column_width);
+        if (!p.reference.empty()) t.insert("reference", p.reference);
+      } else {
+        t.insert("position", vec(p.position));
+        if (p.radius) t.insert("radius", *p.radius);
+      }
+      probes.push_back(t);
+    }
+    root.insert("probe", probes);
+  }
+  std::ostringstream os;
+  os << root << "\n";
+  return os.str();
+}
+
+}  // namespace ringflow

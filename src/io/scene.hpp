@@ -1,0 +1,111 @@
+#pragma once
+// The scene file (TOML) as typed structs, with strict validation: unknown keys, wrong types,
+// missing required keys and impossible values raise InputError(FILE, KEY, reason).
+// Keys and defaults: docs/scene-format.md (and ../shared/spec/interfaces.md).
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/types.hpp"
+
+namespace ringflow {
+
+struct SimulationParams {
+  std::string name;
+  std::string method;  // "mps" (| "sph", planned)
+  int dimension = 2;
+  Real spacing = 0.0;
+  Real end_time = 0.0;
+  Real cfl = 0.2;
+  Real dt_max = 1.0e-3;
+  Real output_interval = 0.02;
+  Real timeseries_interval = 0.0;
+  Real speed_limit = 0.0;  // 0 = 10 x the expected maximum speed
+};
+
+struct FluidParams {
+  Real density = 1000.0;
+  Real kinematic_viscosity = 1.0e-6;
+  Vec3 gravity{0.0, -9.8, 0.0};
+};
+
+struct MpsParams {
+  std::string kernel = "standard";
+  Real radius_density = 2.1;    // in l0
+  Real radius_gradient = 2.1;   // in l0
+  Real radius_laplacian = 3.1;  // in l0
+  std::string source = "standard";
+  Real source_beta = 0.5;
+  Real source_gamma = 0.05;
+  Real source_relaxation = 1.0;  // scales the standard source (Eq. 10); 1 = Eq. 10 as printed
+  Real surface_threshold = 0.0;  // 0 = 0.97 (2D), 0.98 (3D)
+  Real collision_distance = 0.5; // in l0; 0 = off
+  Real collision_restitution = 0.2;
+  bool clamp_negative_pressure = true;
+  Real compressibility = 0.0;    // [1/Pa]
+  std::string preconditioner = "jacobi";
+  Real solver_tolerance = 1.0e-8;
+  int solver_max_iterations = 2000;
+
+  Real effective_surface_threshold(int dimension) const {
+    return surface_threshold > 0.0 ? surface_threshold : (dimension == 3 ? 0.98 : 0.97);
+  }
+  Real largest_radius() const;
+};
+
+struct SphParams {  // parsed and validated; the SPH solver is planned (issue 4)
+  std::string kernel = "wendland-c2";
+  Real smoothing_ratio = 1.3;
+  Real sound_speed = 0.0;
+  Real artificial_viscosity = 0.01;
+  Real density_diffusion = 0.1;
+  std::string integrator = "symplectic";
+};
+
+struct FluidRegion {
+  std::string shape = "box";
+  Vec3 min{}, max{};
+};
+
+struct WallSpec {
+  std::string shape = "tank";
+  Vec3 min{}, max{};
+};
+
+struct ProbeSpec {
+  std::string type;  // "surge_front" | "pressure"
+  std::string name;
+  // surge_front
+  std::optional<Real> wall;       // x of the face the column stands against
+  int direction = 1;
+  std::optional<Real> floor;      // y of the floor
+  std::optional<Real> column_width;  // L of Martin & Moyce; default: the fluid's extent along x
+  std::string reference;          // CSV (T, Z) to validate against, resolved to an absolute path
+  // pressure
+  Vec3 position{};
+  std::optional<Real> radius;     // [m]; default r_e of the number density
+};
+
+struct Scene {
+  std::filesystem::path file;  // the scene file as given
+  SimulationParams simulation;
+  FluidParams fluid;
+  MpsParams mps;
+  std::optional<SphParams> sph;
+  std::vector<FluidRegion> fluid_regions;
+  std::vector<WallSpec> walls;
+  std::vector<ProbeSpec> probes;
+
+  std::string file_label() const { return file.string(); }
+};
+
+// Reads, applies the --set overrides (KEY=VALUE, see scene_overrides.hpp) and validates.
+Scene load_scene(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
+Scene parse_scene_text(const std::string& text, const std::filesystem::path& file_label,
+                       const std::vector<std::string>& overrides = {});
+
+// The scene with every default filled in, as TOML (stored in particles.h5 and the summary).
+std::string resolved_scene_toml(const Scene& scene);
+
+}  // namespace ringflow

@@ -1,0 +1,53 @@
+#pragma once
+// timeseries.csv and summary.json, written under ".partial" names and renamed at the end.
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "core/types.hpp"
+
+namespace ringflow {
+
+class CsvWriter {
+ public:
+  ~CsvWriter();
+  void open(const std::filesystem::path& final_path, const std::vector<std::string>& columns);
+  void row(const std::vector<double>& values);  // printed with %.10g
+  void finish();                                // flush, close, rename to the final name
+
+ private:
+  std::FILE* file_ = nullptr;
+  std::filesystem::path final_, partial_;
+  std::size_t columns_ = 0;
+};
+
+// A small ordered JSON value, enough for summary.json.
+class Json {
+ public:
+  using Object = std::vector<std::pair<std::string, Json>>;
+  Json() : value_(nullptr) {}
+  Json(std::nullptr_t) : value_(nullptr) {}
+  Json(bool v) : value_(v) {}
+  Json(double v) : value_(v) {}
+  Json(int v) : value_(static_cast<double>(v)) {}
+  Json(long v) : value_(static_cast<double>(v)) {}
+  Json(unsigned long v) : value_(static_cast<double>(v)) {}
+  Json(const char* v) : value_(std::string(v)) {}
+  Json(std::string v) : value_(std::move(v)) {}
+  Json(Object v) : value_(std::move(v)) {}
+  static Json object() { return Json(Object{}); }
+  Json& set(const std::string& key, Json v);  // on an object; keeps insertion order
+  std::string dump(int indent = 2) const;
+
+ private:
+  void dump_to(std::string& out, int indent, int depth) const;
+  std::variant<std::nullptr_t, bool, double, std::string, Object> value_;
+};
+
+// Writes text to final_path via final_path + ".partial" and a rename.
+void write_text_atomically(const std::filesystem::path& final_path, const std::string& text);
+
+}  // namespace ringflow

@@ -1,0 +1,363 @@
+#include "mps/mps_solver.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <variant>
+
+#include "mps/operators.hpp"
+
+namespace ringflow::mps {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// Extra reach of the neighbour list beyond the largest radius, so that pairs that come within
+// r_e during the pressure correction are still in the list used by the next explicit step.
+constexpr Real kListSkin = 0.1;  // in spacings
+}  // namespace
+
+MpsSettings MpsSettings::from_scene(const Scene& scene) {
+  MpsSettings s;
+  const auto& m = scene.mps;
+  s.dimension = scene.simulation.dimension;
+  s.spacing = scene.simulation.spacing;
+  s.density = scene.fluid.density;
+  s.viscosity = scene.fluid.kinematic_viscosity;
+  s.gravity = scene.fluid.gravity;
+  s.weight = kernels::make_mps_weight(m.kernel, 0.01 * s.spacing);
+  s.density_lattice = lattice_constants(s.weight, s.dimension, s.spacing, m.radius_density * s.spacing);
+  s.gradient_lattice = lattice_constants(s.weight, s.dimension, s.spacing, m.radius_gradient * s.spacing);
+  s.laplacian_lattice = lattice_constants(s.weight, s.dimension, s.spacing, m.radius_laplacian * s.spacing);
+  s.surface_threshold = m.effective_surface_threshold(s.dimension);
+  s.collision_distance = m.collision_distance * s.spacing;
+  s.restitution = m.collision_restitution;
+  s.clamp_negative_pressure = m.clamp_negative_pressure;
+  s.compressibility = m.compressibility;
+  s.source_relaxation = m.source_relaxation;
+  s.preconditioner = parse_preconditioner(m.preconditioner);
+  s.solver_tolerance = m.solver_tolerance;
+  s.solver_max_iterations = m.solver_max_iterations;
+  return s;
+}
+
+MpsSolver::MpsSolver(MpsSettings settings, ParticleSet& particles) : s_(std::move(settings)), ps_(particles) {
+  list_radius_ = std::max({s_.density_lattice.re, s_.gradient_lattice.re, s_.laplacian_lattice.re,
+                           s_.collision_distance}) + kListSkin * s_.spacing;
+  pcg_.preconditioner = s_.preconditioner;
+  pcg_.tolerance = s_.solver_tolerance;
+  pcg_.max_iterations = s_.solver_max_iterations;
+}
+
+std::vector<std::string> MpsSolver::pipeline() const {
+  std::vector<std::string> stages;
+  std::ostringstream os;
+  os << "explicit: gravity" << (s_.viscosity > 0.0 ? " + viscosity (Laplacian, Eq. 9)" : " (inviscid: no viscous pass)")
+     << " -> u*, r*";
+  stages.push_back(os.str());
+  os.str("");
+  os << "neighbours: cell list, radius " << list_radius_ / s_.spacing << " l0, reorder every " << s_.reorder_interval
+     << " steps";
+  stages.push_back(os.str());
+  os.str("");
+  os << "number density n* (Eq. 6, kernel " << kernels::name_of(s_.weight) << ", r_e = "
+     << s_.density_lattice.re / s_.spacing << " l0, n0 = " << s_.density_lattice.n0 << ") + free surface (n* < "
+     << s_.surface_threshold << " n0)";
+  stages.push_back(os.str());
+  os.str("");
+  os << "pressure: PPE with standard source (Eq. 10), Laplacian r_e = " << s_.laplacian_lattice.re / s_.spacing
+     << " l0, lambda = " << s_.laplacian_lattice.lambda / (s_.spacing * s_.spacing) << " l0^2"
+     << (s_.compressibility > 0.0 ? ", compressibility on the diagonal" : "") << ", PCG (" << preconditioner_name(s_.preconditioner)
+     << ", tol " << s_.solver_tolerance << ")" << (s_.clamp_negative_pressure ? ", negative pressures clamped" : "");
+  stages.push_back(os.str());
+  os.str("");
+  os << "correction: pressure gradient (Eq. 8, minimum pressure, r_e = " << s_.gradient_lattice.re / s_.spacing
+     << " l0) -> u, r";
+  stages.push_back(os.str());
+  if (s_.collision_distance > 0.0) {
+    os.str("");
+    os << "collision: pairs closer than " << s_.collision_distance / s_.spacing << " l0, restitution " << s_.restitution;
+    stages.push_back(os.str());
+  }
+  return stages;
+}
+
+Real MpsSolver::stable_dt(Real u_max, Real cfl, Real dt_max) const {
+  Real dt = dt_max;
+  if (u_max > 0.0) dt = std::min(dt, cfl * s_.spacing / u_max);
+  // Explicit viscosity: diffusion number nu dt / l0^2 <= 0.2.
+  if (s_.viscosity > 0.0) dt = std::min(dt, 0.2 * s_.spacing * s_.spacing / s_.viscosity);
+  return dt;
+}
+
+void MpsSolver::prepare() {
+  const std::size_t n = ps_.size();
+  ax_.resize(n);
+  ay_.resize(n);
+  az_.resize(n);
+  row_of_.resize(n);
+  build_neighbors(false);
+  compute_number_density();
+}
+
+void MpsSolver::build_neighbors(bool reorder) {
+  const auto t0 = Clock::now();
+  const std::size_t n = ps_.size();
+  cells_.build(ps_.x.data(), ps_.y.data(), ps_.z.data(), n, list_radius_, s_.dimension);
+  if (reorder) {
+    // Sort the particle arrays by cell so that neighbours sit close in memory.
+    ps_.permute(cells_.sorted_indices());
+    cells_.build(ps_.x.data(), ps_.y.data(), ps_.z.data(), n, list_radius_, s_.dimension);
+  }
+  // Dummy particles need no neighbours of their own: they only count in others' number density.
+  query_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) query_[i] = !is_dummy(ps_.kind[i]);
+  cells_.neighbor_list(ps_.x.data(), ps_.y.data(), ps_.z.data(), list_radius_, query_.data(), neighbors_);
+  timing_.neighbours += seconds_since(t0);
+}
+
+void MpsSolver::explicit_step(Real dt) {
+  const auto t0 = Clock::now();
+  const std::size_t n = ps_.size();
+  const auto fluid = [&](std::size_t i) { return is_fluid(ps_.kind[i]); };
+  const auto any = [](std::size_t) { return true; };
+  const bool viscous = s_.viscosity > 0.0;
+  if (viscous) {
+    // Eq. (9) on each velocity component, over every neighbour (walls carry their velocity).
+    const auto& lap = s_.laplacian_lattice;
+    std::visit([&](const auto& w) {
+      laplacian(ps_, neighbors_, w, lap.re, lap.n0, lap.lambda, s_.dimension, ps_.vx.data(), ax_.data(), fluid, any);
+      laplacian(ps_, neighbors_, w, lap.re, lap.n0, lap.lambda, s_.dimension, ps_.vy.data(), ay_.data(), fluid, any);
+      if (s_.dimension == 3)
+        laplacian(ps_, neighbors_, w, lap.re, lap.n0, lap.lambda, s_.dimension, ps_.vz.data(), az_.data(), fluid, any);
+    }, s_.weight);
+  }
+  const Real nu = s_.viscosity;
+  const Vec3 g = s_.gravity;
+  const bool three_d = s_.dimension == 3;
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!is_fluid(ps_.kind[i])) continue;
+    const Real axi = g[0] + (viscous ? nu * ax_[i] : 0.0);
+    const Real ayi = g[1] + (viscous ? nu * ay_[i] : 0.0);
+    const Real azi = three_d ? g[2] + (viscous ? nu * az_[i] : 0.0) : 0.0;
+    ps_.vx[i] += dt * axi;
+    ps_.vy[i] += dt * ayi;
+    ps_.vz[i] += dt * azi;
+    ps_.x[i] += dt * ps_.vx[i];
+    ps_.y[i] += dt * ps_.vy[i];
+    ps_.z[i] += dt * ps_.vz[i];
+  }
+  timing_.explicit_step += seconds_since(t0);
+}
+
+void MpsSolver::compute_number_density() {
+  const auto t0 = Clock::now();
+  const auto not_dummy = [&](std::size_t i) { return !is_dummy(ps_.kind[i]); };
+  std::visit([&](const auto& w) { number_density(ps_, neighbors_, w, s_.density_lattice.re, ps_.n.data(), not_dummy); },
+             s_.weight);
+  const Real limit = s_.surface_threshold * s_.density_lattice.n0;
+  const std::size_t n = ps_.size();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) ps_.free_surface[i] = !is_dummy(ps_.kind[i]) && ps_.n[i] < limit;
+  timing_.number_density += seconds_since(t0);
+}
+
+void MpsSolver::assemble_pressure_system(Real dt) {
+  const auto t0 = Clock::now();
+  const std::size_t n = ps_.size();
+  // Unknowns: fluid and wall particles that are not on the free surface. Dummies never take part,
+  // and wall particles far from the fluid have a low n* and drop out as "surface" (p = 0).
+  std::size_t rows = 0;
+  particle_of_row_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const bool unknown = !is_dummy(ps_.kind[i]) && !ps_.free_surface[i];
+    row_of_[i] = unknown ? static_cast<std::int32_t>(rows) : -1;
+    if (unknown) particle_of_row_[rows++] = static_cast<std::uint32_t>(i);
+  }
+  matrix_.rows = rows;
+  matrix_.row_ptr.resize(rows + 1);
+  row_size_.resize(rows);
+  rhs_.resize(rows);
+  solution_.resize(rows);
+
+  const Real re = s_.laplacian_lattice.re;
+  const Real re2 = re * re;
+  const Real* x = ps_.x.data();
+  const Real* y = ps_.y.data();
+  const Real* z = ps_.z.data();
+  const auto& nl = neighbors_;
+  const auto rows_i = static_cast<std::int64_t>(rows);
+
+  // Pass 1: row sizes.
+#pragma omp parallel for schedule(static)
+  for (std::int64_t r = 0; r < rows_i; ++r) {
+    const std::uint32_t i = particle_of_row_[r];
+    std::int32_t k = 1;
+    for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+      const std::uint32_t j = nl.indices[s];
+      if (row_of_[j] < 0) continue;
+      const Real dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
+      k += dx * dx + dy * dy + dz * dz < re2;
+    }
+    row_size_[r] = k;
+  }
+  matrix_.row_ptr[0] = 0;
+  for (std::size_t r = 0; r < rows; ++r) matrix_.row_ptr[r + 1] = matrix_.row_ptr[r] + row_size_[r];
+  const auto nnz = static_cast<std::size_t>(matrix_.row_ptr[rows]);
+  matrix_.col.resize(nnz);
+  matrix_.val.resize(nnz);
+
+  // Pass 2: values. Eq. (9) + Eq. (10), divided by -1 to make the matrix positive definite:
+  //   (2d/(lambda n0 rho)) [ sum_j w_ij (p_i - p_j) ] + (alpha/dt^2) p_i = (n*_i - n0)/(n0 dt^2)
+  // Neighbours on the free surface (p = 0) add to the diagonal only; dummies are left out.
+  const Real coef = 2.0 * s_.dimension / (s_.laplacian_lattice.lambda * s_.laplacian_lattice.n0 * s_.density);
+  const Real diag_extra = s_.compressibility / (dt * dt);
+  const Real n0 = s_.density_lattice.n0;
+  const Real inv_dt2 = s_.source_relaxation / (dt * dt);
+  std::visit([&](const auto& w) {
+#pragma omp parallel for schedule(static)
+    for (std::int64_t r = 0; r < rows_i; ++r) {
+      const std::uint32_t i = particle_of_row_[r];
+      std::int32_t* cols = matrix_.col.data() + matrix_.row_ptr[r];
+      Real* vals = matrix_.val.data() + matrix_.row_ptr[r];
+      std::int32_t k = 0;
+      Real diag = 0.0;
+      for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+        const std::uint32_t j = nl.indices[s];
+        if (is_dummy(ps_.kind[j])) continue;
+        const Real dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
+        const Real r2 = dx * dx + dy * dy + dz * dz;
+        if (r2 >= re2) continue;
+        const Real a = coef * w(std::sqrt(r2), re);
+        diag += a;
+        if (row_of_[j] >= 0) {
+          cols[k] = row_of_[j];
+          vals[k] = -a;
+          ++k;
+        }
+      }
+      cols[k] = static_cast<std::int32_t>(r);
+      vals[k] = diag + diag_extra;
+      ++k;
+      // Columns in increasing order (the incomplete Cholesky factor relies on it).
+      for (std::int32_t a = 1; a < k; ++a) {
+        const std::int32_t c = cols[a];
+        const Real v = vals[a];
+        std::int32_t b = a - 1;
+        while (b >= 0 && cols[b] > c) {
+          cols[b + 1] = cols[b];
+          vals[b + 1] = vals[b];
+          --b;
+        }
+        cols[b + 1] = c;
+        vals[b + 1] = v;
+      }
+      rhs_[r] = (ps_.n[i] - n0) / n0 * inv_dt2;  // Eq. (10)
+      solution_[r] = ps_.p[i];                   // warm start from the last pressure
+    }
+  }, s_.weight);
+  timing_.assembly += seconds_since(t0);
+}
+
+void MpsSolver::solve_pressure(StepReport& report) {
+  const auto t0 = Clock::now();
+  report.solve = pcg_.solve(matrix_, rhs_, solution_);
+  report.unknowns = matrix_.rows;
+  const std::size_t n = ps_.size();
+  const bool clamp = s_.clamp_negative_pressure;
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int32_t r = row_of_[i];
+    Real p = r >= 0 ? solution_[r] : 0.0;
+    if (clamp && p < 0.0) p = 0.0;
+    ps_.p[i] = p;
+  }
+  timing_.solve += seconds_since(t0);
+}
+
+void MpsSolver::correct(Real dt) {
+  const auto t0 = Clock::now();
+  const auto fluid = [&](std::size_t i) { return is_fluid(ps_.kind[i]); };
+  const auto not_dummy = [&](std::size_t j) { return !is_dummy(ps_.kind[j]); };
+  const auto& g = s_.gradient_lattice;
+  std::visit([&](const auto& w) {
+    gradient(ps_, neighbors_, w, g.re, g.n0, s_.dimension, ps_.p.data(), true, ax_.data(), ay_.data(), az_.data(), fluid,
+             not_dummy);
+  }, s_.weight);
+  const Real f = -dt / s_.density;
+  const std::size_t n = ps_.size();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!is_fluid(ps_.kind[i])) continue;
+    const Real dvx = f * ax_[i], dvy = f * ay_[i], dvz = s_.dimension == 3 ? f * az_[i] : 0.0;
+    ps_.vx[i] += dvx;
+    ps_.vy[i] += dvy;
+    ps_.vz[i] += dvz;
+    ps_.x[i] += dt * dvx;
+    ps_.y[i] += dt * dvy;
+    ps_.z[i] += dt * dvz;
+  }
+  timing_.correction += seconds_since(t0);
+}
+
+void MpsSolver::collide(Real dt) {
+  // Pairs closer than the collision distance that approach each other exchange the normal part of
+  // their relative velocity with restitution e; wall and dummy particles act as infinite mass.
+  // Each particle sums its own changes (Jacobi), so the loop is parallel without locks.
+  const auto t0 = Clock::now();
+  const std::size_t n = ps_.size();
+  const Real d2 = s_.collision_distance * s_.collision_distance;
+  const Real e1 = 1.0 + s_.restitution;
+  const auto& nl = neighbors_;
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    ax_[i] = ay_[i] = az_[i] = 0.0;
+    if (!is_fluid(ps_.kind[i])) continue;
+    for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+      const std::uint32_t j = nl.indices[s];
+      const Real dx = ps_.x[j] - ps_.x[i], dy = ps_.y[j] - ps_.y[i], dz = ps_.z[j] - ps_.z[i];
+      const Real r2 = dx * dx + dy * dy + dz * dz;
+      if (r2 >= d2 || r2 <= 0.0) continue;
+      const Real r = std::sqrt(r2);
+      const Real ex = dx / r, ey = dy / r, ez = dz / r;
+      const Real approach = (ps_.vx[i] - ps_.vx[j]) * ex + (ps_.vy[i] - ps_.vy[j]) * ey + (ps_.vz[i] - ps_.vz[j]) * ez;
+      if (approach <= 0.0) continue;
+      const Real share = is_fluid(ps_.kind[j]) ? 0.5 : 1.0;  // equal masses, or an immovable wall
+      const Real dv = -e1 * share * approach;
+      ax_[i] += dv * ex;
+      ay_[i] += dv * ey;
+      az_[i] += dv * ez;
+    }
+  }
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!is_fluid(ps_.kind[i])) continue;
+    ps_.vx[i] += ax_[i];
+    ps_.vy[i] += ay_[i];
+    ps_.vz[i] += az_[i];
+    ps_.x[i] += dt * ax_[i];
+    ps_.y[i] += dt * ay_[i];
+    ps_.z[i] += dt * az_[i];
+  }
+  timing_.collision += seconds_since(t0);
+}
+
+StepReport MpsSolver::step(Real dt) {
+  StepReport report;
+  explicit_step(dt);
+  ++step_count_;
+  build_neighbors(s_.reorder_interval > 0 && step_count_ % s_.reorder_interval == 0);
+  compute_number_density();
+  assemble_pressure_system(dt);
+  solve_pressure(report);
+  correct(dt);
+  if (s_.collision_distance > 0.0) collide(dt);
+  report.surface_particles = 0;
+  for (std::size_t i = 0; i < ps_.size(); ++i) report.surface_particles += ps_.free_surface[i];
+  return report;
+}
+
+}  // namespace ringflow::mps

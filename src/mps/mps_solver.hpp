@@ -1,0 +1,99 @@
+#pragma once
+// The semi-implicit MPS step (Koshizuka & Oka 1996), built from the scene's pieces only:
+//   explicit (gravity [+ viscosity, Eq. 9]) -> neighbours -> number density n* (Eq. 6) and free
+//   surface -> pressure Poisson equation (source Eq. 10) -> pressure gradient (Eq. 8)
+//   correction [-> collision model].
+#include <string>
+#include <vector>
+
+#include "core/particles.hpp"
+#include "io/scene.hpp"
+#include "kernels/registry.hpp"
+#include "mps/lattice.hpp"
+#include "mps/pressure_solver.hpp"
+#include "neighbor/cell_list.hpp"
+
+namespace ringflow::mps {
+
+struct StageTiming {
+  double neighbours = 0, explicit_step = 0, number_density = 0, assembly = 0, solve = 0, correction = 0,
+         collision = 0;
+};
+
+struct StepReport {
+  SolveStats solve;
+  std::size_t unknowns = 0;      // rows of the pressure system
+  std::size_t surface_particles = 0;
+};
+
+struct MpsSettings {
+  int dimension = 2;
+  Real spacing = 0.0;
+  Real density = 1000.0;
+  Real viscosity = 0.0;
+  Vec3 gravity{};
+  kernels::MpsWeight weight;
+  LatticeConstants density_lattice, gradient_lattice, laplacian_lattice;
+  Real surface_threshold = 0.97;
+  Real collision_distance = 0.0;  // [m]; 0 = off
+  Real restitution = 0.2;
+  bool clamp_negative_pressure = true;
+  Real compressibility = 0.0;
+  Real source_relaxation = 1.0;
+  Preconditioner preconditioner = Preconditioner::Jacobi;
+  Real solver_tolerance = 1e-8;
+  int solver_max_iterations = 2000;
+  int reorder_interval = 20;  // steps between locality reorderings
+
+  static MpsSettings from_scene(const Scene& scene);
+};
+
+class MpsSolver {
+ public:
+  MpsSolver(MpsSettings settings, ParticleSet& particles);
+
+  // Builds the neighbour list and number density of the initial state.
+  void prepare();
+  // Call after particles were added or removed between steps.
+  void particles_changed() { prepare(); }
+
+  StepReport step(Real dt);
+
+  // dt from the CFL number, the viscous limit and dt_max.
+  Real stable_dt(Real u_max, Real cfl, Real dt_max) const;
+
+  const MpsSettings& settings() const { return s_; }
+  std::vector<std::string> pipeline() const;
+  const StageTiming& timing() const { return timing_; }
+  const CellList& cells() const { return cells_; }
+  const NeighborList& neighbors() const { return neighbors_; }
+  Real list_radius() const { return list_radius_; }
+
+ private:
+  void build_neighbors(bool reorder);
+  void explicit_step(Real dt);
+  void compute_number_density();
+  void assemble_pressure_system(Real dt);
+  void solve_pressure(StepReport& report);
+  void correct(Real dt);
+  void collide(Real dt);
+
+  MpsSettings s_;
+  ParticleSet& ps_;
+  Real list_radius_ = 0.0;
+  CellList cells_;
+  NeighborList neighbors_;
+  long step_count_ = 0;
+
+  std::vector<std::uint8_t> query_;  // which particles get a neighbour list
+  std::vector<Real> ax_, ay_, az_;  // per-particle work arrays (accelerations, gradients)
+  std::vector<std::int32_t> row_of_;  // particle -> pressure unknown, -1 when none
+  std::vector<std::uint32_t> particle_of_row_;
+  std::vector<std::int32_t> row_size_;
+  CsrMatrix matrix_;
+  std::vector<Real> rhs_, solution_;
+  PcgSolver pcg_;
+  StageTiming timing_;
+};
+
+}  // namespace ringflow::mps

@@ -1,0 +1,85 @@
+#pragma once
+// Cell-linked list with a counting sort of the particles by cell, radius queries in 2D and 3D,
+// and neighbour lists in compressed-sparse-row form. Buffers keep their capacity between builds.
+#include <cstdint>
+#include <vector>
+
+#include "core/types.hpp"
+
+namespace ringflow {
+
+// Neighbours of particle i are indices[offsets[i] .. offsets[i+1]), the particle itself excluded,
+// in increasing order of cell and, within a cell, of particle index.
+struct NeighborList {
+  std::vector<std::uint32_t> offsets;
+  std::vector<std::uint32_t> indices;
+  Real radius = 0.0;
+  std::size_t pairs() const { return indices.size(); }
+};
+
+class CellList {
+ public:
+  // Bins the points into cubic cells of edge `cell_size` (the largest search radius).
+  void build(const Real* x, const Real* y, const Real* z, std::size_t count, Real cell_size, int dimension);
+
+  // All j != i with |r_j - r_i| < radius (radius <= cell size), in CSR form.
+  void neighbor_list(const Real* x, const Real* y, const Real* z, Real radius, NeighborList& out);
+  // Same, but only particles with query[i] != 0 get neighbours (the others get an empty row).
+  void neighbor_list(const Real* x, const Real* y, const Real* z, Real radius, const std::uint8_t* query,
+                     NeighborList& out);
+
+  // Calls f(j) for every binned point within `radius` of the point p (radius <= cell size).
+  template <class F>
+  void for_each_within(const Vec3& p, Real radius, const Real* x, const Real* y, const Real* z, F&& f) const;
+
+  // The particle indices sorted by cell: the permutation that makes memory follow space.
+  const std::vector<std::uint32_t>& sorted_indices() const { return sorted_; }
+  std::size_t cell_count() const { return cell_start_.empty() ? 0 : cell_start_.size() - 1; }
+  Real cell_size() const { return cell_size_; }
+
+ private:
+  std::int64_t cell_coord(Real v, int axis) const;
+  std::size_t cell_index(std::int64_t cx, std::int64_t cy, std::int64_t cz) const {
+    return static_cast<std::size_t>((cz * dims_[1] + cy) * dims_[0] + cx);
+  }
+
+  int dimension_ = 2;
+  Real cell_size_ = 0.0;
+  Real inv_cell_size_ = 0.0;
+  Vec3 origin_{};
+  std::int64_t dims_[3] = {1, 1, 1};
+  std::vector<std::uint32_t> cell_of_;     // cell of each particle
+  std::vector<std::uint32_t> cell_start_;  // CSR offsets of the cells into sorted_
+  std::vector<std::uint32_t> sorted_;      // particle indices sorted by cell
+  std::vector<std::uint32_t> cursor_;      // counting-sort scratch
+  std::size_t count_ = 0;
+};
+
+template <class F>
+void CellList::for_each_within(const Vec3& p, Real radius, const Real* x, const Real* y, const Real* z,
+                               F&& f) const {
+  if (count_ == 0) return;
+  const Real r2 = radius * radius;
+  const std::int64_t c[3] = {cell_coord(p[0], 0), cell_coord(p[1], 1), dimension_ == 3 ? cell_coord(p[2], 2) : 0};
+  const std::int64_t reach_z = dimension_ == 3 ? 1 : 0;
+  for (std::int64_t dz = -reach_z; dz <= reach_z; ++dz) {
+    const std::int64_t cz = c[2] + dz;
+    if (cz < 0 || cz >= dims_[2]) continue;
+    for (std::int64_t dy = -1; dy <= 1; ++dy) {
+      const std::int64_t cy = c[1] + dy;
+      if (cy < 0 || cy >= dims_[1]) continue;
+      for (std::int64_t dx = -1; dx <= 1; ++dx) {
+        const std::int64_t cx = c[0] + dx;
+        if (cx < 0 || cx >= dims_[0]) continue;
+        const std::size_t cell = cell_index(cx, cy, cz);
+        for (std::uint32_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) {
+          const std::uint32_t j = sorted_[s];
+          const Real ex = x[j] - p[0], ey = y[j] - p[1], ez = z[j] - p[2];
+          if (ex * ex + ey * ey + ez * ez < r2) f(j);
+        }
+      }
+    }
+  }
+}
+
+}  // namespace ringflow

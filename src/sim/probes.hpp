@@ -1,0 +1,44 @@
+#pragma once
+// Probes: each adds a column to timeseries.csv (interfaces: Probes).
+#include <string>
+#include <vector>
+
+#include "core/particles.hpp"
+#include "io/scene.hpp"
+#include "kernels/registry.hpp"
+
+namespace ringflow {
+
+// Leading edge of the fluid on the floor: the farthest fluid particle (from `wall`, along
+// `direction`) within 3 l0 of the floor, ignoring up to two detached particles (a particle more
+// than 2 l0 ahead of the next one), plus l0/2 for the particle's own extent, so Z = 1 at t = 0.
+struct SurgeFrontProbe {
+  std::string column;
+  Real wall = 0.0, floor = 0.0, spacing = 0.0, column_width = 0.0;
+  int direction = 1;
+  std::string reference;  // absolute path, or empty
+  Real evaluate(const ParticleSet& ps, std::vector<Real>& scratch) const;
+};
+
+// Kernel-weighted mean pressure of the fluid and wall particles within `radius` of `position`
+// (0 when none).
+struct PressureProbe {
+  std::string column;
+  Vec3 position{};
+  Real radius = 0.0;
+  kernels::MpsWeight weight;
+  Real evaluate(const ParticleSet& ps) const;
+};
+
+struct ProbeSet {
+  std::vector<SurgeFrontProbe> surge_fronts;
+  std::vector<PressureProbe> pressures;
+  std::vector<std::string> columns() const;
+  void evaluate(const ParticleSet& ps, std::vector<double>& out);  // appends one value per column
+  std::vector<Real> scratch;
+};
+
+// Builds the probes of a scene; `fluid_min`/`fluid_max` give the defaults (wall, floor, L).
+ProbeSet make_probes(const Scene& scene, const Vec3& fluid_min, const Vec3& fluid_max);
+
+}  // namespace ringflow

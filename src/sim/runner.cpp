@@ -1,0 +1,417 @@
+#include "sim/runner.hpp"
+
+#include <omp.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include "io/hdf5_writer.hpp"
+#include "io/reference_data.hpp"
+#include "io/scene.hpp"
+#include "io/text_output.hpp"
+#include "mps/mps_solver.hpp"
+#include "sim/probes.hpp"
+#include "sim/scene_builder.hpp"
+
+namespace ringflow {
+
+namespace {
+
+volatile std::sig_atomic_t g_stop_signal = 0;
+extern "C" void on_stop_signal(int sig) { g_stop_signal = sig; }
+
+using Clock = std::chrono::steady_clock;
+
+struct Health {
+  bool ok = true;
+  std::string message;
+};
+
+// Where a fluid particle stands relative to the tanks.
+enum class Place { Inside, Lost, Breach };
+
+Place classify(const std::vector<TankRegion>& tanks, Real l0, int d, Real x, Real y, Real z) {
+  if (tanks.empty()) return Place::Inside;
+  bool lost = false;
+  for (const auto& t : tanks) {
+    const bool in_x = x >= t.min[0] - l0 && x <= t.max[0] + l0;
+    const bool in_z = d == 2 || (z >= t.min[2] - l0 && z <= t.max[2] + l0);
+    if (y <= t.max[1]) {
+      if (in_x && in_z && y >= t.min[1] - l0) return Place::Inside;
+      continue;
+    }
+    // Above the top of the side walls: fine over the tank and its walls, lost once past them.
+    const Real depth = t.wall_depth + l0;
+    const bool over_x = x >= t.min[0] - depth && x <= t.max[0] + depth;
+    const bool over_z = d == 2 || (z >= t.min[2] - depth && z <= t.max[2] + depth);
+    if (over_x && over_z) return Place::Inside;
+    lost = true;
+  }
+  return lost ? Place::Lost : Place::Breach;
+}
+
+std::string format_point(Real x, Real y, Real z, int d) {
+  std::ostringstream os;
+  os.precision(4);
+  os << "(" << x << ", " << y;
+  if (d == 3) os << ", " << z;
+  os << ") m";
+  return os.str();
+}
+
+class Progress {
+ public:
+  Progress(bool quiet, Real end_time) : quiet_(quiet), tty_(isatty(STDOUT_FILENO) == 1), end_(end_time) {
+    start_ = last_ = Clock::now();
+  }
+  void update(Real t, long steps, bool force = false) {
+    if (quiet_) return;
+    const auto now = Clock::now();
+    const double since = std::chrono::duration<double>(now - last_).count();
+    if (!force && since < (tty_ ? 0.25 : 5.0)) return;
+    last_ = now;
+    const double elapsed = std::chrono::duration<double>(now - start_).count();
+    const double rate = elapsed > 0 ? static_cast<double>(steps) / elapsed : 0.0;
+    const double eta = t > 0 ? elapsed * (end_ - t) / t : 0.0;
+    char line[160];
+    std::snprintf(line, sizeof line, "t = %.4f / %.4f s  step %ld  %.0f steps/s  elapsed %.1f s  ETA %.1f s", t, end_,
+                  steps, rate, elapsed, std::max(0.0, eta));
+    if (tty_) {
+      std::printf("\r%-100s", line);
+    } else {
+      std::printf("%s\n", line);
+    }
+    std::fflush(stdout);
+    dirty_ = tty_;
+  }
+  void done() {
+    if (dirty_) std::printf("\n");
+    dirty_ = false;
+  }
+
+ private:
+  bool quiet_, tty_;
+  Real end_;
+  bool dirty_ = false;
+  Clock::time_point start_, last_;
+};
+
+}  // namespace
+
+int run_case(const RunOptions& options) {
+  const auto wall_start = Clock::now();
+  // --- Input: everything is validated before anything is written.
+  Scene scene = load_scene(options.scene, options.overrides);
+  const std::string file = scene.file_label();
+  const auto& sim = scene.simulation;
+  const int d = sim.dimension;
+  const Real l0 = sim.spacing;
+
+  BuiltScene built = build_scene(scene);
+  ParticleSet& ps = built.particles;
+  const std::size_t fluid0 = ps.count(ParticleKind::Fluid);
+  const std::size_t wall0 = ps.count(ParticleKind::Wall);
+  const std::size_t dummy0 = ps.count(ParticleKind::Dummy);
+  if (fluid0 == 0) throw InputError(file, "fluid_region", "the fluid regions hold no particle at this spacing");
+  const Real speed_limit = sim.speed_limit > 0.0 ? sim.speed_limit : 10.0 * built.expected_max_speed;
+  if (!(speed_limit > 0.0))
+    throw InputError(file, "simulation.speed_limit",
+                     "the expected maximum speed is 0 (no gravity or no fluid height); set speed_limit explicitly");
+
+  mps::MpsSettings settings;
+  try {
+    settings = mps::MpsSettings::from_scene(scene);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(file, "mps", e.what());
+  }
+  ProbeSet probes = make_probes(scene, built.fluid_min, built.fluid_max);
+  std::vector<ReferenceSeries> references(probes.surge_fronts.size());
+  for (std::size_t k = 0; k < probes.surge_fronts.size(); ++k)
+    if (!probes.surge_fronts[k].reference.empty()) references[k] = read_reference_csv(probes.surge_fronts[k].reference);
+
+  if (options.threads > 0) omp_set_num_threads(options.threads);
+  mps::MpsSolver solver(settings, ps);
+
+  const std::filesystem::path out_dir = options.out_dir.empty() ? std::filesystem::path("out") / sim.name : options.out_dir;
+  if (!options.quiet) {
+    std::printf("ringflow %s: %s (%s, %dD)\n", RINGFLOW_VERSION, file.c_str(), sim.method.c_str(), d);
+    std::printf("particles: %zu fluid, %zu wall, %zu dummy; spacing %g m; threads %d\n", fluid0, wall0, dummy0, l0,
+                omp_get_max_threads());
+  }
+  if (options.print_pipeline || !options.quiet) {
+    std::printf("pipeline:\n");
+    int k = 1;
+    for (const auto& stage : solver.pipeline()) std::printf("  %d. %s\n", k++, stage.c_str());
+  }
+
+  // --- Output.
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) throw std::runtime_error("cannot create the output folder " + out_dir.string() + ": " + ec.message());
+  for (const char* stale : {"particles.h5", "particles.xdmf", "timeseries.csv", "summary.json"})
+    std::filesystem::remove(out_dir / stale, ec);
+
+  ParticleWriter writer;
+  writer.open(out_dir, "particles", {sim.method, d, l0, resolved_scene_toml(scene), RINGFLOW_VERSION});
+  std::vector<std::string> columns = {"step", "time", "dt", "fluid_particles", "max_speed", "kinetic_energy",
+                                      "pressure_iterations", "pressure_residual"};
+  for (const auto& c : probes.columns()) columns.push_back(c);
+  CsvWriter csv;
+  csv.open(out_dir / "timeseries.csv", columns);
+
+  solver.prepare();
+  const Real particle_mass = sim.method == "mps" ? scene.fluid.density * std::pow(l0, d) : 0.0;
+  std::vector<double> row;
+  row.reserve(columns.size());
+  std::vector<std::vector<Real>> front_time(probes.surge_fronts.size()), front_value(probes.surge_fronts.size());
+  const auto expected_steps = static_cast<std::size_t>(sim.end_time / sim.dt_max * 4) + 16;
+  for (auto& v : front_time) v.reserve(expected_steps);
+  for (auto& v : front_value) v.reserve(expected_steps);
+  std::vector<std::uint8_t> lost_flag;
+  lost_flag.reserve(ps.size());
+  ParticleSet last_good;
+  last_good.reserve(ps.size());
+
+  Real t = 0.0;
+  long step = 0;
+  long total_iterations = 0;
+  int max_iterations_seen = 0;
+  long unconverged = 0;
+  std::size_t lost = 0;
+  double particle_steps = 0.0;
+  double output_seconds = 0.0;
+  Real next_output = sim.output_interval;
+  Real next_row = 0.0;
+  int last_iterations = 0;
+  Real last_residual = 0.0;
+  Real dt = 0.0;
+  long last_frame_step = -1;
+
+  auto fluid_stats = [&](Real& max_speed, Real& kinetic) {
+    Real vmax2 = 0.0, e = 0.0;
+    const std::size_t n = ps.size();
+#pragma omp parallel for reduction(max : vmax2) reduction(+ : e) schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!is_fluid(ps.kind[i])) continue;
+      const Real v2 = ps.vx[i] * ps.vx[i] + ps.vy[i] * ps.vy[i] + ps.vz[i] * ps.vz[i];
+      vmax2 = std::max(vmax2, v2);
+      e += v2;
+    }
+    max_speed = std::sqrt(vmax2);
+    kinetic = 0.5 * particle_mass * e;
+  };
+  auto write_row = [&]() {
+    Real vmax = 0.0, ke = 0.0;
+    fluid_stats(vmax, ke);
+    row.clear();
+    row.insert(row.end(), {static_cast<double>(step), t, dt, static_cast<double>(ps.count(ParticleKind::Fluid)), vmax, ke,
+                           static_cast<double>(last_iterations), last_residual});
+    probes.evaluate(ps, row);
+    csv.row(row);
+  };
+  auto record_fronts = [&]() {
+    for (std::size_t k = 0; k < probes.surge_fronts.size(); ++k) {
+      front_time[k].push_back(t);
+      front_value[k].push_back(probes.surge_fronts[k].evaluate(ps, probes.scratch));
+    }
+  };
+  auto write_frame = [&]() {
+    const auto t0 = Clock::now();
+    writer.write_frame(ps, t, step);
+    last_frame_step = step;
+    output_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+  };
+
+  write_frame();
+  write_row();
+  record_fronts();
+  next_row = sim.timeseries_interval;
+
+  g_stop_signal = 0;
+  auto previous_int = std::signal(SIGINT, on_stop_signal);
+  auto previous_term = std::signal(SIGTERM, on_stop_signal);
+  Progress progress(options.quiet, sim.end_time);
+
+  std::string status = "ok";
+  std::string message = "completed";
+  const Real t_end = sim.end_time;
+  const auto loop_start = Clock::now();
+
+  while (t < t_end * (1.0 - 1e-12)) {
+    Real vmax = 0.0, ke = 0.0;
+    fluid_stats(vmax, ke);
+    dt = solver.stable_dt(vmax, sim.cfl, sim.dt_max);
+    if (t + dt > t_end) dt = t_end - t;
+    if (t_end - (t + dt) < 1e-3 * dt) dt = t_end - t;  // no sliver of a last step
+
+    last_good.assign_state(ps);
+    const auto report = solver.step(dt);
+    t += dt;
+    ++step;
+    particle_steps += static_cast<double>(ps.size());
+    last_iterations = report.solve.iterations;
+    last_residual = report.solve.residual;
+    total_iterations += report.solve.iterations;
+    max_iterations_seen = std::max(max_iterations_seen, report.solve.iterations);
+    unconverged += !report.solve.converged;
+
+    // --- Health: NaN, speed past the limit, a fluid particle through a wall.
+    Health health;
+    lost_flag.assign(ps.size(), 0);
+    std::size_t lost_now = 0;
+    if (!std::isfinite(report.solve.residual)) {
+      health = {false, "the pressure solve diverged (residual not finite)"};
+    }
+    for (std::size_t i = 0; i < ps.size() && health.ok; ++i) {
+      if (!is_fluid(ps.kind[i])) continue;
+      const Real v2 = ps.vx[i] * ps.vx[i] + ps.vy[i] * ps.vy[i] + ps.vz[i] * ps.vz[i];
+      if (!std::isfinite(ps.x[i] + ps.y[i] + ps.z[i] + v2 + ps.p[i])) {
+        std::string where;
+        for (std::size_t k = 0; k < last_good.size(); ++k)
+          if (last_good.id[k] == ps.id[i]) where = ", last seen at " + format_point(last_good.x[k], last_good.y[k], last_good.z[k], d);
+        health = {false, "NaN in fluid particle " + std::to_string(ps.id[i]) + where};
+        break;
+      }
+      if (v2 > speed_limit * speed_limit) {
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "speed %.3g m/s exceeds the limit %.3g m/s", std::sqrt(v2), speed_limit);
+        health = {false, std::string(buf) + " at particle " + std::to_string(ps.id[i]) + " at " +
+                             format_point(ps.x[i], ps.y[i], ps.z[i], d)};
+        break;
+      }
+      const Place place = classify(built.tanks, l0, d, ps.x[i], ps.y[i], ps.z[i]);
+      if (place == Place::Breach) {
+        health = {false, "fluid particle " + std::to_string(ps.id[i]) + " went through a wall at " +
+                             format_point(ps.x[i], ps.y[i], ps.z[i], d)};
+        break;
+      }
+      if (place == Place::Lost) {
+        lost_flag[i] = 1;
+        ++lost_now;
+      }
+    }
+    if (!health.ok) {
+      char when[64];
+      std::snprintf(when, sizeof when, " (step %ld, t = %.6g s)", step, t);
+      status = "unstable";
+      message = health.message + when;
+      // The last good state becomes the final frame.
+      ps.assign_state(last_good);
+      t -= dt;
+      --step;
+      break;
+    }
+    if (lost_now > 0) {
+      lost += ps.remove_flagged(lost_flag);
+      solver.particles_changed();
+    }
+
+    // --- Probes and output.
+    record_fronts();
+    if (sim.timeseries_interval <= 0.0 || t >= next_row - 1e-12) {
+      write_row();
+      if (sim.timeseries_interval > 0.0)
+        while (next_row <= t + 1e-12) next_row += sim.timeseries_interval;
+    }
+    if (sim.output_interval > 0.0 && t >= next_output - 1e-9 * sim.output_interval) {
+      write_frame();
+      while (next_output <= t + 1e-9 * sim.output_interval) next_output += sim.output_interval;
+    }
+    progress.update(t, step);
+    if (g_stop_signal) {
+      status = "interrupted";
+      message = std::string("stopped by ") + (g_stop_signal == SIGINT ? "SIGINT" : "SIGTERM") + " at t = " +
+                std::to_string(t) + " s";
+      break;
+    }
+  }
+  const double loop_seconds = std::chrono::duration<double>(Clock::now() - loop_start).count();
+  progress.update(t, step, true);
+  progress.done();
+  std::signal(SIGINT, previous_int);
+  std::signal(SIGTERM, previous_term);
+
+  if (last_frame_step != step || writer.frames() == 0) write_frame();
+  writer.finish();
+  csv.finish();
+
+  // --- Summary.
+  const double wall_seconds = std::chrono::duration<double>(Clock::now() - wall_start).count();
+  Json summary = Json::object();
+  summary.set("case", sim.name)
+      .set("method", sim.method)
+      .set("kernel", scene.mps.kernel)
+      .set("dimension", d)
+      .set("particles", Json::object().set("fluid", fluid0).set("wall", wall0).set("dummy", dummy0))
+      .set("steps", step)
+      .set("simulated_time", t)
+      .set("wall_time_s", wall_seconds)
+      .set("particle_steps_per_s", loop_seconds > 0 ? particle_steps / loop_seconds : 0.0)
+      .set("lost_particles", static_cast<unsigned long>(lost))
+      .set("status", status)
+      .set("message", message)
+      .set("frames", static_cast<unsigned long>(writer.frames()))
+      .set("speed_limit", speed_limit);
+  Json pressure = Json::object();
+  pressure.set("mean_iterations", step > 0 ? static_cast<double>(total_iterations) / static_cast<double>(step) : 0.0)
+      .set("max_iterations", max_iterations_seen)
+      .set("unconverged_solves", unconverged)
+      .set("preconditioner", scene.mps.preconditioner)
+      .set("tolerance", scene.mps.solver_tolerance);
+  summary.set("pressure_solver", pressure);
+
+  Json validation = Json::object();
+  bool any_validation = false;
+  const Vec3& g = scene.fluid.gravity;
+  const Real g_norm = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+  for (std::size_t k = 0; k < probes.surge_fronts.size(); ++k) {
+    if (references[k].x.empty()) continue;
+    const auto& probe = probes.surge_fronts[k];
+    const std::string prefix = k == 0 ? "" : probe.column + ":";
+    const auto raw = compare_surge_front(references[k], front_time[k], front_value[k], probe.column_width, g_norm, 3.9, 0.0);
+    const auto shifted =
+        compare_surge_front(references[k], front_time[k], front_value[k], probe.column_width, g_norm, 3.9, 0.175);
+    validation.set(prefix + "martin_moyce_rms", raw.rms)
+        .set(prefix + "martin_moyce_max", raw.max)
+        .set(prefix + "martin_moyce_points", static_cast<unsigned long>(raw.points))
+        .set(prefix + "martin_moyce_rms_shift_0.175", shifted.rms)
+        .set(prefix + "martin_moyce_max_shift_0.175", shifted.max);
+    any_validation = true;
+  }
+  if (any_validation) summary.set("validation", validation);
+
+  const auto& tm = solver.timing();
+  summary.set("timing", Json::object()
+                            .set("neighbour_search_s", tm.neighbours)
+                            .set("explicit_s", tm.explicit_step)
+                            .set("number_density_s", tm.number_density)
+                            .set("assembly_s", tm.assembly)
+                            .set("solve_s", tm.solve)
+                            .set("correction_s", tm.correction)
+                            .set("collision_s", tm.collision)
+                            .set("output_s", output_seconds)
+                            .set("time_loop_s", loop_seconds));
+  write_text_atomically(out_dir / "summary.json", summary.dump());
+
+  if (!options.quiet || status != "ok") {
+    std::printf("status: %s (%s)\n", status.c_str(), message.c_str());
+    std::printf("steps: %ld, simulated %.4f s, wall %.2f s, %.3g particle-steps/s, lost %zu\n", step, t, wall_seconds,
+                loop_seconds > 0 ? particle_steps / loop_seconds : 0.0, lost);
+    if (any_validation) std::printf("validation: %s", validation.dump().c_str());
+    std::printf("results: %s/{particles.h5, particles.xdmf, timeseries.csv, summary.json}\n", out_dir.string().c_str());
+  }
+  if (status == "unstable") {
+    std::fprintf(stderr, "%s: unstable: %s\n", file.c_str(), message.c_str());
+    return 3;
+  }
+  if (status == "interrupted") return 130;
+  return 0;
+}
+
+}  // namespace ringflow

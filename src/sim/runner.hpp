@@ -1,0 +1,23 @@
+#pragma once
+// `ringflow run`: scene -> particles -> solver -> time loop with probes, output, stability
+// checks, progress and signal handling -> summary.json.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace ringflow {
+
+struct RunOptions {
+  std::filesystem::path scene;
+  std::filesystem::path out_dir;  // empty = out/<name>
+  std::vector<std::string> overrides;
+  int threads = 0;  // 0 = OpenMP default
+  bool quiet = false;
+  bool print_pipeline = false;
+};
+
+// Exit codes: 0 ok, 2 bad input (InputError thrown before anything is written), 3 unstable,
+// 130 interrupted. Throws InputError for bad input; other exceptions mean exit 1.
+int run_case(const RunOptions& options);
+
+}  // namespace ringflow

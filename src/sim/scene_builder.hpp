@@ -1,0 +1,31 @@
+#pragma once
+// Turns a scene into particles: fluid regions on the global lattice, tanks as one wall layer
+// plus dummy layers deep enough for the largest operator radius (interfaces: geometry conventions).
+#include <vector>
+
+#include "core/particles.hpp"
+#include "io/scene.hpp"
+
+namespace ringflow {
+
+// The open boxes that hold the fluid: used to tell a particle that went over the top of a wall
+// (lost, counted) from one that went through it (a numerical failure).
+struct TankRegion {
+  Vec3 min{}, max{};  // inner faces; max[1] is the top of the side walls
+  Real wall_depth = 0.0;  // thickness of wall + dummy layers [m]
+};
+
+struct BuiltScene {
+  ParticleSet particles;
+  std::vector<TankRegion> tanks;
+  Real expected_max_speed = 0.0;  // sqrt(2 g H), H the fluid height above its lowest particle
+  Vec3 fluid_min{}, fluid_max{};  // bounding box of the fluid regions
+};
+
+// Number of dummy layers behind the wall layer so that a wall particle's neighbourhood of radius
+// r_max (in spacings) is complete.
+int dummy_layers_for_radius(Real radius_in_spacings);
+
+BuiltScene build_scene(const Scene& scene);
+
+}  // namespace ringflow

@@ -1,0 +1,18 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_executable(ringflow_tests
+  test_neighbor.cpp
+  test_operators.cpp
+  test_pressure_solver.cpp
+  test_scene.cpp
+  test_output.cpp
+  test_physics.cpp
+  test_cli.cpp
+)
+target_link_libraries(ringflow_tests PRIVATE ringflow_core GTest::gtest GTest::gtest_main)
+target_compile_definitions(ringflow_tests PRIVATE
+  RINGFLOW_BINARY="$<TARGET_FILE:ringflow>"
+  RINGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(ringflow_tests ringflow)
+gtest_discover_tests(ringflow_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

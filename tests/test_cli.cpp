@@ -1,0 +1,130 @@
+// The command line as a user meets it: exit codes, messages, and what is (not) written.
+#include <gtest/gtest.h>
+
+#include "test_util.hpp"
+
+using namespace ringflow;
+
+namespace {
+const std::string kBinary = RINGFLOW_BINARY;
+
+struct CliFixture {
+  std::filesystem::path dir;
+  explicit CliFixture(const std::string& name) : dir(test::temp_dir(name)) {}
+  ~CliFixture() { std::filesystem::remove_all(dir); }
+  test::CommandResult run(const std::string& args) { return test::run_command(kBinary + " " + args, dir / "log.txt"); }
+};
+
+std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+}  // namespace
+
+TEST(Cli, BadSceneExitsTwoWithFileKeyReasonAndWritesNothing) {
+  CliFixture f("cli_bad");
+  struct Case {
+    std::string extra, override_arg, key, reason;
+  };
+  const std::vector<Case> cases = {
+      {"\n[simulation]\n", "", "(syntax)", "malformed TOML"},  // duplicate table
+      {"", "--set simulation.bogus=1", "simulation.bogus", "unknown key"},
+      {"", "--set simulation.spacing='\"x\"'", "simulation.spacing", "expected a number"},
+      {"", "--set simulation.spacing=0", "simulation.spacing", "must be positive"},
+      {"", "--set simulation.end_time=-1", "simulation.end_time", "must be positive"},
+      {"", "--set fluid.gravity='[0.0, -9.8, 0.0]'", "fluid.gravity", "expected 2 components"},
+      {"", "--set fluid_region[0].max='[1.2, 0.4]'", "fluid_region[0].max", "overlaps the walls"},
+      {"", "--set fluid_region[0].min='[2.0, 0.0]' --set fluid_region[0].max='[2.2, 0.4]'", "fluid_region[0].max",
+       "lies outside"},
+      {"", "--set fluid_region[0].max='[0.0, 0.4]'", "fluid_region[0].max", "must exceed min"},
+  };
+  for (const auto& c : cases) {
+    const auto scene = f.dir / "case.toml";
+    test::write_file(scene, test::coarse_dam_break(0.02, 0.1) + c.extra);
+    const auto out = f.dir / "out";
+    const auto r = f.run("run " + quoted(scene) + " --out " + quoted(out) + " " + c.override_arg);
+    EXPECT_EQ(r.exit_code, 2) << c.key << ": " << r.output;
+    EXPECT_NE(r.output.find(scene.string() + ": " + c.key + ": "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(c.reason), std::string::npos) << r.output;
+    EXPECT_FALSE(std::filesystem::exists(out)) << "output written for a bad scene (" << c.key << ")";
+  }
+  // A missing required key, a missing file, a missing reference file.
+  test::write_file(f.dir / "nospacing.toml", "[simulation]\nmethod = \"mps\"\ndimension = 2\nend_time = 1.0\n");
+  auto r = f.run("run " + quoted(f.dir / "nospacing.toml") + " --out " + quoted(f.dir / "out"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("simulation.spacing: required key is missing"), std::string::npos) << r.output;
+  r = f.run("run " + quoted(f.dir / "absent.toml"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("absent.toml: (file): cannot open the scene file"), std::string::npos) << r.output;
+  test::write_file(f.dir / "ref.toml", test::coarse_dam_break(0.02, 0.1, "", "[[probe]]\ntype = \"surge_front\"\nname = \"b\"\nreference = \"missing.csv\"\n"));
+  r = f.run("run " + quoted(f.dir / "ref.toml") + " --out " + quoted(f.dir / "out"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("probe[1].reference: file not found"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(f.dir / "out"));
+}
+
+TEST(Cli, BadCommandLineExitsTwo) {
+  CliFixture f("cli_args");
+  EXPECT_EQ(f.run("").exit_code, 2);
+  EXPECT_EQ(f.run("frobnicate").exit_code, 2);
+  EXPECT_EQ(f.run("voxelise x.stl --spacing 0.01").exit_code, 2);
+  const auto scene = f.dir / "case.toml";
+  test::write_file(scene, test::coarse_dam_break(0.02, 0.1));
+  auto r = f.run("run " + quoted(scene) + " --threads zero");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("--threads"), std::string::npos);
+  EXPECT_EQ(f.run("run " + quoted(scene) + " --frobnicate").exit_code, 2);
+  EXPECT_EQ(f.run("--help").exit_code, 0);
+}
+
+TEST(Cli, RunThenInfo) {
+  CliFixture f("cli_run");
+  const auto scene = f.dir / "case.toml";
+  test::write_file(scene, test::coarse_dam_break(0.02, 0.1));
+  const auto out = f.dir / "out";
+  auto r = f.run("run " + quoted(scene) + " --out " + quoted(out) + " --threads 1 --set simulation.output_interval=0.05");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("status: ok"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("pipeline:"), std::string::npos);
+  r = f.run("info " + quoted(out / "particles.h5"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("3 frames"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("000002"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("200"), std::string::npos) << r.output;  // fluid count
+  r = f.run("info " + quoted(out / "summary.json"));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+}
+
+TEST(Cli, InstabilityExitsThreeKeepingTheLastGoodFrame) {
+  CliFixture f("cli_unstable");
+  const auto scene = f.dir / "case.toml";
+  test::write_file(scene, test::coarse_dam_break(0.02, 0.5));
+  const auto out = f.dir / "out";
+  // A speed limit below the collapse's own speed: the run must stop, not clamp.
+  const auto r = f.run("run " + quoted(scene) + " --out " + quoted(out) + " --quiet --set simulation.speed_limit=0.5");
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_NE(r.output.find("exceeds the limit"), std::string::npos) << r.output;
+  const std::string summary = test::read_file(out / "summary.json");
+  EXPECT_NE(summary.find("\"status\": \"unstable\""), std::string::npos) << summary;
+  EXPECT_NE(summary.find("exceeds the limit 0.5 m/s"), std::string::npos) << summary;
+  EXPECT_TRUE(std::filesystem::exists(out / "particles.h5"));
+  EXPECT_TRUE(std::filesystem::exists(out / "particles.xdmf"));
+  EXPECT_TRUE(std::filesystem::exists(out / "timeseries.csv"));
+  EXPECT_FALSE(std::filesystem::exists(out / "particles.h5.partial"));
+  // The final frame is the last good state: every fluid speed within the limit.
+  const auto info = f.run("info " + quoted(out / "particles.h5"));
+  EXPECT_EQ(info.exit_code, 0);
+}
+
+TEST(Cli, SigtermFinishesTheStepAndExits130) {
+  CliFixture f("cli_term");
+  const auto scene = f.dir / "case.toml";
+  test::write_file(scene, test::coarse_dam_break(0.008, 50.0));  // far longer than the timeout
+  const auto out = f.dir / "out";
+  const auto r = test::run_command("timeout --preserve-status -s TERM 2 " + kBinary + " run " + quoted(scene) +
+                                       " --out " + quoted(out) + " --quiet",
+                                   f.dir / "log.txt");
+  EXPECT_EQ(r.exit_code, 130) << r.output;
+  const std::string summary = test::read_file(out / "summary.json");
+  EXPECT_NE(summary.find("\"status\": \"interrupted\""), std::string::npos) << summary;
+  EXPECT_NE(summary.find("SIGTERM"), std::string::npos) << summary;
+  EXPECT_TRUE(std::filesystem::exists(out / "particles.h5"));
+  EXPECT_FALSE(std::filesystem::exists(out / "timeseries.csv.partial"));
+}

@@ -1,0 +1,132 @@
+// Neighbour search against brute force: random clouds, lattices, particles on cell faces.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+#include <set>
+#include <vector>
+
+#include "neighbor/cell_list.hpp"
+
+using namespace ringflow;
+
+namespace {
+struct Cloud {
+  std::vector<Real> x, y, z;
+  void add(Real a, Real b, Real c) { x.push_back(a); y.push_back(b); z.push_back(c); }
+  std::size_t size() const { return x.size(); }
+};
+
+std::vector<std::set<std::uint32_t>> brute_force(const Cloud& c, Real radius) {
+  std::vector<std::set<std::uint32_t>> out(c.size());
+  for (std::size_t i = 0; i < c.size(); ++i)
+    for (std::size_t j = 0; j < c.size(); ++j) {
+      if (i == j) continue;
+      const Real dx = c.x[j] - c.x[i], dy = c.y[j] - c.y[i], dz = c.z[j] - c.z[i];
+      if (dx * dx + dy * dy + dz * dz < radius * radius) out[i].insert(static_cast<std::uint32_t>(j));
+    }
+  return out;
+}
+
+void expect_matches_brute_force(const Cloud& c, Real cell, Real radius, int dim) {
+  CellList cells;
+  cells.build(c.x.data(), c.y.data(), c.z.data(), c.size(), cell, dim);
+  NeighborList nl;
+  cells.neighbor_list(c.x.data(), c.y.data(), c.z.data(), radius, nl);
+  const auto expected = brute_force(c, radius);
+  ASSERT_EQ(nl.offsets.size(), c.size() + 1);
+  std::size_t total = 0;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    std::set<std::uint32_t> got(nl.indices.begin() + nl.offsets[i], nl.indices.begin() + nl.offsets[i + 1]);
+    EXPECT_EQ(got.size(), nl.offsets[i + 1] - nl.offsets[i]) << "duplicate neighbour of " << i;
+    EXPECT_EQ(got, expected[i]) << "particle " << i;
+    total += expected[i].size();
+  }
+  EXPECT_EQ(nl.pairs(), total);
+  // The counting sort visits every particle once.
+  auto sorted = cells.sorted_indices();
+  std::sort(sorted.begin(), sorted.end());
+  for (std::size_t i = 0; i < sorted.size(); ++i) ASSERT_EQ(sorted[i], i);
+}
+}  // namespace
+
+TEST(NeighborSearch, RandomCloud2DMatchesBruteForce) {
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<Real> u(-0.3, 0.7);
+  Cloud c;
+  for (int i = 0; i < 1500; ++i) c.add(u(rng), u(rng), 0.0);
+  expect_matches_brute_force(c, 0.05, 0.05, 2);
+  expect_matches_brute_force(c, 0.08, 0.05, 2);  // radius smaller than the cell
+}
+
+TEST(NeighborSearch, RandomCloud3DMatchesBruteForce) {
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<Real> u(0.0, 1.0);
+  Cloud c;
+  for (int i = 0; i < 2000; ++i) c.add(u(rng), u(rng), 0.5 * u(rng));
+  expect_matches_brute_force(c, 0.12, 0.12, 3);
+}
+
+TEST(NeighborSearch, LatticeCountsAreExact) {
+  // Square lattice, spacing 1, radius 2.1: every interior point has 12 neighbours
+  // (4 at 1, 4 at sqrt 2, 4 at 2), a cubic one in 3D 32 (6 + 12 + 8 + 6).
+  Cloud c2, c3;
+  for (int j = 0; j < 11; ++j)
+    for (int i = 0; i < 11; ++i) c2.add(i, j, 0.0);
+  for (int k = 0; k < 7; ++k)
+    for (int j = 0; j < 7; ++j)
+      for (int i = 0; i < 7; ++i) c3.add(i, j, k);
+  expect_matches_brute_force(c2, 2.1, 2.1, 2);
+  expect_matches_brute_force(c3, 2.1, 2.1, 3);
+  CellList cells;
+  NeighborList nl;
+  cells.build(c2.x.data(), c2.y.data(), c2.z.data(), c2.size(), 2.1, 2);
+  cells.neighbor_list(c2.x.data(), c2.y.data(), c2.z.data(), 2.1, nl);
+  const std::size_t centre = 5 * 11 + 5;
+  EXPECT_EQ(nl.offsets[centre + 1] - nl.offsets[centre], 12u);
+  cells.build(c3.x.data(), c3.y.data(), c3.z.data(), c3.size(), 2.1, 3);
+  cells.neighbor_list(c3.x.data(), c3.y.data(), c3.z.data(), 2.1, nl);
+  const std::size_t centre3 = (3 * 7 + 3) * 7 + 3;
+  EXPECT_EQ(nl.offsets[centre3 + 1] - nl.offsets[centre3], 32u);
+}
+
+TEST(NeighborSearch, ParticlesExactlyOnCellFaces) {
+  // Points on multiples of the cell size sit exactly on cell faces; neighbours at exactly the
+  // radius are excluded (strict inequality), those just inside are found.
+  Cloud c;
+  const Real h = 0.25;
+  for (int j = 0; j <= 8; ++j)
+    for (int i = 0; i <= 8; ++i) c.add(i * h, j * h, 0.0);
+  c.add(0.5 + 0.25 - 1e-12, 0.5, 0.0);
+  expect_matches_brute_force(c, h, h, 2);
+  expect_matches_brute_force(c, h, h * (1 - 1e-9), 2);
+}
+
+TEST(NeighborSearch, QueryMaskLeavesRowsEmpty) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<Real> u(0.0, 1.0);
+  Cloud c;
+  for (int i = 0; i < 400; ++i) c.add(u(rng), u(rng), 0.0);
+  std::vector<std::uint8_t> query(c.size());
+  for (std::size_t i = 0; i < c.size(); ++i) query[i] = i % 3 != 0;
+  CellList cells;
+  cells.build(c.x.data(), c.y.data(), c.z.data(), c.size(), 0.1, 2);
+  NeighborList full, masked;
+  cells.neighbor_list(c.x.data(), c.y.data(), c.z.data(), 0.1, full);
+  cells.neighbor_list(c.x.data(), c.y.data(), c.z.data(), 0.1, query.data(), masked);
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const auto n_masked = masked.offsets[i + 1] - masked.offsets[i];
+    if (!query[i]) EXPECT_EQ(n_masked, 0u);
+    else EXPECT_EQ(n_masked, full.offsets[i + 1] - full.offsets[i]);
+  }
+}
+
+TEST(NeighborSearch, RejectsRadiusLargerThanCell) {
+  Cloud c;
+  c.add(0, 0, 0);
+  c.add(1, 0, 0);
+  CellList cells;
+  cells.build(c.x.data(), c.y.data(), c.z.data(), c.size(), 0.5, 2);
+  NeighborList nl;
+  EXPECT_THROW(cells.neighbor_list(c.x.data(), c.y.data(), c.z.data(), 0.6, nl), std::invalid_argument);
+}

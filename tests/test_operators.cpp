@@ -1,0 +1,117 @@
+// Kernels, lattice constants and the MPS operators (Eq. 6-9) on ideal lattices.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/particles.hpp"
+#include "kernels/registry.hpp"
+#include "mps/lattice.hpp"
+#include "mps/operators.hpp"
+#include "neighbor/cell_list.hpp"
+
+using namespace ringflow;
+
+TEST(Kernels, StandardWeightFormAndClamp) {
+  const auto w = kernels::make_mps_weight("standard", 0.01);
+  EXPECT_DOUBLE_EQ(kernels::evaluate(w, 0.5, 2.1), 2.1 / 0.5 - 1.0);
+  EXPECT_DOUBLE_EQ(kernels::evaluate(w, 2.1, 2.1), 0.0);        // zero at r_e
+  EXPECT_NEAR(kernels::evaluate(w, 2.1 - 1e-9, 2.1), 0.0, 1e-8); // continuous across r_e
+  EXPECT_DOUBLE_EQ(kernels::evaluate(w, 3.0, 2.1), 0.0);
+  EXPECT_DOUBLE_EQ(kernels::evaluate(w, 0.0, 2.1), 2.1 / 0.01 - 1.0);  // clamped, finite
+  EXPECT_DOUBLE_EQ(kernels::evaluate(w, 0.001, 2.1), 2.1 / 0.01 - 1.0);
+  EXPECT_EQ(kernels::name_of(w), "standard");
+}
+
+TEST(Kernels, RegistryRejectsUnknownNames) {
+  EXPECT_THROW(kernels::make_mps_weight("no-such-kernel", 0.01), std::invalid_argument);
+  const auto names = kernels::mps_weight_names();
+  ASSERT_FALSE(names.empty());
+  for (const auto& n : names) EXPECT_NO_THROW(kernels::make_mps_weight(n, 0.01));
+}
+
+TEST(Lattice, StandardKernelConstantsMatchHandSums) {
+  const Real l0 = 0.008;
+  const auto w = kernels::make_mps_weight("standard", 0.01 * l0);
+  // 2D, r_e = 2.1 l0: 4 neighbours at l0, 4 at sqrt2 l0, 4 at 2 l0.
+  const Real w1 = 2.1 - 1, w2 = 2.1 / std::sqrt(2.0) - 1, w3 = 2.1 / 2 - 1;
+  const auto c = mps::lattice_constants(w, 2, l0, 2.1 * l0);
+  EXPECT_NEAR(c.n0, 4 * (w1 + w2 + w3), 1e-12);
+  EXPECT_NEAR(c.lambda, l0 * l0 * 4 * (w1 + 2 * w2 + 4 * w3) / (4 * (w1 + w2 + w3)), 1e-18);
+  // 3D, r_e = 2.1 l0: 6 at 1, 12 at sqrt2, 8 at sqrt3, 6 at 2.
+  const Real w4 = 2.1 / std::sqrt(3.0) - 1;
+  const auto c3 = mps::lattice_constants(w, 3, l0, 2.1 * l0);
+  EXPECT_NEAR(c3.n0, 6 * w1 + 12 * w2 + 8 * w4 + 6 * w3, 1e-12);
+  // A larger radius holds more neighbours.
+  EXPECT_GT(mps::lattice_constants(w, 2, l0, 3.1 * l0).n0, c.n0);
+}
+
+namespace {
+struct LatticeFixture {
+  ParticleSet ps;
+  CellList cells;
+  NeighborList nl;
+  std::size_t centre = 0;
+  LatticeFixture(int dim, int half, Real l0, Real radius) {
+    const int kz = dim == 3 ? half : 0;
+    for (int k = -kz; k <= kz; ++k)
+      for (int j = -half; j <= half; ++j)
+        for (int i = -half; i <= half; ++i) {
+          if (i == 0 && j == 0 && k == 0) centre = ps.size();
+          ps.add({i * l0 + 0.1, j * l0 - 0.2, k * l0 + 0.05}, ParticleKind::Fluid);
+        }
+    cells.build(ps.x.data(), ps.y.data(), ps.z.data(), ps.size(), radius, dim);
+    cells.neighbor_list(ps.x.data(), ps.y.data(), ps.z.data(), radius, nl);
+  }
+};
+
+void check_operators(int dim) {
+  const Real l0 = 0.01;
+  for (const Real re_l0 : {2.1, 3.1, 4.0}) {
+    const Real re = re_l0 * l0;
+    LatticeFixture f(dim, 6, l0, re);
+    const auto w = kernels::make_mps_weight("standard", 0.01 * l0);
+    const auto c = mps::lattice_constants(w, dim, l0, re);
+    const std::size_t n = f.ps.size();
+    std::vector<Real> nd(n);
+    mps::number_density_all(f.ps, f.nl, w, re, nd.data());
+    EXPECT_NEAR(nd[f.centre], c.n0, 1e-10 * c.n0) << "n0, re = " << re_l0;
+
+    // Gradient of a linear field is exact on the lattice (Eq. 8).
+    std::vector<Real> phi(n), gx(n), gy(n), gz(n);
+    for (std::size_t i = 0; i < n; ++i) phi[i] = 3.0 * f.ps.x[i] - 2.0 * f.ps.y[i] + (dim == 3 ? 5.0 * f.ps.z[i] : 0.0) + 7.0;
+    mps::gradient_all(f.ps, f.nl, w, re, c.n0, dim, phi.data(), false, gx.data(), gy.data(), gz.data());
+    EXPECT_NEAR(gx[f.centre], 3.0, 1e-9);
+    EXPECT_NEAR(gy[f.centre], -2.0, 1e-9);
+    EXPECT_NEAR(gz[f.centre], dim == 3 ? 5.0 : 0.0, 1e-9);
+
+    // Laplacian of a quadratic field is exact on the lattice (Eq. 9, lambda by definition).
+    std::vector<Real> lap(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Real x = f.ps.x[i], y = f.ps.y[i], z = f.ps.z[i];
+      phi[i] = x * x + 2.0 * y * y + (dim == 3 ? 3.0 * z * z : 0.0) + x * y;
+    }
+    mps::laplacian_all(f.ps, f.nl, w, re, c.n0, c.lambda, dim, phi.data(), lap.data());
+    // MPS's isotropic Laplacian gives the trace: 2 + 4 (+ 6 in 3D).
+    EXPECT_NEAR(lap[f.centre], dim == 3 ? 12.0 : 6.0, 1e-6) << "re = " << re_l0;
+  }
+}
+}  // namespace
+
+TEST(MpsOperators, LatticeExactness2D) { check_operators(2); }
+TEST(MpsOperators, LatticeExactness3D) { check_operators(3); }
+
+TEST(MpsOperators, MinimumPressureGradientIsRepulsive) {
+  // With phi_hat = min over the neighbours, every term of Eq. (8) points from i towards
+  // neighbours with higher pressure, so -grad p pushes i away from them.
+  const Real l0 = 0.01, re = 2.1 * l0;
+  LatticeFixture f(2, 4, l0, re);
+  const auto w = kernels::make_mps_weight("standard", 0.01 * l0);
+  const auto c = mps::lattice_constants(w, 2, l0, re);
+  const std::size_t n = f.ps.size();
+  std::vector<Real> p(n, 100.0), gx(n), gy(n), gz(n);
+  for (std::size_t i = 0; i < n; ++i)
+    if (f.ps.x[i] > f.ps.x[f.centre] + 0.5 * l0) p[i] = 1000.0;  // high pressure on the right
+  mps::gradient_all(f.ps, f.nl, w, re, c.n0, 2, p.data(), true, gx.data(), gy.data(), gz.data());
+  EXPECT_GT(gx[f.centre], 0.0);
+  EXPECT_NEAR(gy[f.centre], 0.0, 1e-9);
+}

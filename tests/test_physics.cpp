@@ -1,0 +1,299 @@
+// Physics at coarse resolution: hydrostatic pressure, the dam-break front against Martin & Moyce,
+// and each solver option of [mps] (collision, clamping, compressibility, preconditioner,
+// surface threshold, viscosity switch, solver limits).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+#include "io/hdf5_writer.hpp"
+#include "io/scene.hpp"
+#include "mps/mps_solver.hpp"
+#include "sim/runner.hpp"
+#include "sim/scene_builder.hpp"
+#include "test_util.hpp"
+
+using namespace ringflow;
+
+namespace {
+std::string hydrostatic_scene(const std::string& extra_mps = "") {
+  return std::string(R"(
+[simulation]
+method = "mps"
+dimension = 2
+spacing = 0.01
+end_time = 1.0
+output_interval = 0.5
+[fluid]
+[mps]
+source_relaxation = 0.2
+)") + extra_mps + R"(
+[[fluid_region]]
+min = [0.0, 0.0]
+max = [0.1, 0.2]
+[[wall]]
+shape = "tank"
+min = [0.0, 0.0]
+max = [0.1, 0.3]
+[[probe]]
+type = "pressure"
+name = "bottom"
+position = [0.05, 0.025]
+[[probe]]
+type = "pressure"
+name = "middle"
+position = [0.05, 0.105]
+)";
+}
+
+struct Series {
+  std::vector<std::string> names;
+  std::vector<std::vector<double>> rows;
+  std::size_t column(const std::string& name) const {
+    for (std::size_t c = 0; c < names.size(); ++c)
+      if (names[c] == name) return c;
+    throw std::runtime_error("no column " + name);
+  }
+  double mean(const std::string& name, double t0, double t1) const {
+    const auto c = column(name), t = column("time");
+    double sum = 0;
+    int k = 0;
+    for (const auto& r : rows)
+      if (r[t] >= t0 && r[t] <= t1) {
+        sum += r[c];
+        ++k;
+      }
+    return k ? sum / k : NAN;
+  }
+};
+
+Series read_series(const std::filesystem::path& csv) {
+  Series s;
+  std::stringstream in(test::read_file(csv));
+  std::string line;
+  std::getline(in, line);
+  std::stringstream header(line);
+  for (std::string cell; std::getline(header, cell, ',');) s.names.push_back(cell);
+  while (std::getline(in, line)) {
+    std::vector<double> row;
+    std::stringstream ls(line);
+    for (std::string cell; std::getline(ls, cell, ',');) row.push_back(std::stod(cell));
+    s.rows.push_back(row);
+  }
+  return s;
+}
+
+struct CaseRun {
+  std::filesystem::path dir, out;
+  int code = -1;
+  CaseRun(const std::string& name, const std::string& scene_text, const std::vector<std::string>& overrides = {}) {
+    dir = test::temp_dir(name);
+    out = dir / "out";
+    test::write_file(dir / "case.toml", scene_text);
+    RunOptions o;
+    o.scene = dir / "case.toml";
+    o.out_dir = out;
+    o.overrides = overrides;
+    o.quiet = true;
+    code = run_case(o);
+  }
+  ~CaseRun() { std::filesystem::remove_all(dir); }
+  Series series() const { return read_series(out / "timeseries.csv"); }
+  std::string summary() const { return test::read_file(out / "summary.json"); }
+  double summary_number(const std::string& key) const {
+    const std::string s = summary();
+    const auto pos = s.find("\"" + key + "\": ");
+    if (pos == std::string::npos) throw std::runtime_error("no " + key);
+    return std::stod(s.substr(pos + key.size() + 4));
+  }
+};
+}  // namespace
+
+TEST(Physics, HydrostaticPressureAfterSettling) {
+  // 10 x 20 particles, H = 0.2 m. The kernel-weighted probe pressure, averaged over the second
+  // half second, against rho g (H - y).
+  CaseRun run("hydro", hydrostatic_scene());
+  ASSERT_EQ(run.code, 0) << run.summary();
+  const auto s = run.series();
+  const double rho_g = 1000.0 * 9.8;
+  const double bottom = s.mean("pressure:bottom", 0.5, 1.0), middle = s.mean("pressure:middle", 0.5, 1.0);
+  EXPECT_NEAR(bottom, rho_g * (0.2 - 0.025), 0.05 * rho_g * 0.2) << "bottom";
+  EXPECT_NEAR(middle, rho_g * (0.2 - 0.105), 0.05 * rho_g * 0.2) << "middle";
+  // The column stays in the tank and at rest on average: nothing lost, no blow-up.
+  EXPECT_EQ(run.summary_number("lost_particles"), 0.0);
+  EXPECT_LT(s.mean("max_speed", 0.5, 1.0), 0.5);
+}
+
+TEST(Physics, CompressibilityLowersTheColumn) {
+  // With alpha on the diagonal the fluid is compressible: the same pressure comes with a higher
+  // density, so the column sinks (and the pressure at the bottom is still hydrostatic).
+  CaseRun stiff("stiff", hydrostatic_scene(), {"simulation.end_time=0.5"});
+  CaseRun soft("soft", hydrostatic_scene("compressibility = 2e-6\n"), {"simulation.end_time=0.5"});
+  ASSERT_EQ(stiff.code, 0);
+  ASSERT_EQ(soft.code, 0);
+  auto top = [](const std::filesystem::path& h5) {
+    const auto f = read_particle_file(h5);
+    const auto& fr = f.frames.back();
+    double sum = 0;
+    int k = 0;
+    for (std::size_t i = 0; i < fr.size(); ++i)
+      if (fr.kind[i] == 0) {
+        sum += fr.position[3 * i + 1];
+        ++k;
+      }
+    return sum / k;  // mean height of the fluid particles
+  };
+  // Expected: density excess alpha p / relaxation ~ 1 % at the bottom -> the mean height drops ~0.4 mm.
+  EXPECT_LT(top(soft.out / "particles.h5"), top(stiff.out / "particles.h5") - 2e-4);
+  EXPECT_NEAR(soft.series().mean("pressure:bottom", 0.25, 0.5), 9800 * 0.175, 0.1 * 9800 * 0.2);
+}
+
+TEST(Physics, CoarseDamBreakFrontFollowsMartinMoyce) {
+  // l0 = 0.01 m (20 x 40 fluid particles), front compared at the tabulated T with Z < 3.9.
+  // Standard MPS runs ahead of the experiment (Kakuda 2015, Fig. 9); the bounds below fail if the
+  // front is frozen, much too slow or much too fast.
+  CaseRun run("front", test::coarse_dam_break(0.01, 0.35));
+  ASSERT_EQ(run.code, 0) << run.summary();
+  const double rms = run.summary_number("martin_moyce_rms");
+  const double shifted = run.summary_number("martin_moyce_rms_shift_0.175");
+  EXPECT_GE(run.summary_number("martin_moyce_points"), 12.0);
+  EXPECT_LT(rms, 0.18);
+  EXPECT_LT(shifted, 0.08);
+  const auto s = run.series();
+  EXPECT_NEAR(s.rows.front()[s.column("surge_front")], 0.2, 1e-12);  // Z = 1 at t = 0
+}
+
+TEST(Physics, ClampingRemovesNegativePressures) {
+  auto min_pressure = [](const std::filesystem::path& h5) {
+    double m = 0;
+    for (const auto& fr : read_particle_file(h5).frames)
+      for (double p : fr.pressure) m = std::min(m, p);
+    return m;
+  };
+  const std::vector<std::string> o = {"simulation.output_interval=0.01"};
+  CaseRun clamped("clamped", test::coarse_dam_break(0.02, 0.2, "clamp_negative_pressure = true\n"), o);
+  CaseRun signed_p("signed", test::coarse_dam_break(0.02, 0.2, "clamp_negative_pressure = false\n"), o);
+  ASSERT_EQ(clamped.code, 0);
+  ASSERT_EQ(signed_p.code, 0);
+  EXPECT_EQ(min_pressure(clamped.out / "particles.h5"), 0.0);
+  EXPECT_LT(min_pressure(signed_p.out / "particles.h5"), -1.0);
+}
+
+TEST(Physics, SolverLimitsAreReported) {
+  CaseRun run("limits", test::coarse_dam_break(0.02, 0.05, "solver_max_iterations = 2\n"));
+  ASSERT_EQ(run.code, 0);
+  EXPECT_GT(run.summary_number("unconverged_solves"), 0.0);
+  EXPECT_LE(run.summary_number("max_iterations"), 2.0);
+  CaseRun loose("loose", test::coarse_dam_break(0.02, 0.05, "solver_tolerance = 1e-3\n"));
+  CaseRun tight("tight", test::coarse_dam_break(0.02, 0.05, "solver_tolerance = 1e-10\n"));
+  EXPECT_LT(loose.summary_number("mean_iterations"), tight.summary_number("mean_iterations"));
+}
+
+TEST(Physics, TimeStepFollowsCflAndDtMax) {
+  CaseRun run("dt", test::coarse_dam_break(0.02, 0.3), {"simulation.cfl=0.1", "simulation.dt_max=2e-3"});
+  ASSERT_EQ(run.code, 0);
+  const auto s = run.series();
+  const auto dt = s.column("dt"), v = s.column("max_speed");
+  for (std::size_t k = 1; k < s.rows.size(); ++k) {
+    EXPECT_LE(s.rows[k][dt], 2e-3 * (1 + 1e-9));
+    // dt of step k comes from the speed at the end of step k - 1.
+    const double u = s.rows[k - 1][v];
+    if (u > 0 && k + 1 < s.rows.size()) EXPECT_LE(s.rows[k][dt], 0.1 * 0.02 / u * (1 + 1e-9));
+  }
+}
+
+namespace {
+mps::MpsSettings bare_settings(Real l0) {
+  std::string text = R"(
+[simulation]
+method = "mps"
+dimension = 2
+spacing = 0.01
+end_time = 1.0
+[fluid]
+kinematic_viscosity = 0.0
+gravity = [0.0, 0.0]
+[[fluid_region]]
+min = [0.0, 0.0]
+max = [0.1, 0.1]
+)";
+  auto scene = parse_scene_text(text, "bare.toml", {"simulation.spacing=" + std::to_string(l0)});
+  return mps::MpsSettings::from_scene(scene);
+}
+}  // namespace
+
+TEST(Physics, CollisionModelExchangesApproachVelocity) {
+  const Real l0 = 0.01;
+  for (const Real e : {0.2, 1.0}) {
+    auto s = bare_settings(l0);
+    s.collision_distance = 0.5 * l0;
+    s.restitution = e;
+    ParticleSet ps;
+    ps.add({0.0, 0.0, 0.0}, ParticleKind::Fluid);
+    ps.add({0.3 * l0, 0.0, 0.0}, ParticleKind::Fluid);
+    ps.vx[0] = 0.1;
+    ps.vx[1] = -0.1;
+    mps::MpsSolver solver(s, ps);
+    solver.prepare();
+    solver.step(1e-4);
+    // Equal masses: the approach speed 0.2 becomes a separation speed e * 0.2, momentum kept.
+    EXPECT_NEAR(ps.vx[1] - ps.vx[0], e * 0.2, 1e-12);
+    EXPECT_NEAR(ps.vx[0] + ps.vx[1], 0.0, 1e-12);
+  }
+  auto s = bare_settings(l0);
+  s.collision_distance = 0.0;  // off: they pass through
+  ParticleSet ps;
+  ps.add({0.0, 0.0, 0.0}, ParticleKind::Fluid);
+  ps.add({0.3 * l0, 0.0, 0.0}, ParticleKind::Fluid);
+  ps.vx[0] = 0.1;
+  ps.vx[1] = -0.1;
+  mps::MpsSolver solver(s, ps);
+  solver.prepare();
+  solver.step(1e-4);
+  EXPECT_DOUBLE_EQ(ps.vx[0], 0.1);
+  EXPECT_EQ(solver.pipeline().size(), 5u);  // no collision stage
+}
+
+TEST(Physics, InviscidScenesSkipTheViscousPass) {
+  auto s = bare_settings(0.01);
+  ParticleSet ps;
+  mps::MpsSolver solver(s, ps);
+  EXPECT_NE(solver.pipeline()[0].find("no viscous pass"), std::string::npos);
+  s.viscosity = 1e-6;
+  mps::MpsSolver viscous(s, ps);
+  EXPECT_NE(viscous.pipeline()[0].find("viscosity"), std::string::npos);
+  EXPECT_EQ(viscous.pipeline()[0].find("no viscous pass"), std::string::npos);
+}
+
+TEST(Physics, PreconditionersGiveTheSamePressure) {
+  std::vector<std::vector<Real>> pressures;
+  for (const char* pc : {"jacobi", "incomplete-cholesky"}) {
+    auto scene = parse_scene_text(hydrostatic_scene(), "hydro.toml",
+                                  {std::string("mps.preconditioner=") + pc, "mps.solver_tolerance=1e-12"});
+    auto built = build_scene(scene);
+    mps::MpsSolver solver(mps::MpsSettings::from_scene(scene), built.particles);
+    solver.prepare();
+    for (int k = 0; k < 5; ++k) solver.step(1e-3);
+    pressures.push_back(built.particles.p);
+  }
+  ASSERT_EQ(pressures[0].size(), pressures[1].size());
+  const Real scale = *std::max_element(pressures[0].begin(), pressures[0].end());
+  EXPECT_GT(scale, 100.0);
+  for (std::size_t i = 0; i < pressures[0].size(); ++i) EXPECT_NEAR(pressures[0][i], pressures[1][i], 1e-6 * scale);
+}
+
+TEST(Physics, SurfaceThresholdSelectsTheDirichletParticles) {
+  std::vector<std::size_t> surface;
+  for (const char* thr : {"0.9", "0.97", "0.999"}) {
+    auto scene = parse_scene_text(hydrostatic_scene(), "hydro.toml", {std::string("mps.surface_threshold=") + thr});
+    auto built = build_scene(scene);
+    mps::MpsSolver solver(mps::MpsSettings::from_scene(scene), built.particles);
+    solver.prepare();
+    surface.push_back(solver.step(1e-4).surface_particles);
+  }
+  EXPECT_LE(surface[0], surface[1]);
+  EXPECT_LT(surface[1], surface[2]);
+  // At 0.97 the fluid's top row (10) and the walls above the water are surface; the interior is not.
+  EXPECT_GE(surface[1], 10u);
+}

@@ -1,0 +1,168 @@
+// Scene parsing, defaults, --set overrides and strict validation (every error names FILE: KEY).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "io/scene.hpp"
+#include "sim/scene_builder.hpp"
+
+using namespace ringflow;
+
+namespace {
+const char* kMinimal = R"(
+[simulation]
+method = "mps"
+dimension = 2
+spacing = 0.01
+end_time = 0.5
+[[fluid_region]]
+min = [0.0, 0.0]
+max = [0.2, 0.4]
+[[wall]]
+shape = "tank"
+min = [0.0, 0.0]
+max = [0.8, 1.0]
+)";
+
+Scene parse(const std::string& text, const std::vector<std::string>& overrides = {}) {
+  return parse_scene_text(text, "cases/test_scene.toml", overrides);
+}
+
+// Expects an InputError whose key is `key` and whose reason contains `reason`.
+void expect_error(const std::string& text, const std::string& key, const std::string& reason,
+                  const std::vector<std::string>& overrides = {}) {
+  try {
+    parse(text, overrides);
+    ADD_FAILURE() << "no error for key " << key;
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.key(), key) << e.what();
+    EXPECT_NE(e.reason().find(reason), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind("cases/test_scene.toml: " + key + ": ", 0), 0u) << e.what();
+  }
+}
+
+std::string replace(std::string s, const std::string& a, const std::string& b) {
+  const auto pos = s.find(a);
+  if (pos == std::string::npos) throw std::logic_error("test text lacks " + a);
+  return s.replace(pos, a.size(), b);
+}
+}  // namespace
+
+TEST(Scene, DefaultsFollowTheInterfaces) {
+  const Scene s = parse(kMinimal);
+  EXPECT_EQ(s.simulation.name, "test_scene");  // the file's stem
+  EXPECT_DOUBLE_EQ(s.simulation.cfl, 0.2);
+  EXPECT_DOUBLE_EQ(s.simulation.dt_max, 1e-3);
+  EXPECT_DOUBLE_EQ(s.simulation.output_interval, 0.02);
+  EXPECT_DOUBLE_EQ(s.fluid.density, 1000.0);
+  EXPECT_DOUBLE_EQ(s.fluid.kinematic_viscosity, 1e-6);
+  EXPECT_DOUBLE_EQ(s.fluid.gravity[1], -9.8);
+  EXPECT_EQ(s.mps.kernel, "standard");
+  EXPECT_DOUBLE_EQ(s.mps.radius_density, 2.1);
+  EXPECT_DOUBLE_EQ(s.mps.radius_laplacian, 3.1);
+  EXPECT_DOUBLE_EQ(s.mps.effective_surface_threshold(2), 0.97);
+  EXPECT_DOUBLE_EQ(s.mps.effective_surface_threshold(3), 0.98);
+  EXPECT_TRUE(s.mps.clamp_negative_pressure);
+  EXPECT_EQ(s.mps.preconditioner, "jacobi");
+  EXPECT_EQ(s.mps.solver_max_iterations, 2000);
+}
+
+TEST(Scene, IntegersAreAcceptedForReals) {
+  const Scene s = parse(replace(kMinimal, "end_time = 0.5", "end_time = 1"));
+  EXPECT_DOUBLE_EQ(s.simulation.end_time, 1.0);
+}
+
+TEST(Scene, OverridesReplaceAnyKey) {
+  const Scene s = parse(kMinimal, {"simulation.spacing=0.02", "fluid_region[0].max=[0.1, 0.3]", "mps.kernel=standard",
+                                   "mps.preconditioner=\"incomplete-cholesky\"", "fluid.kinematic_viscosity=0"});
+  EXPECT_DOUBLE_EQ(s.simulation.spacing, 0.02);
+  EXPECT_DOUBLE_EQ(s.fluid_regions[0].max[0], 0.1);
+  EXPECT_DOUBLE_EQ(s.fluid_regions[0].max[1], 0.3);
+  EXPECT_EQ(s.mps.preconditioner, "incomplete-cholesky");
+  EXPECT_DOUBLE_EQ(s.fluid.kinematic_viscosity, 0.0);
+  // A key absent from the file but known to the format can be set too.
+  EXPECT_DOUBLE_EQ(parse(kMinimal, {"mps.compressibility=1e-9"}).mps.compressibility, 1e-9);
+}
+
+TEST(Scene, BadOverrides) {
+  expect_error(kMinimal, "fluid_region[3].max", "out of range", {"fluid_region[3].max=[0.1, 0.1]"});
+  expect_error(kMinimal, "simulation.spacing", "must be positive", {"simulation.spacing=-1"});
+  expect_error(kMinimal, "simulation.bogus", "unknown key", {"simulation.bogus=1"});
+  expect_error(kMinimal, "nonsense", "KEY=VALUE", {"nonsense"});
+}
+
+TEST(Scene, UnknownKeysAreErrors) {
+  expect_error(replace(kMinimal, "end_time = 0.5", "end_time = 0.5\nend_tme = 2"), "simulation.end_tme", "unknown key");
+  expect_error(std::string(kMinimal) + "\n[fluid]\ndensty = 1.0\n", "fluid.densty", "unknown key");
+  expect_error(std::string(kMinimal) + "\n[solver]\nx = 1\n", "solver", "unknown key");
+  expect_error(replace(kMinimal, "shape = \"tank\"", "shape = \"tank\"\ncolour = \"red\""), "wall[0].colour", "unknown key");
+}
+
+TEST(Scene, WrongTypesAreErrors) {
+  expect_error(replace(kMinimal, "spacing = 0.01", "spacing = \"fine\""), "simulation.spacing", "expected a number");
+  expect_error(replace(kMinimal, "dimension = 2", "dimension = 2.0"), "simulation.dimension", "expected an integer");
+  expect_error(std::string(kMinimal) + "\n[mps]\nclamp_negative_pressure = 1\n", "mps.clamp_negative_pressure",
+               "expected true or false");
+  expect_error(std::string(kMinimal) + "\n[mps]\nkernel = 3\n", "mps.kernel", "expected a string");
+}
+
+TEST(Scene, MissingRequiredKeys) {
+  expect_error(replace(kMinimal, "spacing = 0.01\n", ""), "simulation.spacing", "required key is missing");
+  expect_error(replace(kMinimal, "method = \"mps\"\n", ""), "simulation.method", "required key is missing");
+  expect_error(replace(kMinimal, "end_time = 0.5\n", ""), "simulation.end_time", "required key is missing");
+  expect_error("[fluid]\n", "simulation", "required table is missing");
+}
+
+TEST(Scene, ImpossibleValues) {
+  expect_error(replace(kMinimal, "spacing = 0.01", "spacing = 0.0"), "simulation.spacing", "must be positive");
+  expect_error(replace(kMinimal, "end_time = 0.5", "end_time = -1.0"), "simulation.end_time", "must be positive");
+  expect_error(replace(kMinimal, "dimension = 2", "dimension = 4"), "simulation.dimension", "must be 2 or 3");
+  expect_error(std::string(kMinimal) + "\n[fluid]\ngravity = [0.0, -9.8, 0.0]\n", "fluid.gravity", "expected 2 components");
+  expect_error(std::string(kMinimal) + "\n[mps]\nradius_density = 0.5\n", "mps.radius_density", "must be in");
+  expect_error(std::string(kMinimal) + "\n[mps]\npreconditioner = \"ilu\"\n", "mps.preconditioner", "is not one of");
+  expect_error(replace(kMinimal, "max = [0.2, 0.4]", "max = [0.0, 0.4]"), "fluid_region[0].max", "must exceed min");
+}
+
+TEST(Scene, FluidRegionsMustSitInsideTheWalls) {
+  expect_error(replace(kMinimal, "max = [0.2, 0.4]", "max = [0.9, 0.4]"), "fluid_region[0].max", "overlaps the walls");
+  expect_error(replace(kMinimal, "min = [0.0, 0.0]\nmax = [0.2, 0.4]", "min = [1.0, 0.0]\nmax = [1.2, 0.4]"),
+               "fluid_region[0].max", "lies outside");
+  expect_error(std::string(kMinimal) + "\n[[fluid_region]]\nmin = [0.1, 0.1]\nmax = [0.3, 0.3]\n", "fluid_region[1].min",
+               "overlaps fluid_region[0]");
+}
+
+TEST(Scene, PlannedFeaturesAreErrorsNotSilentlyIgnored) {
+  expect_error(replace(kMinimal, "method = \"mps\"", "method = \"sph\""), "simulation.method", "planned");
+  expect_error(std::string(kMinimal) + "\n[mps]\nkernel = \"log\"\n", "mps.kernel", "planned");
+  expect_error(std::string(kMinimal) + "\n[mps]\nsource = \"kondo-koshizuka\"\n", "mps.source", "planned");
+  expect_error(std::string(kMinimal) + "\n[[body]]\nname = \"x\"\n", "body", "planned");
+}
+
+TEST(Scene, MalformedTomlNamesTheLine) {
+  expect_error("[simulation\nmethod = 1\n", "(syntax)", "line 1");
+}
+
+TEST(Scene, ResolvedTomlRoundTrips) {
+  const Scene s = parse(kMinimal, {"mps.compressibility=1e-9"});
+  const Scene again = parse(resolved_scene_toml(s));
+  EXPECT_DOUBLE_EQ(again.mps.compressibility, 1e-9);
+  EXPECT_EQ(again.simulation.name, s.simulation.name);
+  EXPECT_DOUBLE_EQ(again.fluid_regions[0].max[1], 0.4);
+}
+
+TEST(SceneBuilder, LatticeCountsFollowTheGeometryConventions) {
+  // The case of the issue: 0.2 x 0.4 column at l0 = 0.008 -> 25 x 50; a 0.8 x 1.0 tank with a
+  // wall layer and 3 dummy layers (r_max = 3.1 l0): 108 x 4 floor + 2 x 125 x 4 sides = 1,432.
+  const Scene s = parse(kMinimal, {"simulation.spacing=0.008"});
+  const BuiltScene b = build_scene(s);
+  EXPECT_EQ(b.particles.count(ParticleKind::Fluid), 1250u);
+  EXPECT_EQ(b.particles.count(ParticleKind::Wall) + b.particles.count(ParticleKind::Dummy), 1432u);
+  EXPECT_EQ(b.particles.count(ParticleKind::Wall), 102u + 2u * 125u);  // depth < l0: floor row + side columns
+  EXPECT_EQ(dummy_layers_for_radius(3.1), 3);
+  EXPECT_EQ(dummy_layers_for_radius(4.0), 3);
+  EXPECT_EQ(dummy_layers_for_radius(2.1), 2);
+  EXPECT_NEAR(b.expected_max_speed, std::sqrt(2 * 9.8 * 0.396), 1e-9);  // top particle 0.396 + l0/2 - 0.004
+  // Fluid particles at (i + 1/2) l0 from the faces.
+  EXPECT_NEAR(b.particles.x[0], 0.004, 1e-12);
+  EXPECT_NEAR(b.particles.y[0], 0.004, 1e-12);
+}
