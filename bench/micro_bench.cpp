@@ -27,13 +27,26 @@ static void BM_NeighbourList(benchmark::State& state) {
 }
 BENCHMARK(BM_NeighbourList);
 
+// One step from the same state (the collapsing column at t = 0.1 s) every iteration.
 static void BM_MpsStep(benchmark::State& state) {
-  const Scene scene = dam_break_scene();
+  Scene scene = dam_break_scene();
+  scene.mps.preconditioner = state.range(0) == 0 ? "jacobi" : "incomplete-cholesky";
   auto built = build_scene(scene);
   mps::MpsSolver solver(mps::MpsSettings::from_scene(scene), built.particles);
   solver.prepare();
-  for (auto _ : state) benchmark::DoNotOptimize(solver.step(5e-4));
+  for (int k = 0; k < 200; ++k) solver.step(5e-4);
+  ParticleSet start;
+  start.assign_state(built.particles);
+  int iterations = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    built.particles.assign_state(start);
+    solver.particles_changed();
+    state.ResumeTiming();
+    iterations = solver.step(5e-4).solve.iterations;
+  }
+  state.counters["cg_iterations"] = iterations;
 }
-BENCHMARK(BM_MpsStep)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpsStep)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);  // 0 Jacobi, 1 incomplete Cholesky
 
 BENCHMARK_MAIN();

@@ -128,10 +128,8 @@ void MpsSolver::explicit_step(Real dt) {
     // Eq. (9) on each velocity component, over every neighbour (walls carry their velocity).
     const auto& lap = s_.laplacian_lattice;
     std::visit([&](const auto& w) {
-      laplacian(ps_, neighbors_, w, lap.re, lap.n0, lap.lambda, s_.dimension, ps_.vx.data(), ax_.data(), fluid, any);
-      laplacian(ps_, neighbors_, w, lap.re, lap.n0, lap.lambda, s_.dimension, ps_.vy.data(), ay_.data(), fluid, any);
-      if (s_.dimension == 3)
-        laplacian(ps_, neighbors_, w, lap.re, lap.n0, lap.lambda, s_.dimension, ps_.vz.data(), az_.data(), fluid, any);
+      laplacian_vector(ps_, neighbors_, w, lap.re, lap.n0, lap.lambda, s_.dimension, ps_.vx.data(), ps_.vy.data(),
+                       ps_.vz.data(), ax_.data(), ay_.data(), az_.data(), fluid, any);
     }, s_.weight);
   }
   const Real nu = s_.viscosity;

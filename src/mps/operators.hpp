@@ -19,6 +19,7 @@ void number_density(const ParticleSet& ps, const NeighborList& nl, const K& w, R
   const Real* x = ps.x.data();
   const Real* y = ps.y.data();
   const Real* z = ps.z.data();
+  const Real re2 = re * re;
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < count; ++i) {
     if (!want(i)) continue;
@@ -26,7 +27,8 @@ void number_density(const ParticleSet& ps, const NeighborList& nl, const K& w, R
     for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
       const std::uint32_t j = nl.indices[s];
       const Real dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
-      sum += w(std::sqrt(dx * dx + dy * dy + dz * dz), re);
+      const Real r2 = dx * dx + dy * dy + dz * dz;
+      if (r2 < re2) sum += w(std::sqrt(r2), re);  // the list reaches past r_e
     }
     out[i] = sum;
   }
@@ -83,6 +85,7 @@ void laplacian(const ParticleSet& ps, const NeighborList& nl, const K& w, Real r
   const Real* y = ps.y.data();
   const Real* z = ps.z.data();
   const Real coef = 2.0 * static_cast<Real>(dimension) / (lambda * n0);
+  const Real re2 = re * re;
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < count; ++i) {
     if (!want(i)) continue;
@@ -91,9 +94,42 @@ void laplacian(const ParticleSet& ps, const NeighborList& nl, const K& w, Real r
       const std::uint32_t j = nl.indices[s];
       if (!use(j)) continue;
       const Real dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
-      sum += (phi[j] - phi[i]) * w(std::sqrt(dx * dx + dy * dy + dz * dz), re);
+      const Real r2 = dx * dx + dy * dy + dz * dz;
+      if (r2 < re2) sum += (phi[j] - phi[i]) * w(std::sqrt(r2), re);
     }
     out[i] = coef * sum;
+  }
+}
+
+// Eq. (9) on the three components of a vector field at once (one weight per pair).
+template <class K, class Want, class Use>
+void laplacian_vector(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re, Real n0, Real lambda,
+                      int dimension, const Real* fx, const Real* fy, const Real* fz, Real* ox, Real* oy, Real* oz,
+                      Want&& want, Use&& use) {
+  const std::size_t count = ps.size();
+  const Real* x = ps.x.data();
+  const Real* y = ps.y.data();
+  const Real* z = ps.z.data();
+  const Real coef = 2.0 * static_cast<Real>(dimension) / (lambda * n0);
+  const Real re2 = re * re;
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < count; ++i) {
+    if (!want(i)) continue;
+    Real sx = 0.0, sy = 0.0, sz = 0.0;
+    for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+      const std::uint32_t j = nl.indices[s];
+      if (!use(j)) continue;
+      const Real dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
+      const Real r2 = dx * dx + dy * dy + dz * dz;
+      if (r2 >= re2) continue;
+      const Real wij = w(std::sqrt(r2), re);
+      sx += (fx[j] - fx[i]) * wij;
+      sy += (fy[j] - fy[i]) * wij;
+      sz += (fz[j] - fz[i]) * wij;
+    }
+    ox[i] = coef * sx;
+    oy[i] = coef * sy;
+    oz[i] = coef * sz;
   }
 }
 

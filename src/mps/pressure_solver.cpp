@@ -3,12 +3,14 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <omp.h>
+
 namespace ringflow::mps {
 
 namespace {
 // Below this many rows a CG iteration is too short for OpenMP's fork/join to pay off (measured
 // on the 2D dam break: 1,600 rows solve faster on one thread than on two).
-constexpr std::size_t kParallelRows = 20000;
+constexpr std::size_t kParallelRows = 1000;
 }  // namespace
 
 Preconditioner parse_preconditioner(std::string_view name) {
@@ -31,15 +33,6 @@ void CsrMatrix::multiply(const Real* x, Real* y) const {
   }
 }
 
-namespace {
-Real dot(const std::vector<Real>& a, const std::vector<Real>& b, std::size_t n) {
-  Real s = 0.0;
-  const auto m = static_cast<std::int64_t>(n);
-#pragma omp parallel for reduction(+ : s) schedule(static) if (n > kParallelRows)
-  for (std::int64_t i = 0; i < m; ++i) s += a[i] * b[i];
-  return s;
-}
-}  // namespace
 
 void PcgSolver::factorize(const CsrMatrix& a) {
   const std::size_t n = a.rows;
@@ -57,25 +50,30 @@ void PcgSolver::factorize(const CsrMatrix& a) {
   // IC(0): L has the pattern of the lower triangle of A. For an M-matrix (ours: positive
   // diagonal, non-positive off-diagonals, diagonally dominant) it exists and is stable.
   ic_val_.assign(a.val.begin(), a.val.end());
+  // Row i of L is scattered into a dense work array (position of each column in the row), so
+  // the sparse dot of rows i and c costs one pass over row c.
+  ic_pos_.resize(n);
+  ic_inv_diag_.resize(n);
+  std::fill(ic_pos_.begin(), ic_pos_.end(), -1);
   for (std::size_t i = 0; i < n; ++i) {
     const std::int32_t begin = a.row_ptr[i], diag = ic_diag_[i];
+    for (std::int32_t k = begin; k < diag; ++k) ic_pos_[a.col[k]] = k;
     for (std::int32_t k = begin; k < diag; ++k) {
       const std::int32_t c = a.col[k];
-      // L_ic = (A_ic - sum_{j<c} L_ij L_cj) / L_cc : merge the two sorted lower rows.
+      // L_ic = (A_ic - sum_{j<c} L_ij L_cj) / L_cc
       Real sum = ic_val_[k];
-      std::int32_t p = begin, q = a.row_ptr[c];
-      const std::int32_t q_end = ic_diag_[c];
-      while (p < k && q < q_end) {
-        if (a.col[p] == a.col[q]) { sum -= ic_val_[p] * ic_val_[q]; ++p; ++q; }
-        else if (a.col[p] < a.col[q]) ++p;
-        else ++q;
+      for (std::int32_t q = a.row_ptr[c]; q < ic_diag_[c]; ++q) {
+        const std::int32_t p = ic_pos_[a.col[q]];
+        if (p >= 0 && p < k) sum -= ic_val_[p] * ic_val_[q];
       }
-      ic_val_[k] = sum / ic_val_[ic_diag_[c]];
+      ic_val_[k] = sum * ic_inv_diag_[c];
     }
     Real d = ic_val_[diag];
     for (std::int32_t k = begin; k < diag; ++k) d -= ic_val_[k] * ic_val_[k];
     // Guard against breakdown from rounding: fall back to the diagonal of A.
     ic_val_[diag] = d > 1e-12 * a.val[diag] ? std::sqrt(d) : std::sqrt(a.val[diag]);
+    ic_inv_diag_[i] = 1.0 / ic_val_[diag];
+    for (std::int32_t k = begin; k < diag; ++k) ic_pos_[a.col[k]] = -1;
   }
 }
 
@@ -87,69 +85,152 @@ void PcgSolver::apply_preconditioner(const CsrMatrix& a, const Real* r, Real* z)
     for (std::int64_t i = 0; i < m; ++i) z[i] = inv_diag_[i] * r[i];
     return;
   }
+  const std::int32_t* row_ptr = a.row_ptr.data();
+  const std::int32_t* col = a.col.data();
+  const std::int32_t* diag = ic_diag_.data();
+  const Real* l = ic_val_.data();
+  const Real* inv = ic_inv_diag_.data();
   // Forward: L y = r.
   for (std::size_t i = 0; i < n; ++i) {
     Real s = r[i];
-    for (std::int32_t k = a.row_ptr[i]; k < ic_diag_[i]; ++k) s -= ic_val_[k] * z[a.col[k]];
-    z[i] = s / ic_val_[ic_diag_[i]];
+    for (std::int32_t k = row_ptr[i]; k < diag[i]; ++k) s -= l[k] * z[col[k]];
+    z[i] = s * inv[i];
   }
   // Backward: L^T z = y, column-oriented over the rows of L.
   for (std::size_t ii = n; ii-- > 0;) {
-    z[ii] /= ic_val_[ic_diag_[ii]];
-    const Real zi = z[ii];
-    for (std::int32_t k = a.row_ptr[ii]; k < ic_diag_[ii]; ++k) z[a.col[k]] -= ic_val_[k] * zi;
+    const Real zi = z[ii] * inv[ii];
+    z[ii] = zi;
+    for (std::int32_t k = row_ptr[ii]; k < diag[ii]; ++k) z[col[k]] -= l[k] * zi;
   }
 }
 
 SolveStats PcgSolver::solve(const CsrMatrix& a, const std::vector<Real>& b, std::vector<Real>& x) {
   const std::size_t n = a.rows;
   SolveStats stats;
-  if (n == 0) { stats.converged = true; return stats; }
-  r_.resize(n); z_.resize(n); p_.resize(n); q_.resize(n);
+  if (n == 0) {
+    stats.converged = true;
+    return stats;
+  }
+  r_.resize(n);
+  z_.resize(n);
+  p_.resize(n);
+  q_.resize(n);
   factorize(a);
-  const Real b_norm = std::sqrt(dot(b, b, n));
-  if (b_norm == 0.0) {
-    std::fill(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(n), 0.0);
-    stats.converged = true;
-    return stats;
-  }
-  a.multiply(x.data(), q_.data());
-  for (std::size_t i = 0; i < n; ++i) r_[i] = b[i] - q_[i];
-  Real r_norm = std::sqrt(dot(r_, r_, n));
-  const Real target = tolerance * b_norm;
-  if (r_norm <= target) {
-    stats.residual = r_norm / b_norm;
-    stats.converged = true;
-    return stats;
-  }
-  apply_preconditioner(a, r_.data(), z_.data());
-  p_ = z_;
-  Real rz = dot(r_, z_, n);
+  const bool serial_preconditioner = preconditioner == Preconditioner::IncompleteCholesky;
   const auto m = static_cast<std::int64_t>(n);
-  int it = 0;
-  while (it < max_iterations) {
-    a.multiply(p_.data(), q_.data());
-    const Real pq = dot(p_, q_, n);
-    if (!(pq > 0.0)) break;  // loss of positive definiteness or a NaN
-    const Real alpha = rz / pq;
-#pragma omp parallel for schedule(static) if (n > kParallelRows)
+  const std::int32_t* row_ptr = a.row_ptr.data();
+  const std::int32_t* col = a.col.data();
+  const Real* val = a.val.data();
+  Real* xv = x.data();
+  const Real* bv = b.data();
+  Real *r = r_.data(), *z = z_.data(), *p = p_.data(), *q = q_.data();
+  const Real* inv_diag = inv_diag_.data();
+
+  // One parallel region for the whole solve: loops are fused so that an iteration costs two
+  // reductions and three barriers; below kParallelRows it runs on one thread (fork/join and
+  // barriers would cost more than the work, measured on the 2D dam break).
+  Real bb = 0, rr = 0, rr_prev = 0, rz = 0, rz_new = 0, pq = 0;
+  int iterations = 0;
+  bool converged = false, breakdown = false;
+  const int threads = n > kParallelRows ? omp_get_max_threads() : 1;
+#pragma omp parallel num_threads(threads)
+  {
+#pragma omp for simd schedule(static) reduction(+ : bb, rr)
     for (std::int64_t i = 0; i < m; ++i) {
-      x[i] += alpha * p_[i];
-      r_[i] -= alpha * q_[i];
+      Real ax = 0.0;
+      for (std::int32_t k = row_ptr[i]; k < row_ptr[i + 1]; ++k) ax += val[k] * xv[col[k]];
+      r[i] = bv[i] - ax;
+      bb += bv[i] * bv[i];
+      rr += r[i] * r[i];
     }
-    ++it;
-    r_norm = std::sqrt(dot(r_, r_, n));
-    if (!std::isfinite(r_norm) || r_norm <= target) break;
-    apply_preconditioner(a, r_.data(), z_.data());
-    const Real rz_new = dot(r_, z_, n);
-    const Real beta = rz_new / rz;
-    rz = rz_new;
-#pragma omp parallel for schedule(static) if (n > kParallelRows)
-    for (std::int64_t i = 0; i < m; ++i) p_[i] = z_[i] + beta * p_[i];
+    const Real target2 = tolerance * tolerance * bb;
+    if (bb == 0.0) {
+#pragma omp for schedule(static)
+      for (std::int64_t i = 0; i < m; ++i) xv[i] = 0.0;
+#pragma omp single
+      converged = true;
+    } else if (rr <= target2) {
+#pragma omp single
+      converged = true;
+    } else {
+      if (serial_preconditioner) {
+#pragma omp single
+        apply_preconditioner(a, r, z);
+      } else {
+#pragma omp for schedule(static)
+        for (std::int64_t i = 0; i < m; ++i) z[i] = inv_diag[i] * r[i];
+      }
+#pragma omp for simd schedule(static) reduction(+ : rz)
+      for (std::int64_t i = 0; i < m; ++i) {
+        p[i] = z[i];
+        rz += r[i] * z[i];
+      }
+      for (int it = 0; it < max_iterations; ++it) {
+#pragma omp single
+        {
+          pq = 0.0;
+          rr_prev = rr;
+          rr = 0.0;
+          rz_new = 0.0;
+        }
+        // q = A p and p.q
+#pragma omp for schedule(static) reduction(+ : pq)
+        for (std::int64_t i = 0; i < m; ++i) {
+          Real ap = 0.0;
+          for (std::int32_t k = row_ptr[i]; k < row_ptr[i + 1]; ++k) ap += val[k] * p[col[k]];
+          q[i] = ap;
+          pq += p[i] * ap;
+        }
+        if (!(pq > 0.0)) {  // loss of positive definiteness or a NaN: identical on every thread
+#pragma omp single
+          breakdown = true;
+          break;
+        }
+        const Real alpha = rz / pq;
+        if (serial_preconditioner) {
+#pragma omp for simd schedule(static) reduction(+ : rr)
+          for (std::int64_t i = 0; i < m; ++i) {
+            xv[i] += alpha * p[i];
+            r[i] -= alpha * q[i];
+            rr += r[i] * r[i];
+          }
+#pragma omp single
+          {
+            apply_preconditioner(a, r, z);
+            for (std::int64_t i = 0; i < m; ++i) rz_new += r[i] * z[i];
+          }
+        } else {
+#pragma omp for simd schedule(static) reduction(+ : rr, rz_new)
+          for (std::int64_t i = 0; i < m; ++i) {
+            xv[i] += alpha * p[i];
+            r[i] -= alpha * q[i];
+            z[i] = inv_diag[i] * r[i];
+            rr += r[i] * r[i];
+            rz_new += r[i] * z[i];
+          }
+        }
+        if (!std::isfinite(rr) || rr <= target2) {
+#pragma omp single
+          {
+            iterations = it + 1;
+            converged = std::isfinite(rr);
+          }
+          break;
+        }
+        const Real beta = rz_new / rz;
+#pragma omp for simd schedule(static)
+        for (std::int64_t i = 0; i < m; ++i) p[i] = z[i] + beta * p[i];
+#pragma omp single
+        {
+          rz = rz_new;
+          iterations = it + 1;
+        }
+      }
+    }
   }
-  stats.iterations = it;
-  stats.residual = r_norm / b_norm;
-  stats.converged = std::isfinite(r_norm) && r_norm <= target;
+  stats.iterations = iterations;
+  stats.residual = bb > 0.0 ? std::sqrt((breakdown ? rr_prev : rr) / bb) : 0.0;
+  stats.converged = converged;
   return stats;
 }
 

@@ -46,6 +46,8 @@ class PcgSolver {
   std::vector<Real> r_, z_, p_, q_, inv_diag_;
   std::vector<Real> ic_val_;          // IC(0) factor L on the lower pattern of A (row storage)
   std::vector<std::int32_t> ic_diag_; // position of the diagonal in each row
+  std::vector<Real> ic_inv_diag_;     // 1 / L_ii
+  std::vector<std::int32_t> ic_pos_;  // factorisation scratch: column -> position in the current row
 };
 
 }  // namespace ringflow::mps

@@ -5,6 +5,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include <omp.h>
+
 namespace ringflow {
 
 std::int64_t CellList::cell_coord(Real v, int axis) const {
@@ -71,26 +73,32 @@ void CellList::neighbor_list(const Real* x, const Real* y, const Real* z, Real r
   out.radius = radius;
   out.offsets.resize(count_ + 1);
   out.offsets[0] = 0;
-  // Pass 1: count; pass 2: fill. Both parallel over particles, no locks.
-#pragma omp parallel for schedule(dynamic, 256)
-  for (std::size_t i = 0; i < count_; ++i) {
-    std::uint32_t k = 0;
-    if (query && !query[i]) {
-      out.offsets[i + 1] = 0;
-      continue;
+  // One pass: each thread takes a contiguous block of particles and collects their neighbours
+  // in its own buffer (kept between calls); then the blocks are concatenated in order.
+  const int threads = omp_get_max_threads();
+  if (static_cast<int>(thread_buffers_.size()) < threads) thread_buffers_.resize(static_cast<std::size_t>(threads));
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+    const std::size_t begin = count_ * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt);
+    const std::size_t end = count_ * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
+    auto& buf = thread_buffers_[static_cast<std::size_t>(t)];
+    buf.clear();
+    for (std::size_t i = begin; i < end; ++i) {
+      const std::size_t before = buf.size();
+      if (!query || query[i])
+        for_each_within({x[i], y[i], z[i]}, radius, x, y, z, [&](std::uint32_t j) {
+          if (j != i) buf.push_back(j);
+        });
+      out.offsets[i + 1] = static_cast<std::uint32_t>(buf.size() - before);
     }
-    for_each_within({x[i], y[i], z[i]}, radius, x, y, z, [&](std::uint32_t j) { k += (j != i); });
-    out.offsets[i + 1] = k;
-  }
-  for (std::size_t i = 0; i < count_; ++i) out.offsets[i + 1] += out.offsets[i];
-  out.indices.resize(out.offsets[count_]);
-#pragma omp parallel for schedule(dynamic, 256)
-  for (std::size_t i = 0; i < count_; ++i) {
-    if (query && !query[i]) continue;
-    std::uint32_t k = out.offsets[i];
-    for_each_within({x[i], y[i], z[i]}, radius, x, y, z, [&](std::uint32_t j) {
-      if (j != i) out.indices[k++] = j;
-    });
+#pragma omp barrier
+#pragma omp single
+    {
+      for (std::size_t i = 0; i < count_; ++i) out.offsets[i + 1] += out.offsets[i];
+      out.indices.resize(out.offsets[count_]);
+    }
+    if (end > begin) std::copy(buf.begin(), buf.end(), out.indices.begin() + out.offsets[begin]);
   }
 }
 

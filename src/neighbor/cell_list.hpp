@@ -53,6 +53,7 @@ class CellList {
   std::vector<std::uint32_t> sorted_;      // particle indices sorted by cell
   std::vector<std::uint32_t> cursor_;      // counting-sort scratch
   std::size_t count_ = 0;
+  std::vector<std::vector<std::uint32_t>> thread_buffers_;  // one per OpenMP thread
 };
 
 template <class F>
