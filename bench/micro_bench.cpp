@@ -49,4 +49,29 @@ static void BM_MpsStep(benchmark::State& state) {
 }
 BENCHMARK(BM_MpsStep)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);  // 0 Jacobi, 1 incomplete Cholesky
 
+
+
+static void BM_CellBuild(benchmark::State& state) {
+  auto built = build_scene(dam_break_scene());
+  auto& ps = built.particles;
+  CellList cells;
+  for (auto _ : state) cells.build(ps.x.data(), ps.y.data(), ps.z.data(), ps.size(), 3.2 * 0.008, 2);
+}
+BENCHMARK(BM_CellBuild);
+
+static void BM_NeighbourListMasked(benchmark::State& state) {
+  auto built = build_scene(dam_break_scene());
+  auto& ps = built.particles;
+  CellList cells;
+  NeighborList nl;
+  std::vector<std::uint8_t> query(ps.size());
+  for (std::size_t i = 0; i < ps.size(); ++i) query[i] = !is_dummy(ps.kind[i]);
+  cells.build(ps.x.data(), ps.y.data(), ps.z.data(), ps.size(), 3.2 * 0.008, 2);
+  for (auto _ : state) {
+    // 0: plain list; 1: list with the near part (2.2 l0) first, as the MPS step builds it
+    cells.neighbor_list(ps.x.data(), ps.y.data(), ps.z.data(), 3.2 * 0.008, query.data(), nl,
+                        state.range(0) ? 2.2 * 0.008 : 0.0);
+  }
+}
+BENCHMARK(BM_NeighbourListMasked)->Arg(0)->Arg(1);
 BENCHMARK_MAIN();

@@ -130,3 +130,26 @@ TEST(NeighborSearch, RejectsRadiusLargerThanCell) {
   NeighborList nl;
   EXPECT_THROW(cells.neighbor_list(c.x.data(), c.y.data(), c.z.data(), 0.6, nl), std::invalid_argument);
 }
+
+TEST(NeighborSearch, NearPartitionPutsCloseNeighboursFirst) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<Real> u(0.0, 1.0);
+  Cloud c;
+  for (int i = 0; i < 800; ++i) c.add(u(rng), u(rng), 0.0);
+  CellList cells;
+  cells.build(c.x.data(), c.y.data(), c.z.data(), c.size(), 0.1, 2);
+  NeighborList fused, separate;
+  cells.neighbor_list(c.x.data(), c.y.data(), c.z.data(), 0.1, nullptr, fused, 0.06);
+  cells.neighbor_list(c.x.data(), c.y.data(), c.z.data(), 0.1, separate);
+  partition_near(c.x.data(), c.y.data(), c.z.data(), 0.06, separate);
+  const auto near = brute_force(c, 0.06);
+  const auto all = brute_force(c, 0.1);
+  for (const NeighborList* nl : {&fused, &separate}) {
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      const std::set<std::uint32_t> first(nl->indices.begin() + nl->offsets[i], nl->indices.begin() + nl->near_end[i]);
+      const std::set<std::uint32_t> every(nl->indices.begin() + nl->offsets[i], nl->indices.begin() + nl->offsets[i + 1]);
+      EXPECT_EQ(first, near[i]);
+      EXPECT_EQ(every, all[i]);
+    }
+  }
+}

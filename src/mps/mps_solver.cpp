@@ -46,6 +46,9 @@ MpsSettings MpsSettings::from_scene(const Scene& scene) {
 MpsSolver::MpsSolver(MpsSettings settings, ParticleSet& particles) : s_(std::move(settings)), ps_(particles) {
   list_radius_ = std::max({s_.density_lattice.re, s_.gradient_lattice.re, s_.laplacian_lattice.re,
                            s_.collision_distance}) + kListSkin * s_.spacing;
+  // The short operators (number density, gradient, collision) loop over the near part of each row;
+  // it is measured at r*, where n* and the gradient are evaluated.
+  near_radius_ = std::max({s_.density_lattice.re, s_.gradient_lattice.re, s_.collision_distance}) + kListSkin * s_.spacing;
   pcg_.preconditioner = s_.preconditioner;
   pcg_.tolerance = s_.solver_tolerance;
   pcg_.max_iterations = s_.solver_max_iterations;
@@ -114,7 +117,7 @@ void MpsSolver::build_neighbors(bool reorder) {
   // Dummy particles need no neighbours of their own: they only count in others' number density.
   query_.resize(n);
   for (std::size_t i = 0; i < n; ++i) query_[i] = !is_dummy(ps_.kind[i]);
-  cells_.neighbor_list(ps_.x.data(), ps_.y.data(), ps_.z.data(), list_radius_, query_.data(), neighbors_);
+  cells_.neighbor_list(ps_.x.data(), ps_.y.data(), ps_.z.data(), list_radius_, query_.data(), neighbors_, near_radius_);
   timing_.neighbours += seconds_since(t0);
 }
 
@@ -154,8 +157,9 @@ void MpsSolver::explicit_step(Real dt) {
 void MpsSolver::compute_number_density() {
   const auto t0 = Clock::now();
   const auto not_dummy = [&](std::size_t i) { return !is_dummy(ps_.kind[i]); };
-  std::visit([&](const auto& w) { number_density(ps_, neighbors_, w, s_.density_lattice.re, ps_.n.data(), not_dummy); },
-             s_.weight);
+  std::visit([&](const auto& w) {
+    number_density(ps_, neighbors_, w, s_.density_lattice.re, ps_.n.data(), not_dummy, true);
+  }, s_.weight);
   const Real limit = s_.surface_threshold * s_.density_lattice.n0;
   const std::size_t n = ps_.size();
 #pragma omp parallel for schedule(static)
@@ -215,6 +219,7 @@ void MpsSolver::assemble_pressure_system(Real dt) {
   const Real diag_extra = s_.compressibility / (dt * dt);
   const Real n0 = s_.density_lattice.n0;
   const Real inv_dt2 = s_.source_relaxation / (dt * dt);
+  const bool sort_rows = s_.preconditioner == Preconditioner::IncompleteCholesky;
   std::visit([&](const auto& w) {
 #pragma omp parallel for schedule(static)
     for (std::int64_t r = 0; r < rows_i; ++r) {
@@ -240,8 +245,8 @@ void MpsSolver::assemble_pressure_system(Real dt) {
       cols[k] = static_cast<std::int32_t>(r);
       vals[k] = diag + diag_extra;
       ++k;
-      // Columns in increasing order (the incomplete Cholesky factor relies on it).
-      for (std::int32_t a = 1; a < k; ++a) {
+      // Columns in increasing order: the incomplete Cholesky factor relies on it (Jacobi does not).
+      for (std::int32_t a = 1; sort_rows && a < k; ++a) {
         const std::int32_t c = cols[a];
         const Real v = vals[a];
         std::int32_t b = a - 1;
@@ -283,7 +288,7 @@ void MpsSolver::correct(Real dt) {
   const auto& g = s_.gradient_lattice;
   std::visit([&](const auto& w) {
     gradient(ps_, neighbors_, w, g.re, g.n0, s_.dimension, ps_.p.data(), true, ax_.data(), ay_.data(), az_.data(), fluid,
-             not_dummy);
+             not_dummy, true);
   }, s_.weight);
   const Real f = -dt / s_.density;
   const std::size_t n = ps_.size();
@@ -314,7 +319,7 @@ void MpsSolver::collide(Real dt) {
   for (std::size_t i = 0; i < n; ++i) {
     ax_[i] = ay_[i] = az_[i] = 0.0;
     if (!is_fluid(ps_.kind[i])) continue;
-    for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+    for (std::uint32_t s = nl.offsets[i]; s < nl.near_end[i]; ++s) {
       const std::uint32_t j = nl.indices[s];
       const Real dx = ps_.x[j] - ps_.x[i], dy = ps_.y[j] - ps_.y[i], dz = ps_.z[j] - ps_.z[i];
       const Real r2 = dx * dx + dy * dy + dz * dz;

@@ -81,6 +81,7 @@ class MpsSolver {
   MpsSettings s_;
   ParticleSet& ps_;
   Real list_radius_ = 0.0;
+  Real near_radius_ = 0.0;
   CellList cells_;
   NeighborList neighbors_;
   long step_count_ = 0;

@@ -14,7 +14,8 @@ namespace ringflow::mps {
 // Eq. (6): n_i = sum_{j != i} w(|r_j - r_i|), over every neighbour kind. Computed where
 // `want(i)` holds; others are left untouched.
 template <class K, class Want>
-void number_density(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re, Real* out, Want&& want) {
+void number_density(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re, Real* out, Want&& want,
+                    bool near_only = false) {
   const std::size_t count = ps.size();
   const Real* x = ps.x.data();
   const Real* y = ps.y.data();
@@ -24,7 +25,8 @@ void number_density(const ParticleSet& ps, const NeighborList& nl, const K& w, R
   for (std::size_t i = 0; i < count; ++i) {
     if (!want(i)) continue;
     Real sum = 0.0;
-    for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+    const std::uint32_t end = nl.end(i, near_only);
+    for (std::uint32_t s = nl.offsets[i]; s < end; ++s) {
       const std::uint32_t j = nl.indices[s];
       const Real dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
       const Real r2 = dx * dx + dy * dy + dz * dz;
@@ -39,7 +41,8 @@ void number_density(const ParticleSet& ps, const NeighborList& nl, const K& w, R
 // for pressure); otherwise phi_hat_i = phi_i.
 template <class K, class Want, class Use>
 void gradient(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re, Real n0, int dimension,
-              const Real* phi, bool use_minimum, Real* gx, Real* gy, Real* gz, Want&& want, Use&& use) {
+              const Real* phi, bool use_minimum, Real* gx, Real* gy, Real* gz, Want&& want, Use&& use,
+              bool near_only = false) {
   const std::size_t count = ps.size();
   const Real* x = ps.x.data();
   const Real* y = ps.y.data();
@@ -50,8 +53,9 @@ void gradient(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re
   for (std::size_t i = 0; i < count; ++i) {
     if (!want(i)) continue;
     Real phi_hat = phi[i];
+    const std::uint32_t end = nl.end(i, near_only);
     if (use_minimum) {
-      for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+      for (std::uint32_t s = nl.offsets[i]; s < end; ++s) {
         const std::uint32_t j = nl.indices[s];
         if (!use(j)) continue;
         const Real dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
@@ -59,7 +63,7 @@ void gradient(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re
       }
     }
     Real sx = 0.0, sy = 0.0, sz = 0.0;
-    for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+    for (std::uint32_t s = nl.offsets[i]; s < end; ++s) {
       const std::uint32_t j = nl.indices[s];
       if (!use(j)) continue;
       const Real dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];

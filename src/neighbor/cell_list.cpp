@@ -62,12 +62,33 @@ void CellList::build(const Real* x, const Real* y, const Real* z, std::size_t co
   for (std::size_t i = 0; i < count; ++i) sorted_[cursor_[cell_of_[i]]++] = static_cast<std::uint32_t>(i);
 }
 
+void partition_near(const Real* x, const Real* y, const Real* z, Real near_radius, NeighborList& nl) {
+  const std::size_t count = nl.offsets.size() - 1;
+  nl.near_end.resize(count);
+  nl.near_radius = near_radius;
+  const Real r2 = near_radius * near_radius;
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < count; ++i) {
+    std::uint32_t lo = nl.offsets[i], hi = nl.offsets[i + 1];
+    while (lo < hi) {
+      const std::uint32_t j = nl.indices[lo];
+      const Real dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
+      if (dx * dx + dy * dy + dz * dz < r2) {
+        ++lo;
+      } else {
+        std::swap(nl.indices[lo], nl.indices[--hi]);
+      }
+    }
+    nl.near_end[i] = lo;
+  }
+}
+
 void CellList::neighbor_list(const Real* x, const Real* y, const Real* z, Real radius, NeighborList& out) {
   neighbor_list(x, y, z, radius, nullptr, out);
 }
 
 void CellList::neighbor_list(const Real* x, const Real* y, const Real* z, Real radius, const std::uint8_t* query,
-                             NeighborList& out) {
+                             NeighborList& out, Real near_radius) {
   if (radius > cell_size_ * (1.0 + 1e-12))
     throw std::invalid_argument("CellList: query radius larger than the cell size");
   out.radius = radius;
@@ -76,20 +97,49 @@ void CellList::neighbor_list(const Real* x, const Real* y, const Real* z, Real r
   // One pass: each thread takes a contiguous block of particles and collects their neighbours
   // in its own buffer (kept between calls); then the blocks are concatenated in order.
   const int threads = omp_get_max_threads();
-  if (static_cast<int>(thread_buffers_.size()) < threads) thread_buffers_.resize(static_cast<std::size_t>(threads));
+  if (static_cast<int>(thread_buffers_.size()) < threads) {
+    thread_buffers_.resize(static_cast<std::size_t>(threads));
+    thread_far_.resize(static_cast<std::size_t>(threads));
+  }
+  const bool split = near_radius > 0.0;
+  const Real near2 = near_radius * near_radius;
+  out.near_radius = split ? near_radius : 0.0;
+  if (split) out.near_end.resize(count_);
+  else out.near_end.clear();
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
     const std::size_t begin = count_ * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt);
     const std::size_t end = count_ * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
-    auto& buf = thread_buffers_[static_cast<std::size_t>(t)];
+    // Work on local vectors (swapped in and out, no allocation): push_back on vectors whose
+    // headers share a cache line with another thread's would make the threads fight over it.
+    std::vector<std::uint32_t> buf, far;
+    buf.swap(thread_buffers_[static_cast<std::size_t>(t)]);
+    far.swap(thread_far_[static_cast<std::size_t>(t)]);
     buf.clear();
     for (std::size_t i = begin; i < end; ++i) {
       const std::size_t before = buf.size();
-      if (!query || query[i])
-        for_each_within({x[i], y[i], z[i]}, radius, x, y, z, [&](std::uint32_t j) {
-          if (j != i) buf.push_back(j);
-        });
+      if (!query || query[i]) {
+        if (split) {
+          far.clear();
+          const Real xi = x[i], yi = y[i], zi = z[i];
+          for_each_within({xi, yi, zi}, radius, x, y, z, [&](std::uint32_t j) {
+            if (j == i) return;
+            const Real dx = x[j] - xi, dy = y[j] - yi, dz = z[j] - zi;
+            if (dx * dx + dy * dy + dz * dz < near2) buf.push_back(j);
+            else far.push_back(j);
+          });
+          // Row-local for now: converted to an absolute position once the offsets are known.
+          out.near_end[i] = static_cast<std::uint32_t>(buf.size() - before);
+          buf.insert(buf.end(), far.begin(), far.end());
+        } else {
+          for_each_within({x[i], y[i], z[i]}, radius, x, y, z, [&](std::uint32_t j) {
+            if (j != i) buf.push_back(j);
+          });
+        }
+      } else if (split) {
+        out.near_end[i] = 0;
+      }
       out.offsets[i + 1] = static_cast<std::uint32_t>(buf.size() - before);
     }
 #pragma omp barrier
@@ -99,6 +149,10 @@ void CellList::neighbor_list(const Real* x, const Real* y, const Real* z, Real r
       out.indices.resize(out.offsets[count_]);
     }
     if (end > begin) std::copy(buf.begin(), buf.end(), out.indices.begin() + out.offsets[begin]);
+    if (split)
+      for (std::size_t i = begin; i < end; ++i) out.near_end[i] += out.offsets[i];
+    buf.swap(thread_buffers_[static_cast<std::size_t>(t)]);
+    far.swap(thread_far_[static_cast<std::size_t>(t)]);
   }
 }
 

@@ -13,9 +13,18 @@ namespace ringflow {
 struct NeighborList {
   std::vector<std::uint32_t> offsets;
   std::vector<std::uint32_t> indices;
+  // After partition_near(): the neighbours closer than near_radius come first in each row and
+  // end at near_end[i]; otherwise near_end is empty.
+  std::vector<std::uint32_t> near_end;
   Real radius = 0.0;
+  Real near_radius = 0.0;
   std::size_t pairs() const { return indices.size(); }
+  std::uint32_t end(std::size_t i, bool near_only) const { return near_only ? near_end[i] : offsets[i + 1]; }
 };
+
+// Reorders each row so that the neighbours within `near_radius` come first (a short loop for the
+// operators with a small radius: number density and gradient use 2.1 l0 of a 3.2 l0 list).
+void partition_near(const Real* x, const Real* y, const Real* z, Real near_radius, NeighborList& nl);
 
 class CellList {
  public:
@@ -24,9 +33,10 @@ class CellList {
 
   // All j != i with |r_j - r_i| < radius (radius <= cell size), in CSR form.
   void neighbor_list(const Real* x, const Real* y, const Real* z, Real radius, NeighborList& out);
-  // Same, but only particles with query[i] != 0 get neighbours (the others get an empty row).
+  // Same, but only particles with query[i] != 0 get neighbours (the others get an empty row), and
+  // with near_radius > 0 each row is partitioned as by partition_near() in the same pass.
   void neighbor_list(const Real* x, const Real* y, const Real* z, Real radius, const std::uint8_t* query,
-                     NeighborList& out);
+                     NeighborList& out, Real near_radius = 0.0);
 
   // Calls f(j) for every binned point within `radius` of the point p (radius <= cell size).
   template <class F>
@@ -54,6 +64,7 @@ class CellList {
   std::vector<std::uint32_t> cursor_;      // counting-sort scratch
   std::size_t count_ = 0;
   std::vector<std::vector<std::uint32_t>> thread_buffers_;  // one per OpenMP thread
+  std::vector<std::vector<std::uint32_t>> thread_far_;      // far part of the current row
 };
 
 template <class F>
