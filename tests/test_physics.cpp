@@ -297,3 +297,78 @@ TEST(Physics, SurfaceThresholdSelectsTheDirichletParticles) {
   // At 0.97 the fluid's top row (10) and the walls above the water are surface; the interior is not.
   EXPECT_GE(surface[1], 10u);
 }
+
+TEST(Physics, FirstPressureScalesWithDensityAndSourceRelaxation) {
+  // From rest with a zero warm start the pressure equation is linear in rho * c (Eq. 9, 10):
+  // halving the density or using c = 0.5 halves the first pressure field.
+  auto first_pressure = [](const std::vector<std::string>& overrides) {
+    auto scene = parse_scene_text(hydrostatic_scene(), "hydro.toml", overrides);
+    auto built = build_scene(scene);
+    mps::MpsSolver solver(mps::MpsSettings::from_scene(scene), built.particles);
+    solver.prepare();
+    solver.step(1e-3);
+    return built.particles.p;
+  };
+  const auto base = first_pressure({"mps.source_relaxation=1.0", "mps.solver_tolerance=1e-12"});
+  const auto half_c = first_pressure({"mps.source_relaxation=0.5", "mps.solver_tolerance=1e-12"});
+  const auto half_rho = first_pressure({"mps.source_relaxation=1.0", "fluid.density=500", "mps.solver_tolerance=1e-12"});
+  const Real scale = *std::max_element(base.begin(), base.end());
+  ASSERT_GT(scale, 1.0);
+  for (std::size_t i = 0; i < base.size(); ++i) {
+    EXPECT_NEAR(half_c[i], 0.5 * base[i], 1e-6 * scale);
+    EXPECT_NEAR(half_rho[i], 0.5 * base[i], 1e-6 * scale);
+  }
+}
+
+TEST(Physics, ViscousStepMatchesTheLaplacianOfAShearFlow) {
+  // A lattice block with u_x = a y^2 and no gravity: after one short step the centre particle
+  // has gained dt * nu * 2a (the MPS Laplacian is exact for a quadratic field on the lattice;
+  // the pressure that the shear causes is second order in dt and negligible here).
+  const Real l0 = 0.01, nu = 1e-2, a = 100.0, dt = 1e-5;
+  auto s = bare_settings(l0);
+  s.viscosity = nu;
+  s.collision_distance = 0.0;
+  ParticleSet ps;
+  std::size_t centre = 0;
+  for (int j = -8; j <= 8; ++j)
+    for (int i = -8; i <= 8; ++i) {
+      if (i == 0 && j == 0) centre = ps.size();
+      ps.add({i * l0, j * l0, 0.0}, ParticleKind::Fluid);
+      ps.vx.back() = a * (j * l0) * (j * l0);
+    }
+  const Real u0 = ps.vx[centre];
+  mps::MpsSolver solver(s, ps);
+  solver.prepare();
+  solver.step(dt);
+  std::size_t k = 0;
+  while (ps.id[k] != centre) ++k;  // the step may reorder the arrays
+  EXPECT_NEAR(ps.vx[k] - u0, dt * nu * 2 * a, 0.02 * dt * nu * 2 * a);
+  // Inviscid: no change at all.
+  s.viscosity = 0.0;
+  ParticleSet still;
+  still.add({0.0, 0.0, 0.0}, ParticleKind::Fluid);
+  still.add({l0, 0.0, 0.0}, ParticleKind::Fluid);
+  still.vx[1] = 1.0;
+  mps::MpsSolver inviscid(s, still);
+  inviscid.prepare();
+  inviscid.step(dt);
+  EXPECT_DOUBLE_EQ(still.vx[0], 0.0);
+}
+
+TEST(Physics, LargerRadiiGetDeeperDummyLayers) {
+  auto scene = parse_scene_text(hydrostatic_scene(), "hydro.toml", {"mps.radius_laplacian=4.1"});
+  const auto deep = build_scene(scene);
+  const auto normal = build_scene(parse_scene_text(hydrostatic_scene(), "hydro.toml"));
+  // 0.1 x 0.3 tank at l0 = 0.01: floor (10 + 2 layers) x layers + 2 sides x 30 x layers.
+  auto walls = [](const BuiltScene& b) {
+    return b.particles.count(ParticleKind::Wall) + b.particles.count(ParticleKind::Dummy);
+  };
+  EXPECT_EQ(walls(normal), (10u + 2u * 4u) * 4u + 2u * 30u * 4u);
+  EXPECT_EQ(walls(deep), (10u + 2u * 5u) * 5u + 2u * 30u * 5u);
+  EXPECT_EQ(deep.particles.count(ParticleKind::Wall), normal.particles.count(ParticleKind::Wall));
+  // And the run works with them (the Laplacian's lattice constants follow the radius).
+  const auto settings = mps::MpsSettings::from_scene(scene);
+  EXPECT_NEAR(settings.laplacian_lattice.re, 0.041, 1e-12);
+  EXPECT_GT(settings.laplacian_lattice.n0, mps::MpsSettings::from_scene(parse_scene_text(hydrostatic_scene(), "hydro.toml"))
+                                               .laplacian_lattice.n0);
+}
