@@ -44,6 +44,7 @@ add_library(ringflow_core
   src/io/reference_data.cpp
   src/sim/scene_builder.cpp
   src/sim/probes.cpp
+  src/sim/health.cpp
   src/sim/runner.cpp
 )
 target_include_directories(ringflow_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -72,6 +72,12 @@ TEST(Cli, BadCommandLineExitsTwo) {
   EXPECT_NE(r.output.find("--threads"), std::string::npos);
   EXPECT_EQ(f.run("run " + quoted(scene) + " --frobnicate").exit_code, 2);
   EXPECT_EQ(f.run("--help").exit_code, 0);
+  // --print-pipeline validates and lists the stages without running or writing anything.
+  r = f.run("run " + quoted(scene) + " --out " + quoted(f.dir / "dry") + " --print-pipeline --set fluid.kinematic_viscosity=0");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("no viscous pass"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("200 fluid"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(f.dir / "dry"));
 }
 
 TEST(Cli, RunThenInfo) {
@@ -111,6 +117,25 @@ TEST(Cli, InstabilityExitsThreeKeepingTheLastGoodFrame) {
   // The final frame is the last good state: every fluid speed within the limit.
   const auto info = f.run("info " + quoted(out / "particles.h5"));
   EXPECT_EQ(info.exit_code, 0);
+}
+
+TEST(Cli, WallBreachExitsThreeWithTheInitialStateAsLastFrame) {
+  // A time step far too long for the pressure to stop the fall: particles cross the floor in the
+  // first step (speed limit raised so that the breach is what is detected).
+  CliFixture f("cli_breach");
+  const auto scene = f.dir / "case.toml";
+  test::write_file(scene, test::coarse_dam_break(0.02, 0.5));
+  const auto out = f.dir / "out";
+  const auto r = f.run("run " + quoted(scene) + " --out " + quoted(out) +
+                       " --quiet --set simulation.dt_max=0.05 --set simulation.cfl=1 --set simulation.speed_limit=1000");
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_NE(r.output.find("went through a wall"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("(step 1, t = 0.05 s)"), std::string::npos) << r.output;
+  const std::string summary = test::read_file(out / "summary.json");
+  EXPECT_NE(summary.find("\"status\": \"unstable\""), std::string::npos);
+  EXPECT_NE(summary.find("\"steps\": 0"), std::string::npos) << summary;  // the last good state is t = 0
+  const auto info = f.run("info " + quoted(out / "particles.h5"));
+  EXPECT_NE(info.output.find("1 frames"), std::string::npos) << info.output;
 }
 
 TEST(Cli, SigtermFinishesTheStepAndExits130) {

@@ -225,34 +225,38 @@ max = [0.1, 0.1]
 
 TEST(Physics, CollisionModelExchangesApproachVelocity) {
   const Real l0 = 0.01;
-  for (const Real e : {0.2, 1.0}) {
+  // Two particles 0.3 l0 apart approaching head-on (both on the free surface, so p = 0 and only
+  // the collision model acts); returns their velocities after one step.
+  auto head_on = [&](Real distance, Real e, ParticleKind other, std::size_t* stages = nullptr) {
     auto s = bare_settings(l0);
-    s.collision_distance = 0.5 * l0;
+    s.collision_distance = distance;
     s.restitution = e;
     ParticleSet ps;
     ps.add({0.0, 0.0, 0.0}, ParticleKind::Fluid);
-    ps.add({0.3 * l0, 0.0, 0.0}, ParticleKind::Fluid);
+    ps.add({0.3 * l0, 0.0, 0.0}, other);
     ps.vx[0] = 0.1;
-    ps.vx[1] = -0.1;
+    ps.vx[1] = other == ParticleKind::Fluid ? -0.1 : 0.0;
     mps::MpsSolver solver(s, ps);
     solver.prepare();
     solver.step(1e-4);
+    if (stages) *stages = solver.pipeline().size();
+    return std::pair{ps.vx[0], ps.vx[1]};
+  };
+  for (const Real e : {0.2, 1.0}) {
     // Equal masses: the approach speed 0.2 becomes a separation speed e * 0.2, momentum kept.
-    EXPECT_NEAR(ps.vx[1] - ps.vx[0], e * 0.2, 1e-12);
-    EXPECT_NEAR(ps.vx[0] + ps.vx[1], 0.0, 1e-12);
+    const auto [a, b] = head_on(0.5 * l0, e, ParticleKind::Fluid);
+    EXPECT_NEAR(b - a, e * 0.2, 1e-12);
+    EXPECT_NEAR(a + b, 0.0, 1e-12);
+    // A wall particle does not move: the fluid particle bounces back with e times its speed.
+    const auto [f, w] = head_on(0.5 * l0, e, ParticleKind::Wall);
+    EXPECT_NEAR(f, -e * 0.1, 1e-12);
+    EXPECT_EQ(w, 0.0);
   }
-  auto s = bare_settings(l0);
-  s.collision_distance = 0.0;  // off: they pass through
-  ParticleSet ps;
-  ps.add({0.0, 0.0, 0.0}, ParticleKind::Fluid);
-  ps.add({0.3 * l0, 0.0, 0.0}, ParticleKind::Fluid);
-  ps.vx[0] = 0.1;
-  ps.vx[1] = -0.1;
-  mps::MpsSolver solver(s, ps);
-  solver.prepare();
-  solver.step(1e-4);
-  EXPECT_DOUBLE_EQ(ps.vx[0], 0.1);
-  EXPECT_EQ(solver.pipeline().size(), 5u);  // no collision stage
+  std::size_t stages = 0;
+  const auto [a, b] = head_on(0.0, 0.2, ParticleKind::Fluid, &stages);  // off: they pass through
+  EXPECT_DOUBLE_EQ(a, 0.1);
+  EXPECT_DOUBLE_EQ(b, -0.1);
+  EXPECT_EQ(stages, 5u);  // no collision stage
 }
 
 TEST(Physics, InviscidScenesSkipTheViscousPass) {

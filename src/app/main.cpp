@@ -16,6 +16,7 @@ namespace {
 const char* kUsage =
     "usage:\n"
     "  ringflow run CASE.toml [--out DIR] [--set KEY=VALUE]... [--threads N] [--quiet] [--print-pipeline]\n"
+    "      --print-pipeline: validate the scene, print its particle counts and stages, run nothing\n"
     "  ringflow info FILE.h5\n"
     "  ringflow --version | --help\n"
     "planned (not available yet): voxelise, pump-geometry, sweep\n"

@@ -70,7 +70,9 @@ std::vector<std::string> MpsSolver::pipeline() const {
      << s_.surface_threshold << " n0)";
   stages.push_back(os.str());
   os.str("");
-  os << "pressure: PPE with standard source (Eq. 10), Laplacian r_e = " << s_.laplacian_lattice.re / s_.spacing
+  os << "pressure: PPE with standard source (Eq. 10";
+  if (s_.source_relaxation != 1.0) os << " x " << s_.source_relaxation;
+  os << "), Laplacian r_e = " << s_.laplacian_lattice.re / s_.spacing
      << " l0, lambda = " << s_.laplacian_lattice.lambda / (s_.spacing * s_.spacing) << " l0^2"
      << (s_.compressibility > 0.0 ? ", compressibility on the diagonal" : "") << ", PCG (" << preconditioner_name(s_.preconditioner)
      << ", tol " << s_.solver_tolerance << ")" << (s_.clamp_negative_pressure ? ", negative pressures clamped" : "");

@@ -16,6 +16,7 @@
 #include "io/scene.hpp"
 #include "io/text_output.hpp"
 #include "mps/mps_solver.hpp"
+#include "sim/health.hpp"
 #include "sim/probes.hpp"
 #include "sim/scene_builder.hpp"
 
@@ -27,43 +28,6 @@ volatile std::sig_atomic_t g_stop_signal = 0;
 extern "C" void on_stop_signal(int sig) { g_stop_signal = sig; }
 
 using Clock = std::chrono::steady_clock;
-
-struct Health {
-  bool ok = true;
-  std::string message;
-};
-
-// Where a fluid particle stands relative to the tanks.
-enum class Place { Inside, Lost, Breach };
-
-Place classify(const std::vector<TankRegion>& tanks, Real l0, int d, Real x, Real y, Real z) {
-  if (tanks.empty()) return Place::Inside;
-  bool lost = false;
-  for (const auto& t : tanks) {
-    const bool in_x = x >= t.min[0] - l0 && x <= t.max[0] + l0;
-    const bool in_z = d == 2 || (z >= t.min[2] - l0 && z <= t.max[2] + l0);
-    if (y <= t.max[1]) {
-      if (in_x && in_z && y >= t.min[1] - l0) return Place::Inside;
-      continue;
-    }
-    // Above the top of the side walls: fine over the tank and its walls, lost once past them.
-    const Real depth = t.wall_depth + l0;
-    const bool over_x = x >= t.min[0] - depth && x <= t.max[0] + depth;
-    const bool over_z = d == 2 || (z >= t.min[2] - depth && z <= t.max[2] + depth);
-    if (over_x && over_z) return Place::Inside;
-    lost = true;
-  }
-  return lost ? Place::Lost : Place::Breach;
-}
-
-std::string format_point(Real x, Real y, Real z, int d) {
-  std::ostringstream os;
-  os.precision(4);
-  os << "(" << x << ", " << y;
-  if (d == 3) os << ", " << z;
-  os << ") m";
-  return os.str();
-}
 
 class Progress {
  public:
@@ -139,7 +103,7 @@ int run_case(const RunOptions& options) {
   mps::MpsSolver solver(settings, ps);
 
   const std::filesystem::path out_dir = options.out_dir.empty() ? std::filesystem::path("out") / sim.name : options.out_dir;
-  if (!options.quiet) {
+  if (!options.quiet || options.print_pipeline) {
     std::printf("ringflow %s: %s (%s, %dD)\n", RINGFLOW_VERSION, file.c_str(), sim.method.c_str(), d);
     std::printf("particles: %zu fluid, %zu wall, %zu dummy; spacing %g m; threads %d\n", fluid0, wall0, dummy0, l0,
                 omp_get_max_threads());
@@ -149,6 +113,7 @@ int run_case(const RunOptions& options) {
     int k = 1;
     for (const auto& stage : solver.pipeline()) std::printf("  %d. %s\n", k++, stage.c_str());
   }
+  if (options.print_pipeline) return 0;  // a dry run: the scene is valid, nothing is written
 
   // --- Output.
   std::error_code ec;
@@ -262,40 +227,16 @@ int run_case(const RunOptions& options) {
     unconverged += !report.solve.converged;
 
     // --- Health: NaN, speed past the limit, a fluid particle through a wall.
-    Health health;
-    lost_flag.assign(ps.size(), 0);
-    std::size_t lost_now = 0;
-    if (!std::isfinite(report.solve.residual)) {
-      health = {false, "the pressure solve diverged (residual not finite)"};
+    HealthReport health = check_health(ps, built.tanks, l0, d, speed_limit, lost_flag);
+    if (health.ok && !std::isfinite(report.solve.residual)) {
+      health.ok = false;
+      health.message = "the pressure solve diverged (residual not finite)";
     }
-    for (std::size_t i = 0; i < ps.size() && health.ok; ++i) {
-      if (!is_fluid(ps.kind[i])) continue;
-      const Real v2 = ps.vx[i] * ps.vx[i] + ps.vy[i] * ps.vy[i] + ps.vz[i] * ps.vz[i];
-      if (!std::isfinite(ps.x[i] + ps.y[i] + ps.z[i] + v2 + ps.p[i])) {
-        std::string where;
-        for (std::size_t k = 0; k < last_good.size(); ++k)
-          if (last_good.id[k] == ps.id[i]) where = ", last seen at " + format_point(last_good.x[k], last_good.y[k], last_good.z[k], d);
-        health = {false, "NaN in fluid particle " + std::to_string(ps.id[i]) + where};
-        break;
-      }
-      if (v2 > speed_limit * speed_limit) {
-        char buf[96];
-        std::snprintf(buf, sizeof buf, "speed %.3g m/s exceeds the limit %.3g m/s", std::sqrt(v2), speed_limit);
-        health = {false, std::string(buf) + " at particle " + std::to_string(ps.id[i]) + " at " +
-                             format_point(ps.x[i], ps.y[i], ps.z[i], d)};
-        break;
-      }
-      const Place place = classify(built.tanks, l0, d, ps.x[i], ps.y[i], ps.z[i]);
-      if (place == Place::Breach) {
-        health = {false, "fluid particle " + std::to_string(ps.id[i]) + " went through a wall at " +
-                             format_point(ps.x[i], ps.y[i], ps.z[i], d)};
-        break;
-      }
-      if (place == Place::Lost) {
-        lost_flag[i] = 1;
-        ++lost_now;
-      }
-    }
+    const std::size_t lost_now = health.lost;
+    if (health.not_finite)  // say where it was when last good
+      for (std::size_t k = 0; k < last_good.size(); ++k)
+        if (last_good.id[k] == health.id)
+          health.message += ", last seen at " + format_point(last_good.x[k], last_good.y[k], last_good.z[k], d);
     if (!health.ok) {
       char when[64];
       std::snprintf(when, sizeof when, " (step %ld, t = %.6g s)", step, t);

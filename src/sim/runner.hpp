@@ -13,7 +13,7 @@ struct RunOptions {
   std::vector<std::string> overrides;
   int threads = 0;  // 0 = OpenMP default
   bool quiet = false;
-  bool print_pipeline = false;
+  bool print_pipeline = false;  // print the particle counts and stages, then stop (nothing written)
 };
 
 // Exit codes: 0 ok, 2 bad input (InputError thrown before anything is written), 3 unstable,

@@ -1,0 +1,75 @@
+#include "sim/health.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace ringflow {
+
+Place classify(const std::vector<TankRegion>& tanks, Real l0, int d, Real x, Real y, Real z) {
+  if (tanks.empty()) return Place::Inside;
+  bool lost = false;
+  for (const auto& t : tanks) {
+    const bool in_x = x >= t.min[0] - l0 && x <= t.max[0] + l0;
+    const bool in_z = d == 2 || (z >= t.min[2] - l0 && z <= t.max[2] + l0);
+    if (y <= t.max[1]) {
+      if (in_x && in_z && y >= t.min[1] - l0) return Place::Inside;
+      continue;
+    }
+    // Above the top of the side walls: fine over the tank and its walls, lost once past them.
+    const Real depth = t.wall_depth + l0;
+    const bool over_x = x >= t.min[0] - depth && x <= t.max[0] + depth;
+    const bool over_z = d == 2 || (z >= t.min[2] - depth && z <= t.max[2] + depth);
+    if (over_x && over_z) return Place::Inside;
+    lost = true;
+  }
+  return lost ? Place::Lost : Place::Breach;
+}
+
+std::string format_point(Real x, Real y, Real z, int d) {
+  std::ostringstream os;
+  os.precision(4);
+  os << "(" << x << ", " << y;
+  if (d == 3) os << ", " << z;
+  os << ") m";
+  return os.str();
+}
+
+HealthReport check_health(const ParticleSet& ps, const std::vector<TankRegion>& tanks, Real l0, int d,
+                          Real speed_limit, std::vector<std::uint8_t>& lost_flag) {
+  HealthReport h;
+  lost_flag.assign(ps.size(), 0);
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    if (!is_fluid(ps.kind[i])) continue;
+    const Real v2 = ps.vx[i] * ps.vx[i] + ps.vy[i] * ps.vy[i] + ps.vz[i] * ps.vz[i];
+    if (!std::isfinite(ps.x[i] + ps.y[i] + ps.z[i] + v2 + ps.p[i])) {
+      h.ok = false;
+      h.not_finite = true;
+      h.id = ps.id[i];
+      h.message = "NaN in fluid particle " + std::to_string(ps.id[i]);
+      return h;
+    }
+    if (v2 > speed_limit * speed_limit) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "speed %.3g m/s exceeds the limit %.3g m/s", std::sqrt(v2), speed_limit);
+      h.ok = false;
+      h.message = std::string(buf) + " at particle " + std::to_string(ps.id[i]) + " at " +
+                  format_point(ps.x[i], ps.y[i], ps.z[i], d);
+      return h;
+    }
+    const Place place = classify(tanks, l0, d, ps.x[i], ps.y[i], ps.z[i]);
+    if (place == Place::Breach) {
+      h.ok = false;
+      h.message = "fluid particle " + std::to_string(ps.id[i]) + " went through a wall at " +
+                  format_point(ps.x[i], ps.y[i], ps.z[i], d);
+      return h;
+    }
+    if (place == Place::Lost) {
+      lost_flag[i] = 1;
+      ++h.lost;
+    }
+  }
+  return h;
+}
+
+}  // namespace ringflow

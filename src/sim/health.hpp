@@ -1,0 +1,34 @@
+#pragma once
+// The per-step health check of a run: NaN, a fluid speed past the limit, a fluid particle
+// through a tank wall (a numerical failure), or over the top of a wall (lost, counted).
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/particles.hpp"
+#include "sim/scene_builder.hpp"
+
+namespace ringflow {
+
+enum class Place { Inside, Lost, Breach };
+
+// Inside: within a tank (up to l0 past its inner faces) or above it and its walls. Lost: above
+// the top of a tank's walls and past their outer face. Breach: anywhere else.
+Place classify(const std::vector<TankRegion>& tanks, Real l0, int dimension, Real x, Real y, Real z);
+
+struct HealthReport {
+  bool ok = true;
+  std::string message;       // what, where (set when !ok)
+  std::size_t lost = 0;      // particles flagged in `lost_flag`
+  bool not_finite = false;   // the failure is a NaN/inf (its position is then unknown)
+  std::uint32_t id = 0;      // id of the failing particle
+};
+
+// Checks the fluid particles; `lost_flag` (resized to the particle count, capacity kept) marks
+// the lost ones.
+HealthReport check_health(const ParticleSet& ps, const std::vector<TankRegion>& tanks, Real spacing, int dimension,
+                          Real speed_limit, std::vector<std::uint8_t>& lost_flag);
+
+std::string format_point(Real x, Real y, Real z, int dimension);
+
+}  // namespace ringflow
