@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "io/hdf5_writer.hpp"
+#include "io/reference_data.hpp"
 #include "io/scene.hpp"
 #include "mps/mps_solver.hpp"
 #include "sim/runner.hpp"
@@ -162,6 +163,19 @@ TEST(Physics, CoarseDamBreakFrontFollowsMartinMoyce) {
   EXPECT_LT(shifted, 0.08);
   const auto s = run.series();
   EXPECT_NEAR(s.rows.front()[s.column("surge_front")], 0.2, 1e-12);  // Z = 1 at t = 0
+  // And it is the standard MPS of the literature: within a few percent of Koshizuka & Oka's own
+  // 1996 calculation (measured: 1.0 % RMS, 1.8 % max over 17 points).
+  const auto ko = read_reference_csv(std::string(RINGFLOW_SOURCE_DIR) +
+                                     "/cases/data/koshizuka_oka_1996_surge_front_mps_calc_pysph.csv");
+  std::vector<Real> t, front;
+  for (const auto& r : s.rows) {
+    t.push_back(r[s.column("time")]);
+    front.push_back(r[s.column("surge_front")]);
+  }
+  const auto vs_ko = compare_surge_front(ko, t, front, 0.2, 9.8, 3.9, 0.0);
+  EXPECT_GE(vs_ko.points, 15u);
+  EXPECT_LT(vs_ko.rms, 0.04);
+  EXPECT_LT(vs_ko.max, 0.08);
 }
 
 TEST(Physics, ClampingRemovesNegativePressures) {
@@ -375,4 +389,52 @@ TEST(Physics, LargerRadiiGetDeeperDummyLayers) {
   EXPECT_NEAR(settings.laplacian_lattice.re, 0.041, 1e-12);
   EXPECT_GT(settings.laplacian_lattice.n0, mps::MpsSettings::from_scene(parse_scene_text(hydrostatic_scene(), "hydro.toml"))
                                                .laplacian_lattice.n0);
+}
+
+TEST(Physics, ThreeDimensionalDamBreakRunsOnTheSameCodePath) {
+  // The 2D column extruded 0.1 m in z between tank walls, l0 = 0.02 m: 10 x 20 x 5 fluid.
+  const std::string scene = std::string(R"(
+[simulation]
+method = "mps"
+dimension = 3
+spacing = 0.02
+end_time = 0.2
+output_interval = 0.1
+[fluid]
+gravity = [0.0, -9.8, 0.0]
+[mps]
+source_relaxation = 0.2
+[[fluid_region]]
+min = [0.0, 0.0, 0.0]
+max = [0.2, 0.4, 0.1]
+[[wall]]
+shape = "tank"
+min = [0.0, 0.0, 0.0]
+max = [0.8, 1.0, 0.1]
+[[probe]]
+type = "surge_front"
+reference = ")") + RINGFLOW_SOURCE_DIR + "/cases/data/martin_moyce_1952_surge_front_2d_n2-2_a2.25in_table.csv\"\n";
+  const auto built = build_scene(parse_scene_text(scene, "dam3d.toml"));
+  EXPECT_EQ(built.particles.count(ParticleKind::Fluid), 1000u);
+  // Wall layer: floor 42 x 7, x-walls 2 x 50 x 7, z-walls 2 x 50 x 40; 4 layers in all.
+  EXPECT_EQ(built.particles.count(ParticleKind::Wall), 294u + 700u + 4000u);
+  EXPECT_EQ(built.particles.count(ParticleKind::Wall) + built.particles.count(ParticleKind::Dummy),
+            48u * 13u * 4u + 2u * 4u * 50u * 13u + 2u * 4u * 50u * 40u);
+
+  CaseRun run("dam3d", scene);
+  ASSERT_EQ(run.code, 0) << run.summary();
+  EXPECT_EQ(run.summary_number("martin_moyce_points"), 6.0);  // T <= 0.2 s * sqrt(2g/L) = 1.98
+  EXPECT_LT(run.summary_number("martin_moyce_rms"), 0.25);
+  const auto file = read_particle_file(run.out / "particles.h5");
+  const auto& last = file.frames.back();
+  double zmin = 1, zmax = -1, xmax = 0;
+  for (std::size_t i = 0; i < last.size(); ++i)
+    if (last.kind[i] == 0) {
+      zmin = std::min(zmin, last.position[3 * i + 2]);
+      zmax = std::max(zmax, last.position[3 * i + 2]);
+      xmax = std::max(xmax, last.position[3 * i]);
+    }
+  EXPECT_GT(zmin, -0.02);  // held by the front and back walls
+  EXPECT_LT(zmax, 0.12);
+  EXPECT_GT(xmax, 0.4);  // the column has collapsed
 }
