@@ -46,6 +46,10 @@ static void BM_MpsStep(benchmark::State& state) {
     iterations = solver.step(5e-4).solve.iterations;
   }
   state.counters["cg_iterations"] = iterations;
+  const auto& t = solver.timing();
+  const double steps = static_cast<double>(state.iterations()) + 200.0;
+  state.counters["neighbours_ms"] = 1e3 * t.neighbours / steps;
+  state.counters["solve_ms"] = 1e3 * t.solve / steps;
 }
 BENCHMARK(BM_MpsStep)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);  // 0 Jacobi, 1 incomplete Cholesky
 
@@ -74,4 +78,24 @@ static void BM_NeighbourListMasked(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_NeighbourListMasked)->Arg(0)->Arg(1);
+
+
+static void BM_NeighbourListEvolved(benchmark::State& state) {
+  const Scene scene = dam_break_scene();
+  auto built = build_scene(scene);
+  mps::MpsSolver solver(mps::MpsSettings::from_scene(scene), built.particles);
+  solver.prepare();
+  for (int k = 0; k < 200; ++k) solver.step(5e-4);
+  auto& ps = built.particles;
+  CellList cells;
+  NeighborList nl;
+  std::vector<std::uint8_t> query(ps.size());
+  for (std::size_t i = 0; i < ps.size(); ++i) query[i] = !is_dummy(ps.kind[i]);
+  for (auto _ : state) {
+    cells.build(ps.x.data(), ps.y.data(), ps.z.data(), ps.size(), 3.2 * 0.008, 2);
+    cells.neighbor_list(ps.x.data(), ps.y.data(), ps.z.data(), 3.2 * 0.008, query.data(), nl, 2.2 * 0.008);
+  }
+  state.counters["pairs"] = static_cast<double>(nl.pairs());
+}
+BENCHMARK(BM_NeighbourListEvolved);
 BENCHMARK_MAIN();

@@ -16,4 +16,6 @@ target_compile_definitions(ringflow_tests PRIVATE
   RINGFLOW_BINARY="$<TARGET_FILE:ringflow>"
   RINGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(ringflow_tests ringflow)
-gtest_discover_tests(ringflow_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+# ctest -j2 runs two test processes on two cores: passive OpenMP waiting keeps a test that waits at
+# a barrier from spinning away the core the other test needs.
+gtest_discover_tests(ringflow_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=passive")

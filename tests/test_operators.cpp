@@ -22,6 +22,44 @@ TEST(Kernels, StandardWeightFormAndClamp) {
   EXPECT_EQ(kernels::name_of(w), "standard");
 }
 
+TEST(Kernels, EveryKernelIsZeroAtTheRadiusPositiveAndDecreasingInside) {
+  const Real re = 2.1;
+  for (const auto& name : kernels::mps_weight_names()) {
+    const auto w = kernels::make_mps_weight(name, 0.01);
+    EXPECT_EQ(kernels::evaluate(w, re, re), 0.0) << name;
+    EXPECT_EQ(kernels::evaluate(w, 1.5 * re, re), 0.0) << name;
+    EXPECT_NEAR(kernels::evaluate(w, re * (1 - 1e-9), re), 0.0, 1e-7) << name << ": not continuous at r_e";
+    Real previous = INFINITY;
+    for (int k = 1; k < 200; ++k) {
+      const Real r = re * k / 200.0;
+      const Real v = kernels::evaluate(w, r, re);
+      EXPECT_GT(v, 0.0) << name << " at r = " << r;
+      EXPECT_LT(v, previous) << name << " not decreasing at r = " << r;
+      previous = v;
+    }
+    EXPECT_TRUE(std::isfinite(kernels::evaluate(w, 0.0, re))) << name;
+  }
+}
+
+TEST(Kernels, NonSingularKernelsAreFiniteAtZeroAndSmooth) {
+  const Real re = 2.1;
+  const auto hyperbolic = kernels::make_mps_weight("hyperbolic", 0.01);
+  const auto cubic = kernels::make_mps_weight("cubic", 0.01);
+  EXPECT_DOUBLE_EQ(kernels::evaluate(hyperbolic, 0.0, re), 6.0);  // q^3 - 6q + 6 at q = 0
+  EXPECT_DOUBLE_EQ(kernels::evaluate(cubic, 0.0, re), 1.0);
+  // The two branches of the hyperbolic kernel meet at q = 1 (r = r_e/2) with value 1 and slope -3.
+  const Real h = 1e-7;
+  const Real below = kernels::evaluate(hyperbolic, re / 2 - h, re), above = kernels::evaluate(hyperbolic, re / 2 + h, re);
+  EXPECT_NEAR(below, 1.0, 1e-6);
+  EXPECT_NEAR(above, 1.0, 1e-6);
+  const Real dq = 2 * h * 2 / re;  // the step in q
+  EXPECT_NEAR((above - below) / dq, -3.0, 1e-4);
+  // The singular ones follow their formulas and are clamped.
+  EXPECT_DOUBLE_EQ(kernels::evaluate(kernels::make_mps_weight("log", 0.01), 1.0, re), std::log(2.1));
+  EXPECT_DOUBLE_EQ(kernels::evaluate(kernels::make_mps_weight("kondo", 0.01), 1.0, re), 2.1 + 1 / 2.1 - 2);
+  EXPECT_DOUBLE_EQ(kernels::evaluate(kernels::make_mps_weight("log", 0.01), 0.0, re), std::log(210.0));
+}
+
 TEST(Kernels, RegistryRejectsUnknownNames) {
   EXPECT_THROW(kernels::make_mps_weight("no-such-kernel", 0.01), std::invalid_argument);
   const auto names = kernels::mps_weight_names();
@@ -66,10 +104,12 @@ struct LatticeFixture {
 
 void check_operators(int dim) {
   const Real l0 = 0.01;
+  for (const auto& name : kernels::mps_weight_names())
   for (const Real re_l0 : {2.1, 3.1, 4.0}) {
+    SCOPED_TRACE(name + ", r_e = " + std::to_string(re_l0) + " l0");
     const Real re = re_l0 * l0;
     LatticeFixture f(dim, 6, l0, re);
-    const auto w = kernels::make_mps_weight("standard", 0.01 * l0);
+    const auto w = kernels::make_mps_weight(name, 0.01 * l0);
     const auto c = mps::lattice_constants(w, dim, l0, re);
     const std::size_t n = f.ps.size();
     std::vector<Real> nd(n);
@@ -92,7 +132,7 @@ void check_operators(int dim) {
     }
     mps::laplacian_all(f.ps, f.nl, w, re, c.n0, c.lambda, dim, phi.data(), lap.data());
     // MPS's isotropic Laplacian gives the trace: 2 + 4 (+ 6 in 3D).
-    EXPECT_NEAR(lap[f.centre], dim == 3 ? 12.0 : 6.0, 1e-6) << "re = " << re_l0;
+    EXPECT_NEAR(lap[f.centre], dim == 3 ? 12.0 : 6.0, 1e-6);
   }
 }
 }  // namespace

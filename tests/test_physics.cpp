@@ -11,6 +11,7 @@
 #include "io/reference_data.hpp"
 #include "io/scene.hpp"
 #include "mps/mps_solver.hpp"
+#include "mps/operators.hpp"
 #include "sim/runner.hpp"
 #include "sim/scene_builder.hpp"
 #include "test_util.hpp"
@@ -46,6 +47,12 @@ type = "pressure"
 name = "middle"
 position = [0.05, 0.105]
 )";
+}
+
+std::string replace_once(std::string s, const std::string& a, const std::string& b) {
+  const auto pos = s.find(a);
+  if (pos == std::string::npos) throw std::logic_error("text lacks " + a);
+  return s.replace(pos, a.size(), b);
 }
 
 struct Series {
@@ -437,4 +444,69 @@ reference = ")") + RINGFLOW_SOURCE_DIR + "/cases/data/martin_moyce_1952_surge_fr
   EXPECT_GT(zmin, -0.02);  // held by the front and back walls
   EXPECT_LT(zmax, 0.12);
   EXPECT_GT(xmax, 0.4);  // the column has collapsed
+}
+
+TEST(Physics, KondoKoshizukaSourceSuppressesThePressureNoise) {
+  // The paper's claim 2 (Fig. 7, 8) on a resting column, source terms as printed (no relaxation):
+  // the standard source (Eq. 10) gives a bottom pressure whose fluctuation exceeds its mean;
+  // Eq. (11) brings it down by an order of magnitude (measured at l0 = 0.01 m: 2,413 Pa -> 159 Pa
+  // about a mean of 1,689 / 1,688 Pa against the exact 1,715 Pa).
+  auto probe_stats = [](const std::string& source) {
+    const std::string text = replace_once(hydrostatic_scene(), "source_relaxation = 0.2\n", "source = \"" + source + "\"\n");
+    CaseRun run("noise_" + source, text);
+    EXPECT_EQ(run.code, 0) << source << ": " << run.summary();
+    const auto s = run.series();
+    const auto t = s.column("time"), p = s.column("pressure:bottom");
+    double sum = 0, sum2 = 0;
+    int n = 0;
+    for (const auto& r : s.rows)
+      if (r[t] > 0.5) {
+        sum += r[p];
+        sum2 += r[p] * r[p];
+        ++n;
+      }
+    const double mean = sum / n;
+    return std::pair{mean, std::sqrt(std::max(0.0, sum2 / n - mean * mean))};
+  };
+  const auto [mean_std, noise_std] = probe_stats("standard");
+  const auto [mean_kk, noise_kk] = probe_stats("kondo-koshizuka");
+  const double exact = 1000.0 * 9.8 * (0.2 - 0.025);
+  EXPECT_NEAR(mean_kk, exact, 0.05 * exact);
+  EXPECT_GT(noise_std, 0.5 * exact);
+  EXPECT_LT(noise_kk, 0.25 * exact);
+  EXPECT_LT(noise_kk, 0.3 * noise_std);
+  (void)mean_std;
+}
+
+TEST(Physics, KondoKoshizukaHistoryFollowsTheSteps) {
+  // n^k and n^{k-1} are the number densities at the positions the last two steps ended with; at
+  // the start n^0 is the initial state's own and n0 stands in for the step before.
+  auto scene = parse_scene_text(hydrostatic_scene(), "hydro.toml",
+                                {"mps.source=kondo-koshizuka", "mps.source_relaxation=1.0"});
+  auto built = build_scene(scene);
+  auto& ps = built.particles;
+  mps::MpsSolver solver(mps::MpsSettings::from_scene(scene), ps);
+  solver.prepare();
+  const Real n0 = solver.settings().density_lattice.n0;
+  for (std::size_t i = 0; i < ps.size(); ++i)
+    if (!is_dummy(ps.kind[i])) {
+      EXPECT_DOUBLE_EQ(ps.n_prev[i], ps.n[i]);
+      EXPECT_DOUBLE_EQ(ps.n_prev2[i], n0);
+    }
+  std::vector<Real> after_first;
+  solver.step(1e-3);
+  after_first = ps.n_prev;
+  solver.step(1e-3);
+  // The second step moved the first step's density one slot back.
+  for (std::size_t i = 0; i < ps.size(); ++i)
+    if (!is_dummy(ps.kind[i])) EXPECT_DOUBLE_EQ(ps.n_prev2[i], after_first[i]);
+  // And n^k is the number density at the current positions.
+  std::vector<Real> fresh(ps.size());
+  CellList cells;
+  NeighborList nl;
+  cells.build(ps.x.data(), ps.y.data(), ps.z.data(), ps.size(), 0.021, 2);
+  cells.neighbor_list(ps.x.data(), ps.y.data(), ps.z.data(), 0.021, nl);
+  mps::number_density_all(ps, nl, solver.settings().weight, 0.021, fresh.data());
+  for (std::size_t i = 0; i < ps.size(); ++i)
+    if (!is_dummy(ps.kind[i])) EXPECT_NEAR(ps.n_prev[i], fresh[i], 1e-9 * n0);
 }

@@ -133,9 +133,20 @@ TEST(Scene, FluidRegionsMustSitInsideTheWalls) {
 
 TEST(Scene, PlannedFeaturesAreErrorsNotSilentlyIgnored) {
   expect_error(replace(kMinimal, "method = \"mps\"", "method = \"sph\""), "simulation.method", "planned");
-  expect_error(std::string(kMinimal) + "\n[mps]\nkernel = \"log\"\n", "mps.kernel", "planned");
-  expect_error(std::string(kMinimal) + "\n[mps]\nsource = \"kondo-koshizuka\"\n", "mps.source", "planned");
+  expect_error(std::string(kMinimal) + "\n[mps]\nkernel = \"gaussian\"\n", "mps.kernel", "is not one of");
   expect_error(std::string(kMinimal) + "\n[[body]]\nname = \"x\"\n", "body", "planned");
+}
+
+TEST(Scene, StabilisedMpsChoices) {
+  for (const char* k : {"standard", "log", "hyperbolic", "cubic", "kondo"})
+    EXPECT_EQ(parse(kMinimal, {std::string("mps.kernel=") + k}).mps.kernel, k);
+  const Scene s = parse(kMinimal, {"mps.source=kondo-koshizuka", "mps.source_beta=0.4", "mps.source_gamma=0.1"});
+  EXPECT_EQ(s.mps.source, "kondo-koshizuka");
+  EXPECT_DOUBLE_EQ(s.mps.source_beta, 0.4);
+  EXPECT_DOUBLE_EQ(s.mps.source_gamma, 0.1);
+  expect_error(kMinimal, "mps.source_relaxation", "standard source only",
+               {"mps.source=kondo-koshizuka", "mps.source_relaxation=0.2"});
+  expect_error(kMinimal, "mps.source", "is not one of", {"mps.source=tanaka"});
 }
 
 TEST(Scene, MalformedTomlNamesTheLine) {

@@ -14,6 +14,8 @@ class ParticleSet {
   std::vector<Real> vx, vy, vz;   // velocity [m/s]
   std::vector<Real> p;            // pressure [Pa]
   std::vector<Real> n;            // particle number density (MPS) [-]
+  std::vector<Real> n_prev;       // number density at the end of the last step (Eq. 11: n^k)
+  std::vector<Real> n_prev2;      // ... and of the step before (Eq. 11: n^{k-1})
   std::vector<std::uint8_t> kind; // ParticleKind
   std::vector<std::uint8_t> free_surface;  // 1 where the particle is on the free surface
   std::vector<std::uint32_t> id;  // stable id, assigned at creation

@@ -199,11 +199,7 @@ void parse_fluid(Reader& r, Scene& s) {
 void parse_mps(Reader& r, Scene& s) {
   auto& m = s.mps;
   const auto kernels_known = kernels::mps_weight_names();
-  const std::vector<std::string> planned = {"log", "hyperbolic", "cubic", "kondo"};
   m.kernel = r.string("kernel", "standard");
-  if (std::find(planned.begin(), planned.end(), m.kernel) != planned.end() &&
-      std::find(kernels_known.begin(), kernels_known.end(), m.kernel) == kernels_known.end())
-    r.fail("kernel", "\"" + m.kernel + "\" is planned (stabilised MPS issue) and not available yet");
   if (std::find(kernels_known.begin(), kernels_known.end(), m.kernel) == kernels_known.end())
     r.fail("kernel", "\"" + m.kernel + "\" is not one of " + join(kernels_known));
   for (auto [key, ptr] : {std::pair{"radius_density", &m.radius_density}, std::pair{"radius_gradient", &m.radius_gradient},
@@ -212,14 +208,14 @@ void parse_mps(Reader& r, Scene& s) {
     require(*ptr > 1.0 && *ptr <= 6.0, r, key, "must be in (1, 6] spacings");
   }
   m.source = r.choice("source", {"standard", "kondo-koshizuka"}, "standard");
-  if (m.source == "kondo-koshizuka")
-    r.fail("source", "\"kondo-koshizuka\" is planned (stabilised MPS issue) and not available yet");
   m.source_beta = r.real("source_beta", 0.5);
   require(m.source_beta >= 0.0, r, "source_beta", "must be >= 0");
   m.source_gamma = r.real("source_gamma", 0.05);
   require(m.source_gamma >= 0.0, r, "source_gamma", "must be >= 0");
   m.source_relaxation = r.real("source_relaxation", 1.0);
   require(m.source_relaxation > 0.0 && m.source_relaxation <= 1.0, r, "source_relaxation", "must be in (0, 1]");
+  if (m.source != "standard" && m.source_relaxation != 1.0)
+    r.fail("source_relaxation", "applies to the standard source only (source = \"" + m.source + "\")");
   m.surface_threshold = r.real("surface_threshold", 0.0);
   require(m.surface_threshold >= 0.0 && m.surface_threshold < 1.0, r, "surface_threshold",
           "must be in [0, 1) (0 = 0.97 in 2D, 0.98 in 3D)");

@@ -21,6 +21,10 @@ MpsWeight make_kernel(Real r_min) {
 
 constexpr Entry kEntries[] = {
     {StandardWeight::name, &make_kernel<StandardWeight>},
+    {LogWeight::name, &make_kernel<LogWeight>},
+    {HyperbolicWeight::name, &make_kernel<HyperbolicWeight>},
+    {CubicWeight::name, &make_kernel<CubicWeight>},
+    {KondoWeight::name, &make_kernel<KondoWeight>},
 };
 }  // namespace
 
@@ -40,6 +44,10 @@ std::vector<std::string> mps_weight_names() {
 
 std::string_view name_of(const MpsWeight& w) {
   return std::visit([](const auto& k) { return std::decay_t<decltype(k)>::name; }, w);
+}
+
+std::string_view description_of(const MpsWeight& w) {
+  return std::visit([](const auto& k) { return std::decay_t<decltype(k)>::description; }, w);
 }
 
 }  // namespace ringflow::kernels

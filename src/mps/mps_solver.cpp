@@ -37,6 +37,9 @@ MpsSettings MpsSettings::from_scene(const Scene& scene) {
   s.clamp_negative_pressure = m.clamp_negative_pressure;
   s.compressibility = m.compressibility;
   s.source_relaxation = m.source_relaxation;
+  s.source = m.source == "kondo-koshizuka" ? Source::KondoKoshizuka : Source::Standard;
+  s.source_beta = m.source_beta;
+  s.source_gamma = m.source_gamma;
   s.preconditioner = parse_preconditioner(m.preconditioner);
   s.solver_tolerance = m.solver_tolerance;
   s.solver_max_iterations = m.solver_max_iterations;
@@ -70,9 +73,15 @@ std::vector<std::string> MpsSolver::pipeline() const {
      << s_.surface_threshold << " n0)";
   stages.push_back(os.str());
   os.str("");
-  os << "pressure: PPE with standard source (Eq. 10";
-  if (s_.source_relaxation != 1.0) os << " x " << s_.source_relaxation;
-  os << "), Laplacian r_e = " << s_.laplacian_lattice.re / s_.spacing
+  if (s_.source == Source::KondoKoshizuka) {
+    os << "pressure: PPE with the Kondo-Koshizuka source (Eq. 11, beta = " << s_.source_beta << ", gamma = "
+       << s_.source_gamma << ")";
+  } else {
+    os << "pressure: PPE with standard source (Eq. 10";
+    if (s_.source_relaxation != 1.0) os << " x " << s_.source_relaxation;
+    os << ")";
+  }
+  os << ", Laplacian r_e = " << s_.laplacian_lattice.re / s_.spacing
      << " l0, lambda = " << s_.laplacian_lattice.lambda / (s_.spacing * s_.spacing) << " l0^2"
      << (s_.compressibility > 0.0 ? ", compressibility on the diagonal" : "") << ", PCG (" << preconditioner_name(s_.preconditioner)
      << ", tol " << s_.solver_tolerance << ")" << (s_.clamp_negative_pressure ? ", negative pressures clamped" : "");
@@ -97,14 +106,39 @@ Real MpsSolver::stable_dt(Real u_max, Real cfl, Real dt_max) const {
   return dt;
 }
 
-void MpsSolver::prepare() {
+void MpsSolver::resize_work_arrays() {
   const std::size_t n = ps_.size();
   ax_.resize(n);
   ay_.resize(n);
   az_.resize(n);
   row_of_.resize(n);
+}
+
+void MpsSolver::prepare() {
+  resize_work_arrays();
   build_neighbors(false);
   compute_number_density();
+  // Eq. (11) history: n^0 is the initial state's own density; the step before it does not
+  // exist, and n0 stands in for it.
+  const std::size_t n = ps_.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    ps_.n_prev[i] = is_dummy(ps_.kind[i]) ? s_.density_lattice.n0 : ps_.n[i];
+    ps_.n_prev2[i] = s_.density_lattice.n0;
+  }
+}
+
+void MpsSolver::update_density_history() {
+  // n^k at the positions this step ended with (after the correction and collisions), over the
+  // whole list: the pressure correction can bring a pair from beyond the near radius within r_e.
+  const auto t0 = Clock::now();
+  const std::size_t n = ps_.size();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) ps_.n_prev2[i] = ps_.n_prev[i];
+  const auto not_dummy = [&](std::size_t i) { return !is_dummy(ps_.kind[i]); };
+  std::visit([&](const auto& w) {
+    number_density(ps_, neighbors_, w, s_.density_lattice.re, ps_.n_prev.data(), not_dummy, false);
+  }, s_.weight);
+  timing_.number_density += seconds_since(t0);
 }
 
 void MpsSolver::build_neighbors(bool reorder) {
@@ -222,6 +256,8 @@ void MpsSolver::assemble_pressure_system(Real dt) {
   const Real n0 = s_.density_lattice.n0;
   const Real inv_dt2 = s_.source_relaxation / (dt * dt);
   const bool sort_rows = s_.preconditioner == Preconditioner::IncompleteCholesky;
+  const bool kondo = s_.source == Source::KondoKoshizuka;
+  const Real beta = s_.source_beta, gamma = s_.source_gamma;
   std::visit([&](const auto& w) {
 #pragma omp parallel for schedule(static)
     for (std::int64_t r = 0; r < rows_i; ++r) {
@@ -260,7 +296,14 @@ void MpsSolver::assemble_pressure_system(Real dt) {
         cols[b + 1] = c;
         vals[b + 1] = v;
       }
-      rhs_[r] = (ps_.n[i] - n0) / n0 * inv_dt2;  // Eq. (10)
+      if (kondo) {
+        // Eq. (11), Kondo & Koshizuka 2011, times -1 like the matrix. Every term uses the current
+        // dt: the second difference assumes a constant step (see docs/theory.md).
+        const Real nk = ps_.n_prev[i], nk1 = ps_.n_prev2[i];
+        rhs_[r] = ((ps_.n[i] - 2.0 * nk + nk1) + beta * (nk - nk1) + gamma * (nk - n0)) / (n0 * dt * dt);
+      } else {
+        rhs_[r] = (ps_.n[i] - n0) / n0 * inv_dt2;  // Eq. (10)
+      }
       solution_[r] = ps_.p[i];                   // warm start from the last pressure
     }
   }, s_.weight);
@@ -360,6 +403,7 @@ StepReport MpsSolver::step(Real dt) {
   solve_pressure(report);
   correct(dt);
   if (s_.collision_distance > 0.0) collide(dt);
+  if (s_.source == Source::KondoKoshizuka) update_density_history();
   report.surface_particles = 0;
   for (std::size_t i = 0; i < ps_.size(); ++i) report.surface_particles += ps_.free_surface[i];
   return report;

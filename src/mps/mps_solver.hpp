@@ -26,6 +26,8 @@ struct StepReport {
   std::size_t surface_particles = 0;
 };
 
+enum class Source { Standard, KondoKoshizuka };
+
 struct MpsSettings {
   int dimension = 2;
   Real spacing = 0.0;
@@ -39,7 +41,9 @@ struct MpsSettings {
   Real restitution = 0.2;
   bool clamp_negative_pressure = true;
   Real compressibility = 0.0;
-  Real source_relaxation = 1.0;
+  Source source = Source::Standard;
+  Real source_relaxation = 1.0;  // standard source only
+  Real source_beta = 0.5, source_gamma = 0.05;  // Eq. (11)
   Preconditioner preconditioner = Preconditioner::Jacobi;
   Real solver_tolerance = 1e-8;
   int solver_max_iterations = 2000;
@@ -54,8 +58,8 @@ class MpsSolver {
 
   // Builds the neighbour list and number density of the initial state.
   void prepare();
-  // Call after particles were added or removed between steps.
-  void particles_changed() { prepare(); }
+  // Call after particles were added or removed between steps (keeps the density history).
+  void particles_changed() { resize_work_arrays(); build_neighbors(false); }
 
   StepReport step(Real dt);
 
@@ -70,7 +74,9 @@ class MpsSolver {
   Real list_radius() const { return list_radius_; }
 
  private:
+  void resize_work_arrays();
   void build_neighbors(bool reorder);
+  void update_density_history();
   void explicit_step(Real dt);
   void compute_number_density();
   void assemble_pressure_system(Real dt);

@@ -10,7 +10,7 @@ namespace ringflow::mps {
 namespace {
 // Below this many rows a CG iteration is too short for OpenMP's fork/join to pay off (measured
 // on the 2D dam break: 1,600 rows solve faster on one thread than on two).
-constexpr std::size_t kParallelRows = 1000;
+constexpr std::size_t kParallelRows = 20000;
 }  // namespace
 
 Preconditioner parse_preconditioner(std::string_view name) {
