@@ -8,9 +8,10 @@
 namespace ringflow::mps {
 
 namespace {
-// Below this many rows a CG iteration is too short for OpenMP's fork/join to pay off (measured
-// on the 2D dam break: 1,600 rows solve faster on one thread than on two).
-constexpr std::size_t kParallelRows = 20000;
+// Below this many rows a CG iteration is too short for OpenMP's barriers to pay off. Measured on
+// the 2D dam break (1,600 rows, 2 threads, runs interleaved): solve 2.1 s with this threshold at
+// 1,000 against 2.8 s when the solve stays serial.
+constexpr std::size_t kParallelRows = 1000;
 }  // namespace
 
 Preconditioner parse_preconditioner(std::string_view name) {
