@@ -10,6 +10,7 @@ add_executable(ringflow_tests
   test_physics.cpp
   test_cli.cpp
   test_health.cpp
+  test_probes.cpp
 )
 target_link_libraries(ringflow_tests PRIVATE ringflow_core GTest::gtest GTest::gtest_main)
 target_compile_definitions(ringflow_tests PRIVATE

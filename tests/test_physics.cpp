@@ -510,3 +510,25 @@ TEST(Physics, KondoKoshizukaHistoryFollowsTheSteps) {
   for (std::size_t i = 0; i < ps.size(); ++i)
     if (!is_dummy(ps.kind[i])) EXPECT_NEAR(ps.n_prev[i], fresh[i], 1e-9 * n0);
 }
+
+TEST(Physics, HydrostaticProbesReportMeanErrorAndNoise) {
+  CaseRun run("hydro_probes",
+              replace_once(replace_once(hydrostatic_scene(), "source_relaxation = 0.2\n", "source = \"kondo-koshizuka\"\n"),
+                           "name = \"bottom\"\n", "name = \"bottom\"\nexpected = \"hydrostatic\"\n"));
+  ASSERT_EQ(run.code, 0);
+  const std::string s = run.summary();
+  const auto block = s.find("\"pressure:bottom\": {");
+  ASSERT_NE(block, std::string::npos) << s;
+  const auto number_after = [&](const std::string& key) {
+    const auto pos = s.find("\"" + key + "\": ", block);
+    return std::stod(s.substr(pos + key.size() + 4));
+  };
+  EXPECT_NEAR(number_after("expected_pa"), 1000 * 9.8 * (0.2 - 0.025), 1e-6);
+  EXPECT_LT(std::fabs(number_after("mean_error")), 0.05);
+  EXPECT_GT(number_after("noise"), 0.0);
+  EXPECT_LT(number_after("noise"), 0.3);
+  // The middle probe has no expectation: noise only.
+  const auto middle = s.find("\"pressure:middle\": {");
+  ASSERT_NE(middle, std::string::npos);
+  EXPECT_EQ(s.substr(middle, 200).find("mean_error"), std::string::npos);
+}

@@ -405,6 +405,14 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
         p.position = r.vec("position", d);
         p.radius = r.optional_real("radius");
         if (p.radius) require(*p.radius > 0.0, r, "radius", "must be positive");
+        const std::string expected = r.choice("expected", {"none", "hydrostatic"}, "none");
+        p.hydrostatic = expected == "hydrostatic";
+        p.settle_time = r.optional_real("settle_time");
+        if (p.settle_time)
+          require(*p.settle_time >= 0.0 && *p.settle_time < s.simulation.end_time, r, "settle_time",
+                  "must be in [0, end_time)");
+        p.noise_window = r.real("noise_window", 0.05);
+        require(p.noise_window > 0.0, r, "noise_window", "must be positive");
       }
       r.finish();
       s.probes.push_back(p);
@@ -483,6 +491,9 @@ std::string resolved_scene_toml(const Scene& s) {
       } else {
         t.insert("position", vec(p.position));
         if (p.radius) t.insert("radius", *p.radius);
+        t.insert("expected", p.hydrostatic ? "hydrostatic" : "none");
+        if (p.settle_time) t.insert("settle_time", *p.settle_time);
+        t.insert("noise_window", p.noise_window);
       }
       probes.push_back(t);
     }

@@ -85,6 +85,9 @@ struct ProbeSpec {
   // pressure
   Vec3 position{};
   std::optional<Real> radius;     // [m]; default r_e of the number density
+  bool hydrostatic = false;       // expected = "hydrostatic": compare the mean with rho g (H - y)
+  std::optional<Real> settle_time;  // statistics from this time on [s]; default end_time / 2
+  Real noise_window = 0.05;       // width of the moving average the noise is measured about [s]
 };
 
 struct Scene {

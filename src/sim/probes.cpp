@@ -39,6 +39,32 @@ Real PressureProbe::evaluate(const ParticleSet& ps) const {
   return sum_w > 0.0 ? sum_wp / sum_w : 0.0;
 }
 
+PressureStatistics pressure_statistics(const std::vector<Real>& time, const std::vector<Real>& pressure,
+                                       Real settle_time, Real window, Real scale, Real expected) {
+  PressureStatistics st;
+  const std::size_t n = time.size();
+  std::size_t first = 0;
+  while (first < n && time[first] < settle_time) ++first;
+  if (first >= n || !(scale > 0.0)) return st;
+  // Prefix sums for the moving average over [t - w/2, t + w/2].
+  std::vector<Real> prefix(n + 1, 0.0);
+  for (std::size_t k = 0; k < n; ++k) prefix[k + 1] = prefix[k] + pressure[k];
+  Real sum = 0.0, sum_dev2 = 0.0;
+  std::size_t lo = 0, hi = 0;
+  for (std::size_t k = first; k < n; ++k) {
+    while (time[lo] < time[k] - 0.5 * window) ++lo;
+    while (hi < n && time[hi] <= time[k] + 0.5 * window) ++hi;
+    const Real average = (prefix[hi] - prefix[lo]) / static_cast<Real>(hi - lo);
+    sum += pressure[k];
+    sum_dev2 += (pressure[k] - average) * (pressure[k] - average);
+  }
+  st.samples = n - first;
+  st.mean = sum / static_cast<Real>(st.samples);
+  st.noise = std::sqrt(sum_dev2 / static_cast<Real>(st.samples)) / scale;
+  st.mean_error = (st.mean - expected) / scale;
+  return st;
+}
+
 std::vector<std::string> ProbeSet::columns() const {
   std::vector<std::string> c;
   for (const auto& p : surge_fronts) c.push_back(p.column);
@@ -71,7 +97,11 @@ ProbeSet make_probes(const Scene& scene, const Vec3& fluid_min, const Vec3& flui
       set.surge_fronts.push_back(s);
     } else {
       PressureProbe q;
+      q.name = p.name;
       q.column = "pressure:" + p.name;
+      q.hydrostatic = p.hydrostatic;
+      q.settle_time = p.settle_time.value_or(0.5 * scene.simulation.end_time);
+      q.noise_window = p.noise_window;
       q.position = p.position;
       q.radius = p.radius.value_or(scene.mps.radius_density * l0);
       q.weight = kernels::make_mps_weight(scene.mps.kernel, 0.01 * l0);

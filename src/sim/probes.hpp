@@ -23,12 +23,25 @@ struct SurgeFrontProbe {
 // Kernel-weighted mean pressure of the fluid and wall particles within `radius` of `position`
 // (0 when none).
 struct PressureProbe {
-  std::string column;
+  std::string name, column;
   Vec3 position{};
   Real radius = 0.0;
   kernels::MpsWeight weight;
+  bool hydrostatic = false;
+  Real settle_time = 0.0, noise_window = 0.05;
   Real evaluate(const ParticleSet& ps) const;
 };
+
+// Pressure statistics of a probe's time series from `settle_time` on, normalised by rho g H
+// (H the height of the fluid column): the noise is the RMS of the pressure about its centred
+// moving average over `noise_window`; the mean error (with an expected value) is
+// (mean - expected) / (rho g H).
+struct PressureStatistics {
+  Real mean = 0.0, noise = 0.0, mean_error = 0.0;
+  std::size_t samples = 0;
+};
+PressureStatistics pressure_statistics(const std::vector<Real>& time, const std::vector<Real>& pressure,
+                                       Real settle_time, Real window, Real scale, Real expected);
 
 struct ProbeSet {
   std::vector<SurgeFrontProbe> surge_fronts;

@@ -158,6 +158,9 @@ int run_case(const RunOptions& options) {
   Real dt = 0.0;
   long last_frame_step = -1;
 
+  // Every probe is evaluated once per step; the time-series rows reuse these values.
+  std::vector<double> probe_values;
+  probe_values.reserve(probes.columns().size());
   auto fluid_stats = [&](Real& max_speed, Real& kinetic) {
     Real vmax2 = 0.0, e = 0.0;
     const std::size_t n = ps.size();
@@ -177,14 +180,24 @@ int run_case(const RunOptions& options) {
     row.clear();
     row.insert(row.end(), {static_cast<double>(step), t, dt, static_cast<double>(ps.count(ParticleKind::Fluid)), vmax, ke,
                            static_cast<double>(last_iterations), last_residual});
-    probes.evaluate(ps, row);
+    row.insert(row.end(), probe_values.begin(), probe_values.end());
     csv.row(row);
   };
-  auto record_fronts = [&]() {
+  // Pressure probes are sampled every step for their statistics (noise about a moving average).
+  std::vector<Real> sample_time;
+  std::vector<std::vector<Real>> pressure_value(probes.pressures.size());
+  sample_time.reserve(expected_steps);
+  for (auto& v : pressure_value) v.reserve(expected_steps);
+  auto record_probes = [&]() {
+    probe_values.clear();
+    probes.evaluate(ps, probe_values);
     for (std::size_t k = 0; k < probes.surge_fronts.size(); ++k) {
       front_time[k].push_back(t);
-      front_value[k].push_back(probes.surge_fronts[k].evaluate(ps, probes.scratch));
+      front_value[k].push_back(probe_values[k]);
     }
+    if (!probes.pressures.empty()) sample_time.push_back(t);
+    for (std::size_t k = 0; k < probes.pressures.size(); ++k)
+      pressure_value[k].push_back(probe_values[probes.surge_fronts.size() + k]);
   };
   auto write_frame = [&]() {
     const auto t0 = Clock::now();
@@ -194,8 +207,8 @@ int run_case(const RunOptions& options) {
   };
 
   write_frame();
+  record_probes();
   write_row();
-  record_fronts();
   next_row = sim.timeseries_interval;
 
   g_stop_signal = 0;
@@ -254,7 +267,7 @@ int run_case(const RunOptions& options) {
     }
 
     // --- Probes and output.
-    record_fronts();
+    record_probes();
     if (sim.timeseries_interval <= 0.0 || t >= next_row - 1e-12) {
       write_row();
       if (sim.timeseries_interval > 0.0)
@@ -323,6 +336,21 @@ int run_case(const RunOptions& options) {
         .set(prefix + "martin_moyce_points", static_cast<unsigned long>(raw.points))
         .set(prefix + "martin_moyce_rms_shift_0.175", shifted.rms)
         .set(prefix + "martin_moyce_max_shift_0.175", shifted.max);
+    any_validation = true;
+  }
+  // Pressure probes: noise (and the error of the mean against hydrostatics), normalised by rho g H.
+  const Real column_height = built.fluid_max[1] - built.fluid_min[1];
+  const Real rho_g_h = scene.fluid.density * g_norm * column_height;
+  for (std::size_t k = 0; k < probes.pressures.size(); ++k) {
+    const auto& probe = probes.pressures[k];
+    const Real expected = probe.hydrostatic ? scene.fluid.density * g_norm * (built.fluid_max[1] - probe.position[1]) : 0.0;
+    const auto st = pressure_statistics(sample_time, pressure_value[k], probe.settle_time, probe.noise_window, rho_g_h,
+                                        expected);
+    if (st.samples == 0) continue;
+    Json block = Json::object();
+    block.set("mean_pa", st.mean).set("noise", st.noise).set("samples", static_cast<unsigned long>(st.samples));
+    if (probe.hydrostatic) block.set("expected_pa", expected).set("mean_error", st.mean_error);
+    validation.set(probe.column, block);
     any_validation = true;
   }
   if (any_validation) summary.set("validation", validation);
