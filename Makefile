@@ -8,7 +8,7 @@ CASE_NAME = $(basename $(notdir $(CASE)))
 OUT ?= out/$(CASE_NAME)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build run test bench clean
+.PHONY: all deps configure build run test bench study-mps clean
 
 all: build
 
@@ -31,6 +31,9 @@ test: build
 
 bench: build
 	@bench/run_dam_break.sh
+
+study-mps: build
+	@/usr/bin/python3 scripts/study_mps.py
 
 clean:
 	rm -rf $(BUILD_DIR) $(BUILD_DIR).configure.log
