@@ -49,11 +49,7 @@ position = [0.05, 0.105]
 )";
 }
 
-std::string replace_once(std::string s, const std::string& a, const std::string& b) {
-  const auto pos = s.find(a);
-  if (pos == std::string::npos) throw std::logic_error("text lacks " + a);
-  return s.replace(pos, a.size(), b);
-}
+using test::replace_once;
 
 struct Series {
   std::vector<std::string> names;

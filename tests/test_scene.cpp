@@ -5,6 +5,7 @@
 
 #include "io/scene.hpp"
 #include "sim/scene_builder.hpp"
+#include "test_util.hpp"
 
 using namespace ringflow;
 
@@ -41,10 +42,8 @@ void expect_error(const std::string& text, const std::string& key, const std::st
   }
 }
 
-std::string replace(std::string s, const std::string& a, const std::string& b) {
-  const auto pos = s.find(a);
-  if (pos == std::string::npos) throw std::logic_error("test text lacks " + a);
-  return s.replace(pos, a.size(), b);
+std::string replace(const std::string& s, const std::string& a, const std::string& b) {
+  return test::replace_once(s, a, b);
 }
 }  // namespace
 

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 
 namespace ringflow::test {
@@ -26,6 +27,13 @@ inline std::string read_file(const std::filesystem::path& p) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
+}
+
+// s with the first occurrence of a replaced by b (the text must contain a).
+inline std::string replace_once(std::string s, const std::string& a, const std::string& b) {
+  const auto pos = s.find(a);
+  if (pos == std::string::npos) throw std::logic_error("test text lacks " + a);
+  return s.replace(pos, a.size(), b);
 }
 
 struct CommandResult {
