@@ -176,3 +176,29 @@ TEST(SceneBuilder, LatticeCountsFollowTheGeometryConventions) {
   EXPECT_NEAR(b.particles.x[0], 0.004, 1e-12);
   EXPECT_NEAR(b.particles.y[0], 0.004, 1e-12);
 }
+
+TEST(SceneBuilder, WallLayerSitsHalfASpacingOutsideEveryFace) {
+  // A tank 0.805 m wide is not a whole number of 0.01 m spacings: the right wall still starts at
+  // max + l0/2, and the right-most fluid column keeps at least l0/2 from the face.
+  const Scene s = parse(kMinimal, {"wall[0].max=[0.805, 1.0]"});
+  const BuiltScene b = build_scene(s);
+  const auto& ps = b.particles;
+  double first_right_wall = 1e9, last_left_wall = -1e9, lowest_floor_wall = 1e9, highest_floor_wall = -1e9;
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    if (ps.kind[i] == static_cast<std::uint8_t>(ParticleKind::Fluid)) continue;
+    if (ps.x[i] > 0.805) first_right_wall = std::min(first_right_wall, ps.x[i]);
+    if (ps.x[i] < 0.0) last_left_wall = std::max(last_left_wall, ps.x[i]);
+    if (ps.y[i] < 0.0) {
+      lowest_floor_wall = std::min(lowest_floor_wall, ps.y[i]);
+      highest_floor_wall = std::max(highest_floor_wall, ps.y[i]);
+    }
+  }
+  EXPECT_NEAR(first_right_wall, 0.805 + 0.005, 1e-12);
+  EXPECT_NEAR(last_left_wall, -0.005, 1e-12);
+  EXPECT_NEAR(highest_floor_wall, -0.005, 1e-12);
+  EXPECT_NEAR(lowest_floor_wall, -0.035, 1e-12);  // wall layer + 3 dummy layers
+  // No particle sits inside the tank's inner box apart from the fluid.
+  for (std::size_t i = 0; i < ps.size(); ++i)
+    if (ps.kind[i] != static_cast<std::uint8_t>(ParticleKind::Fluid))
+      EXPECT_FALSE(ps.x[i] > 0.0 && ps.x[i] < 0.805 && ps.y[i] > 0.0) << i;
+}

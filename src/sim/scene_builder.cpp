@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace ringflow {
 
@@ -26,24 +27,36 @@ void add_fluid_box(ParticleSet& ps, const FluidRegion& fr, Real l0, int d) {
       }
 }
 
-// An open box: floor and side walls. Lattice points at (i + 1/2) l0 from the inner faces; the
-// depth of a point outside the inner box is its largest distance past a face (Chebyshev), so the
-// corners are filled; depth < l0 is the wall layer, deeper points are dummies.
+// An open box: floor and side walls. Along each axis the points are the interior lattice
+// min + (i + 1/2) l0 and the layers min - (k + 1/2) l0 and max + (k + 1/2) l0 outside the faces
+// (none above the top: the box is open), so the first layer sits l0/2 outside every inner face
+// even when the box is not a whole number of spacings. The depth of a point is its largest
+// distance past a face (Chebyshev), which fills the corners; depth < l0 is the wall layer,
+// deeper points are dummies.
+struct AxisPoint {
+  Real coordinate, depth;
+};
+
+std::vector<AxisPoint> axis_points(Real mn, Real mx, Real l0, int layers, bool upper_layers) {
+  std::vector<AxisPoint> points;
+  for (int k = layers - 1; k >= 0; --k) points.push_back({mn - (k + 0.5) * l0, (k + 0.5) * l0});
+  const int n = lattice_count(mx - mn, l0);
+  for (int i = 0; i < n; ++i) points.push_back({mn + (i + 0.5) * l0, 0.0});
+  if (upper_layers)
+    for (int k = 0; k < layers; ++k) points.push_back({mx + (k + 0.5) * l0, (k + 0.5) * l0});
+  return points;
+}
+
 void add_tank(ParticleSet& ps, const WallSpec& w, Real l0, int d, int layers) {
-  const int nx = lattice_count(w.max[0] - w.min[0], l0);
-  const int ny = lattice_count(w.max[1] - w.min[1], l0);
-  const int nz = d == 3 ? lattice_count(w.max[2] - w.min[2], l0) : 1;
-  const int kz0 = d == 3 ? -layers : 0, kz1 = d == 3 ? nz + layers : 1;
-  for (int k = kz0; k < kz1; ++k)
-    for (int j = -layers; j < ny; ++j)
-      for (int i = -layers; i < nx + layers; ++i) {
-        const Vec3 p{w.min[0] + (i + 0.5) * l0, w.min[1] + (j + 0.5) * l0, d == 3 ? w.min[2] + (k + 0.5) * l0 : 0.0};
-        Real depth = 0.0;
-        depth = std::max(depth, std::max(w.min[0] - p[0], p[0] - w.max[0]));
-        depth = std::max(depth, w.min[1] - p[1]);
-        if (d == 3) depth = std::max(depth, std::max(w.min[2] - p[2], p[2] - w.max[2]));
+  const auto xs = axis_points(w.min[0], w.max[0], l0, layers, true);
+  const auto ys = axis_points(w.min[1], w.max[1], l0, layers, false);
+  const auto zs = d == 3 ? axis_points(w.min[2], w.max[2], l0, layers, true) : std::vector<AxisPoint>{{0.0, 0.0}};
+  for (const auto& pz : zs)
+    for (const auto& py : ys)
+      for (const auto& px : xs) {
+        const Real depth = std::max({px.depth, py.depth, pz.depth});
         if (depth <= 0.0) continue;  // inside the tank
-        ps.add(p, depth < l0 ? ParticleKind::Wall : ParticleKind::Dummy);
+        ps.add({px.coordinate, py.coordinate, pz.coordinate}, depth < l0 ? ParticleKind::Wall : ParticleKind::Dummy);
       }
 }
 }  // namespace
