@@ -25,8 +25,10 @@ TEST(Health, ClassifiesAgainstTheTank) {
   const auto t = tank();
   EXPECT_EQ(classify(t, l0, 2, 0.5, 0.2, 0), Place::Inside);
   EXPECT_EQ(classify(t, l0, 2, -0.5 * l0, 0.2, 0), Place::Inside);   // in the wall layer's reach
-  EXPECT_EQ(classify(t, l0, 2, -1.5 * l0, 0.2, 0), Place::Breach);   // past the wall layer
-  EXPECT_EQ(classify(t, l0, 2, 0.5, -1.5 * l0, 0), Place::Breach);   // through the floor
+  EXPECT_EQ(classify(t, l0, 2, -1.5 * l0, 0.2, 0), Place::InWall);   // past the wall layer, in the dummies
+  EXPECT_EQ(classify(t, l0, 2, 0.5, -1.5 * l0, 0), Place::InWall);
+  EXPECT_EQ(classify(t, l0, 2, -4.5 * l0, 0.2, 0), Place::Breach);   // out through the left wall
+  EXPECT_EQ(classify(t, l0, 2, 0.5, -4.5 * l0, 0), Place::Breach);   // out through the floor
   EXPECT_EQ(classify(t, l0, 2, 1.02, 0.6, 0), Place::Inside);        // above the right wall
   EXPECT_EQ(classify(t, l0, 2, 1.06, 0.6, 0), Place::Lost);          // over the top and past it
   EXPECT_EQ(classify(t, l0, 2, 1.06, 0.4, 0), Place::Breach);        // outside, below the top
@@ -53,10 +55,15 @@ TEST(Health, ReportsWhatAndWhere) {
   EXPECT_EQ(h.id, 1u);
   EXPECT_NE(h.message.find("NaN in fluid particle 1"), std::string::npos);
 
-  auto breach = one_fluid_particle(0.5, -0.03);
+  auto in_wall = one_fluid_particle(0.5, -0.03);
+  h = check_health(in_wall, tank(), l0, 2, 10.0, lost);
+  EXPECT_TRUE(h.ok);
+  EXPECT_EQ(h.in_wall, 1u);
+
+  auto breach = one_fluid_particle(0.5, -0.05);
   h = check_health(breach, tank(), l0, 2, 10.0, lost);
   EXPECT_FALSE(h.ok);
-  EXPECT_NE(h.message.find("went through a wall at (0.5, -0.03) m"), std::string::npos) << h.message;
+  EXPECT_NE(h.message.find("went through a wall at (0.5, -0.05) m"), std::string::npos) << h.message;
 
   auto over = one_fluid_particle(1.2, 0.7);
   h = check_health(over, tank(), l0, 2, 10.0, lost);

@@ -162,6 +162,7 @@ TEST(Physics, CoarseDamBreakFrontFollowsMartinMoyce) {
   const double rms = run.summary_number("martin_moyce_rms");
   const double shifted = run.summary_number("martin_moyce_rms_shift_0.175");
   EXPECT_GE(run.summary_number("martin_moyce_points"), 12.0);
+  EXPECT_EQ(run.summary_number("wall_penetrations"), 0.0);  // the 2D walls hold every particle
   EXPECT_LT(rms, 0.18);
   EXPECT_LT(shifted, 0.08);
   const auto s = run.series();

@@ -8,12 +8,16 @@ namespace ringflow {
 
 Place classify(const std::vector<TankRegion>& tanks, Real l0, int d, Real x, Real y, Real z) {
   if (tanks.empty()) return Place::Inside;
-  bool lost = false;
+  bool lost = false, in_wall = false;
   for (const auto& t : tanks) {
     const bool in_x = x >= t.min[0] - l0 && x <= t.max[0] + l0;
     const bool in_z = d == 2 || (z >= t.min[2] - l0 && z <= t.max[2] + l0);
     if (y <= t.max[1]) {
       if (in_x && in_z && y >= t.min[1] - l0) return Place::Inside;
+      const Real w = t.wall_depth;
+      const bool within_x = x >= t.min[0] - w && x <= t.max[0] + w;
+      const bool within_z = d == 2 || (z >= t.min[2] - w && z <= t.max[2] + w);
+      if (within_x && within_z && y >= t.min[1] - w) in_wall = true;
       continue;
     }
     // Above the top of the side walls: fine over the tank and its walls, lost once past them.
@@ -23,6 +27,7 @@ Place classify(const std::vector<TankRegion>& tanks, Real l0, int d, Real x, Rea
     if (over_x && over_z) return Place::Inside;
     lost = true;
   }
+  if (in_wall) return Place::InWall;
   return lost ? Place::Lost : Place::Breach;
 }
 
@@ -68,6 +73,7 @@ HealthReport check_health(const ParticleSet& ps, const std::vector<TankRegion>& 
       lost_flag[i] = 1;
       ++h.lost;
     }
+    if (place == Place::InWall) ++h.in_wall;
   }
   return h;
 }

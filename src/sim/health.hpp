@@ -10,16 +10,19 @@
 
 namespace ringflow {
 
-enum class Place { Inside, Lost, Breach };
+enum class Place { Inside, InWall, Lost, Breach };
 
-// Inside: within a tank (up to l0 past its inner faces) or above it and its walls. Lost: above
-// the top of a tank's walls and past their outer face. Breach: anywhere else.
+// Inside: within a tank (up to l0 past its inner faces, i.e. not past the wall layer) or above it
+// and its walls. InWall: in the dummy layers behind a wall's wall layer (still in the domain; the
+// collision model can push it back). Lost: above the top of a tank's walls and past their outer
+// face. Breach: out of the domain through a wall.
 Place classify(const std::vector<TankRegion>& tanks, Real l0, int dimension, Real x, Real y, Real z);
 
 struct HealthReport {
   bool ok = true;
   std::string message;       // what, where (set when !ok)
   std::size_t lost = 0;      // particles flagged in `lost_flag`
+  std::size_t in_wall = 0;   // fluid particles inside the dummy layers of a wall
   bool not_finite = false;   // the failure is a NaN/inf (its position is then unknown)
   std::uint32_t id = 0;      // id of the failing particle
 };

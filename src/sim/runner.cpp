@@ -149,6 +149,7 @@ int run_case(const RunOptions& options) {
   int max_iterations_seen = 0;
   long unconverged = 0;
   std::size_t lost = 0;
+  std::size_t wall_penetrations = 0;  // particle-steps with a fluid particle in a wall's dummy layers
   double particle_steps = 0.0;
   double output_seconds = 0.0;
   Real next_output = sim.output_interval;
@@ -246,6 +247,7 @@ int run_case(const RunOptions& options) {
       health.message = "the pressure solve diverged (residual not finite)";
     }
     const std::size_t lost_now = health.lost;
+    wall_penetrations += health.in_wall;
     if (health.not_finite)  // say where it was when last good
       for (std::size_t k = 0; k < last_good.size(); ++k)
         if (last_good.id[k] == health.id)
@@ -308,6 +310,7 @@ int run_case(const RunOptions& options) {
       .set("wall_time_s", wall_seconds)
       .set("particle_steps_per_s", loop_seconds > 0 ? particle_steps / loop_seconds : 0.0)
       .set("lost_particles", static_cast<unsigned long>(lost))
+      .set("wall_penetrations", static_cast<unsigned long>(wall_penetrations))
       .set("status", status)
       .set("message", message)
       .set("frames", static_cast<unsigned long>(writer.frames()))
