@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 #include <set>
 #include <vector>
@@ -152,4 +153,12 @@ TEST(NeighborSearch, NearPartitionPutsCloseNeighboursFirst) {
       EXPECT_EQ(every, all[i]);
     }
   }
+}
+
+TEST(NeighborSearch, NonFinitePositionsAreANumericalError) {
+  Cloud c;
+  c.add(0, 0, 0);
+  c.add(std::nan(""), 0, 0);
+  CellList cells;
+  EXPECT_THROW(cells.build(c.x.data(), c.y.data(), c.z.data(), c.size(), 0.5, 2), NumericalError);
 }

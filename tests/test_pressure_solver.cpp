@@ -104,7 +104,7 @@ TEST(Pcg, RejectsNonPositiveDiagonal) {
   a.val[static_cast<std::size_t>(a.row_ptr[2] + 1)] = 0.0;  // diagonal of row 2 (after its left neighbour)
   std::vector<Real> b(a.rows, 1.0), x(a.rows, 0.0);
   PcgSolver pcg;
-  EXPECT_THROW(pcg.solve(a, b, x), std::runtime_error);
+  EXPECT_THROW(pcg.solve(a, b, x), NumericalError);
 }
 
 TEST(Pcg, ParsesPreconditionerNames) {

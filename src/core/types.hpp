@@ -26,4 +26,11 @@ class InputError : public std::runtime_error {
   std::string file_, key_, reason_;
 };
 
+// A numerical failure inside a step (non-finite positions, a runaway particle, a broken pressure
+// matrix): the runner stops with exit code 3 and keeps the last good state.
+class NumericalError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 }  // namespace ringflow

@@ -44,7 +44,7 @@ void PcgSolver::factorize(const CsrMatrix& a) {
     for (std::int32_t k = a.row_ptr[i]; k < a.row_ptr[i + 1]; ++k)
       if (a.col[k] == static_cast<std::int32_t>(i)) ic_diag_[i] = k;
     if (ic_diag_[i] < 0 || !(a.val[ic_diag_[i]] > 0.0))
-      throw std::runtime_error("pressure matrix has a non-positive diagonal");
+      throw NumericalError("pressure matrix has a non-positive or non-finite diagonal");
     inv_diag_[i] = 1.0 / a.val[ic_diag_[i]];
   }
   if (preconditioner != Preconditioner::IncompleteCholesky) return;

@@ -28,13 +28,15 @@ void CellList::build(const Real* x, const Real* y, const Real* z, std::size_t co
   for (int a = 0; a < 3; ++a) {
     if (count == 0 || (a == 2 && dimension == 2)) continue;
     Real mn = std::numeric_limits<Real>::max(), mx = std::numeric_limits<Real>::lowest();
+    int non_finite = 0;
     const Real* c = coords[a];
-#pragma omp parallel for reduction(min : mn) reduction(max : mx)
+#pragma omp parallel for reduction(min : mn) reduction(max : mx) reduction(| : non_finite)
     for (std::size_t i = 0; i < count; ++i) {
+      non_finite |= !std::isfinite(c[i]);  // min/max alone would skip a NaN
       mn = std::min(mn, c[i]);
       mx = std::max(mx, c[i]);
     }
-    if (!std::isfinite(mn) || !std::isfinite(mx)) throw std::runtime_error("CellList: non-finite position");
+    if (non_finite) throw NumericalError("non-finite particle position");
     lo[a] = mn;
     hi[a] = mx;
   }
@@ -45,7 +47,7 @@ void CellList::build(const Real* x, const Real* y, const Real* z, std::size_t co
     cells *= static_cast<std::size_t>(dims_[a]);
   }
   if (cells > std::numeric_limits<std::uint32_t>::max() / 2)
-    throw std::runtime_error("CellList: particles spread over too many cells (runaway particle?)");
+    throw NumericalError("particles spread over too many neighbour cells (a runaway particle)");
 
   cell_of_.resize(count);
   cell_start_.assign(cells + 1, 0);

@@ -230,7 +230,13 @@ int run_case(const RunOptions& options) {
     if (t_end - (t + dt) < 1e-3 * dt) dt = t_end - t;  // no sliver of a last step
 
     last_good.assign_state(ps);
-    const auto report = solver.step(dt);
+    mps::StepReport report;
+    std::string step_failure;
+    try {
+      report = solver.step(dt);
+    } catch (const NumericalError& e) {
+      step_failure = e.what();
+    }
     t += dt;
     ++step;
     particle_steps += static_cast<double>(ps.size());
@@ -241,7 +247,13 @@ int run_case(const RunOptions& options) {
     unconverged += !report.solve.converged;
 
     // --- Health: NaN, speed past the limit, a fluid particle through a wall.
-    HealthReport health = check_health(ps, built.tanks, l0, d, speed_limit, lost_flag);
+    HealthReport health;
+    if (step_failure.empty()) {
+      health = check_health(ps, built.tanks, l0, d, speed_limit, lost_flag);
+    } else {
+      health.ok = false;
+      health.message = step_failure;
+    }
     if (health.ok && !std::isfinite(report.solve.residual)) {
       health.ok = false;
       health.message = "the pressure solve diverged (residual not finite)";
