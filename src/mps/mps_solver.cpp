@@ -207,11 +207,23 @@ void MpsSolver::assemble_pressure_system(Real dt) {
   const auto t0 = Clock::now();
   const std::size_t n = ps_.size();
   // Unknowns: fluid and wall particles that are not on the free surface. Dummies never take part,
-  // and wall particles far from the fluid have a low n* and drop out as "surface" (p = 0).
+  // and wall particles far from the fluid have a low n* and drop out as "surface" (p = 0). A
+  // particle with no fluid or wall neighbour within r_e (a fluid particle that ended up among
+  // dummies) has no Laplacian stencil: it is left out too (p = 0) rather than giving an empty row.
+  const Real re_lap2 = s_.laplacian_lattice.re * s_.laplacian_lattice.re;
+  auto has_stencil = [&](std::size_t i) {
+    for (std::uint32_t s = neighbors_.offsets[i]; s < neighbors_.offsets[i + 1]; ++s) {
+      const std::uint32_t j = neighbors_.indices[s];
+      if (is_dummy(ps_.kind[j])) continue;
+      const Real dx = ps_.x[j] - ps_.x[i], dy = ps_.y[j] - ps_.y[i], dz = ps_.z[j] - ps_.z[i];
+      if (dx * dx + dy * dy + dz * dz < re_lap2) return true;
+    }
+    return false;
+  };
   std::size_t rows = 0;
   particle_of_row_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const bool unknown = !is_dummy(ps_.kind[i]) && !ps_.free_surface[i];
+    const bool unknown = !is_dummy(ps_.kind[i]) && !ps_.free_surface[i] && has_stencil(i);
     row_of_[i] = unknown ? static_cast<std::int32_t>(rows) : -1;
     if (unknown) particle_of_row_[rows++] = static_cast<std::uint32_t>(i);
   }
