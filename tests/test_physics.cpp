@@ -465,14 +465,14 @@ TEST(Physics, KondoKoshizukaSourceSuppressesThePressureNoise) {
     const double mean = sum / n;
     return std::pair{mean, std::sqrt(std::max(0.0, sum2 / n - mean * mean))};
   };
-  const auto [mean_std, noise_std] = probe_stats("standard");
+  const auto [mean_standard, noise_std] = probe_stats("standard");
   const auto [mean_kk, noise_kk] = probe_stats("kondo-koshizuka");
   const double exact = 1000.0 * 9.8 * (0.2 - 0.025);
   EXPECT_NEAR(mean_kk, exact, 0.05 * exact);
   EXPECT_GT(noise_std, 0.5 * exact);
   EXPECT_LT(noise_kk, 0.25 * exact);
   EXPECT_LT(noise_kk, 0.3 * noise_std);
-  (void)mean_std;
+  EXPECT_NEAR(mean_standard, exact, 0.1 * exact);  // the standard source's mean is right, its noise is not
 }
 
 TEST(Physics, KondoKoshizukaHistoryFollowsTheSteps) {

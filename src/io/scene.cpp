@@ -351,12 +351,9 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
     const std::string key = "fluid_region[" + std::to_string(i) + "]";
     for (std::size_t k = 0; k < s.walls.size(); ++k) {
       const auto& w = s.walls[k];
-      bool inside = true, touches = false;
-      for (int a = 0; a < d; ++a) {
+      bool inside = true;
+      for (int a = 0; a < d; ++a)
         if (fr.min[a] < w.min[a] - tol || fr.max[a] > w.max[a] + tol) inside = false;
-        if (fr.max[a] > w.min[a] - tol && fr.min[a] < w.max[a] + tol) touches = true;
-      }
-      (void)touches;
       if (!inside) {
         const bool disjoint = !boxes_overlap(fr.min, fr.max, w.min, w.max, d, 0.0);
         throw InputError(file, key + ".max",
