@@ -2,6 +2,7 @@
 // The MPS particle-interaction models: number density (Eq. 6), gradient (Eq. 8) and
 // Laplacian (Eq. 9), Koshizuka & Oka 1996. Templates over the weight so the neighbour loops
 // are compiled per kernel; filters choose which neighbours take part (e.g. no dummies).
+#include <array>
 #include <cmath>
 #include <cstdint>
 
@@ -80,35 +81,11 @@ void gradient(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re
   }
 }
 
-// Eq. (9): lap phi_i = (2d/(lambda n0)) sum_j (phi_j - phi_i) w_ij over neighbours with use(j).
-template <class K, class Want, class Use>
-void laplacian(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re, Real n0, Real lambda,
-               int dimension, const Real* phi, Real* out, Want&& want, Use&& use) {
-  const std::size_t count = ps.size();
-  const Real* x = ps.x.data();
-  const Real* y = ps.y.data();
-  const Real* z = ps.z.data();
-  const Real coef = 2.0 * static_cast<Real>(dimension) / (lambda * n0);
-  const Real re2 = re * re;
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < count; ++i) {
-    if (!want(i)) continue;
-    Real sum = 0.0;
-    for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
-      const std::uint32_t j = nl.indices[s];
-      if (!use(j)) continue;
-      const Real dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
-      const Real r2 = dx * dx + dy * dy + dz * dz;
-      if (r2 < re2) sum += (phi[j] - phi[i]) * w(std::sqrt(r2), re);
-    }
-    out[i] = coef * sum;
-  }
-}
-
-// Eq. (9) on the three components of a vector field at once (one weight per pair).
-template <class K, class Want, class Use>
-void laplacian_vector(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re, Real n0, Real lambda,
-                      int dimension, const Real* fx, const Real* fy, const Real* fz, Real* ox, Real* oy, Real* oz,
+// Eq. (9): lap phi_i = (2d/(lambda n0)) sum_j (phi_j - phi_i) w_ij over neighbours with use(j),
+// for C fields at once (one weight per pair): C = 1 for a scalar, 3 for a velocity.
+template <int C, class K, class Want, class Use>
+void laplacian_fields(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re, Real n0, Real lambda,
+                      int dimension, const std::array<const Real*, C>& phi, const std::array<Real*, C>& out,
                       Want&& want, Use&& use) {
   const std::size_t count = ps.size();
   const Real* x = ps.x.data();
@@ -119,7 +96,7 @@ void laplacian_vector(const ParticleSet& ps, const NeighborList& nl, const K& w,
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < count; ++i) {
     if (!want(i)) continue;
-    Real sx = 0.0, sy = 0.0, sz = 0.0;
+    std::array<Real, C> sum{};
     for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
       const std::uint32_t j = nl.indices[s];
       if (!use(j)) continue;
@@ -127,14 +104,23 @@ void laplacian_vector(const ParticleSet& ps, const NeighborList& nl, const K& w,
       const Real r2 = dx * dx + dy * dy + dz * dz;
       if (r2 >= re2) continue;
       const Real wij = w(std::sqrt(r2), re);
-      sx += (fx[j] - fx[i]) * wij;
-      sy += (fy[j] - fy[i]) * wij;
-      sz += (fz[j] - fz[i]) * wij;
+      for (int c = 0; c < C; ++c) sum[c] += (phi[c][j] - phi[c][i]) * wij;
     }
-    ox[i] = coef * sx;
-    oy[i] = coef * sy;
-    oz[i] = coef * sz;
+    for (int c = 0; c < C; ++c) out[c][i] = coef * sum[c];
   }
+}
+
+template <class K, class Want, class Use>
+void laplacian(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re, Real n0, Real lambda,
+               int dimension, const Real* phi, Real* out, Want&& want, Use&& use) {
+  laplacian_fields<1>(ps, nl, w, re, n0, lambda, dimension, {phi}, {out}, want, use);
+}
+
+template <class K, class Want, class Use>
+void laplacian_vector(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re, Real n0, Real lambda,
+                      int dimension, const Real* fx, const Real* fy, const Real* fz, Real* ox, Real* oy, Real* oz,
+                      Want&& want, Use&& use) {
+  laplacian_fields<3>(ps, nl, w, re, n0, lambda, dimension, {fx, fy, fz}, {ox, oy, oz}, want, use);
 }
 
 // Convenience wrappers over every neighbour and every particle, dispatching on the kernel.
