@@ -32,6 +32,8 @@ TEST(Health, ClassifiesAgainstTheTank) {
   EXPECT_EQ(classify(t, l0, 2, 1.02, 0.6, 0), Place::Inside);        // above the right wall
   EXPECT_EQ(classify(t, l0, 2, 1.06, 0.6, 0), Place::Lost);          // over the top and past it
   EXPECT_EQ(classify(t, l0, 2, 1.06, 0.4, 0), Place::Breach);        // outside, below the top
+  EXPECT_EQ(classify(t, l0, 2, 1.045, 0.495, 0), Place::Lost);       // came over the top edge this step
+  EXPECT_EQ(classify(t, l0, 2, 1.035, 0.495, 0), Place::InWall);     // on top of the wall's dummies
   EXPECT_EQ(classify({}, l0, 2, 5.0, -5.0, 0), Place::Inside);       // no walls, no checks
 }
 

@@ -12,19 +12,18 @@ Place classify(const std::vector<TankRegion>& tanks, Real l0, int d, Real x, Rea
   for (const auto& t : tanks) {
     const bool in_x = x >= t.min[0] - l0 && x <= t.max[0] + l0;
     const bool in_z = d == 2 || (z >= t.min[2] - l0 && z <= t.max[2] + l0);
+    const Real w = t.wall_depth;
+    const bool within_x = x >= t.min[0] - w && x <= t.max[0] + w;  // inside the walls' outer faces
+    const bool within_z = d == 2 || (z >= t.min[2] - w && z <= t.max[2] + w);
     if (y <= t.max[1]) {
       if (in_x && in_z && y >= t.min[1] - l0) return Place::Inside;
-      const Real w = t.wall_depth;
-      const bool within_x = x >= t.min[0] - w && x <= t.max[0] + w;
-      const bool within_z = d == 2 || (z >= t.min[2] - w && z <= t.max[2] + w);
       if (within_x && within_z && y >= t.min[1] - w) in_wall = true;
+      // Just below the top edge and outside the walls: it came over the top in this step.
+      else if (y > t.max[1] - l0 && y >= t.min[1]) lost = true;
       continue;
     }
     // Above the top of the side walls: fine over the tank and its walls, lost once past them.
-    const Real depth = t.wall_depth + l0;
-    const bool over_x = x >= t.min[0] - depth && x <= t.max[0] + depth;
-    const bool over_z = d == 2 || (z >= t.min[2] - depth && z <= t.max[2] + depth);
-    if (over_x && over_z) return Place::Inside;
+    if (within_x && within_z) return Place::Inside;
     lost = true;
   }
   if (in_wall) return Place::InWall;
