@@ -240,11 +240,13 @@ int run_case(const RunOptions& options) {
     t += dt;
     ++step;
     particle_steps += static_cast<double>(ps.size());
-    last_iterations = report.solve.iterations;
-    last_residual = report.solve.residual;
-    total_iterations += report.solve.iterations;
-    max_iterations_seen = std::max(max_iterations_seen, report.solve.iterations);
-    unconverged += !report.solve.converged;
+    if (step_failure.empty()) {  // a step that threw has no solve to account for
+      last_iterations = report.solve.iterations;
+      last_residual = report.solve.residual;
+      total_iterations += report.solve.iterations;
+      max_iterations_seen = std::max(max_iterations_seen, report.solve.iterations);
+      unconverged += !report.solve.converged;
+    }
 
     // --- Health: NaN, speed past the limit, a fluid particle through a wall.
     HealthReport health;
