@@ -256,7 +256,7 @@ int run_case(const RunOptions& options) {
       health.ok = false;
       health.message = step_failure;
     }
-    if (health.ok && !std::isfinite(report.solve.residual)) {
+    if (health.ok && step_failure.empty() && !std::isfinite(report.solve.residual)) {
       health.ok = false;
       health.message = "the pressure solve diverged (residual not finite)";
     }
