@@ -29,6 +29,17 @@ extern "C" void on_stop_signal(int sig) { g_stop_signal = sig; }
 
 using Clock = std::chrono::steady_clock;
 
+// One solver step; a numerical failure inside it (non-finite positions, a broken matrix) is
+// returned as a message instead of unwinding the run, so the last good state can be written.
+void advance(mps::MpsSolver& solver, Real dt, mps::StepReport& report, std::string& failure) {
+  try {
+    report = solver.step(dt);
+  } catch (const NumericalError& e) {
+    report = mps::StepReport{};
+    failure = e.what();
+  }
+}
+
 class Progress {
  public:
   Progress(bool quiet, Real end_time) : quiet_(quiet), tty_(isatty(STDOUT_FILENO) == 1), end_(end_time) {
@@ -232,11 +243,7 @@ int run_case(const RunOptions& options) {
     last_good.assign_state(ps);
     mps::StepReport report;
     std::string step_failure;
-    try {
-      report = solver.step(dt);
-    } catch (const NumericalError& e) {
-      step_failure = e.what();
-    }
+    advance(solver, dt, report, step_failure);
     t += dt;
     ++step;
     particle_steps += static_cast<double>(ps.size());
