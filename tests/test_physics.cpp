@@ -222,7 +222,7 @@ TEST(Physics, TimeStepFollowsCflAndDtMax) {
 }
 
 namespace {
-mps::MpsSettings bare_settings(Real l0) {
+mps::MpsSettings bare_settings(Real l0, int dimension = 2) {
   std::string text = R"(
 [simulation]
 method = "mps"
@@ -236,6 +236,11 @@ gravity = [0.0, 0.0]
 min = [0.0, 0.0]
 max = [0.1, 0.1]
 )";
+  if (dimension == 3) {
+    text = replace_once(text, "dimension = 2", "dimension = 3");
+    text = replace_once(text, "gravity = [0.0, 0.0]", "gravity = [0.0, 0.0, 0.0]");
+    text = replace_once(text, "min = [0.0, 0.0]\nmax = [0.1, 0.1]", "min = [0.0, 0.0, 0.0]\nmax = [0.1, 0.1, 0.1]");
+  }
   auto scene = parse_scene_text(text, "bare.toml", {"simulation.spacing=" + std::to_string(l0)});
   return mps::MpsSettings::from_scene(scene);
 }
@@ -248,6 +253,7 @@ TEST(Physics, CollisionModelExchangesApproachVelocity) {
   auto head_on = [&](Real distance, Real e, ParticleKind other, std::size_t* stages = nullptr) {
     auto s = bare_settings(l0);
     s.collision_distance = distance;
+    s.wall_collision_distance = distance;
     s.restitution = e;
     ParticleSet ps;
     ps.add({0.0, 0.0, 0.0}, ParticleKind::Fluid);
@@ -275,6 +281,38 @@ TEST(Physics, CollisionModelExchangesApproachVelocity) {
   EXPECT_DOUBLE_EQ(a, 0.1);
   EXPECT_DOUBLE_EQ(b, -0.1);
   EXPECT_EQ(stages, 5u);  // no collision stage
+}
+
+TEST(Physics, WallCollisionDistanceClosesTheGapsOfA3DWallLattice) {
+  // A fluid particle falling onto a square lattice of wall particles, either over the groove
+  // between two rows (0.5 l0 from the nearest wall particles in the plane) or over the hole at the
+  // centre of a lattice square (0.71 l0). The fluid-fluid distance of 0.5 l0 lets it through; the
+  // 3D default of 0.8 l0 for walls holds it above the plane (each step removes most of what is
+  // left of its approach speed, the more the closer it gets).
+  const Real l0 = 0.01;
+  auto height_after_falling = [&](Real wall_distance, Real dx, Real dz) {
+    auto s = bare_settings(l0, 3);
+    s.collision_distance = 0.5 * l0;
+    s.wall_collision_distance = wall_distance * l0;
+    s.restitution = 0.2;
+    ParticleSet ps;
+    for (int i = -3; i <= 3; ++i)
+      for (int k = -3; k <= 3; ++k) ps.add({i * l0, 0.0, k * l0}, ParticleKind::Wall);
+    ps.add({dx * l0, 0.5 * l0, dz * l0}, ParticleKind::Fluid);
+    ps.vy.back() = -0.1;  // 0.01 l0 per step: it would cross the plane in 50 steps
+    mps::MpsSolver solver(s, ps);
+    solver.prepare();
+    for (int k = 0; k < 100; ++k) solver.step(1e-3);
+    for (std::size_t i = 0; i < ps.size(); ++i)  // the solver reorders the arrays for locality
+      if (is_fluid(ps.kind[i])) return ps.y[i] / l0;
+    return 1e9;
+  };
+  for (const auto [dx, dz] : {std::pair{0.5, 0.0}, std::pair{0.5, 0.5}}) {
+    EXPECT_LT(height_after_falling(0.5, dx, dz), -0.4) << dx << ", " << dz;  // slips through
+    const Real stopped = height_after_falling(0.8, dx, dz);
+    EXPECT_GT(stopped, 0.2) << dx << ", " << dz;                            // held above the plane
+    EXPECT_LT(stopped, 1.0) << dx << ", " << dz;                            // no kick
+  }
 }
 
 TEST(Physics, InviscidScenesSkipTheViscousPass) {

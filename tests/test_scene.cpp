@@ -61,6 +61,8 @@ TEST(Scene, DefaultsFollowTheInterfaces) {
   EXPECT_DOUBLE_EQ(s.mps.radius_laplacian, 3.1);
   EXPECT_DOUBLE_EQ(s.mps.effective_surface_threshold(2), 0.97);
   EXPECT_DOUBLE_EQ(s.mps.effective_surface_threshold(3), 0.98);
+  EXPECT_DOUBLE_EQ(s.mps.effective_wall_collision_distance(2), s.mps.collision_distance);
+  EXPECT_DOUBLE_EQ(s.mps.effective_wall_collision_distance(3), 0.8);
   EXPECT_TRUE(s.mps.clamp_negative_pressure);
   EXPECT_EQ(s.mps.preconditioner, "jacobi");
   EXPECT_EQ(s.mps.solver_max_iterations, 2000);
@@ -146,6 +148,16 @@ TEST(Scene, StabilisedMpsChoices) {
   expect_error(kMinimal, "mps.source_relaxation", "standard source only",
                {"mps.source=kondo-koshizuka", "mps.source_relaxation=0.2"});
   expect_error(kMinimal, "mps.source", "is not one of", {"mps.source=tanaka"});
+}
+
+TEST(Scene, WallCollisionDistance) {
+  EXPECT_DOUBLE_EQ(parse(kMinimal, {"mps.wall_collision_distance=0.7"}).mps.effective_wall_collision_distance(3), 0.7);
+  EXPECT_DOUBLE_EQ(parse(kMinimal, {"mps.collision_distance=0"}).mps.effective_wall_collision_distance(3), 0.0);
+  expect_error(kMinimal, "mps.wall_collision_distance", "must be in", {"mps.wall_collision_distance=1.2"});
+  expect_error(kMinimal, "mps.wall_collision_distance", "needs the collision model",
+               {"mps.collision_distance=0", "mps.wall_collision_distance=0.8"});
+  const Scene s = parse(kMinimal, {"mps.wall_collision_distance=0.6"});
+  EXPECT_DOUBLE_EQ(parse(resolved_scene_toml(s)).mps.wall_collision_distance, 0.6);
 }
 
 TEST(Scene, MalformedTomlNamesTheLine) {

@@ -222,6 +222,11 @@ void parse_mps(Reader& r, Scene& s) {
   m.collision_distance = r.real("collision_distance", 0.5);
   require(m.collision_distance >= 0.0 && m.collision_distance < 1.0, r, "collision_distance",
           "must be in [0, 1) spacings (0 = no collision model)");
+  m.wall_collision_distance = r.real("wall_collision_distance", -1.0);
+  require(m.wall_collision_distance == -1.0 || (m.wall_collision_distance >= 0.0 && m.wall_collision_distance < 1.0), r,
+          "wall_collision_distance", "must be in [0, 1) spacings, or -1 for the default (collision_distance in 2D, 0.8 in 3D)");
+  if (m.collision_distance == 0.0 && m.wall_collision_distance > 0.0)
+    r.fail("wall_collision_distance", "needs the collision model (collision_distance = 0 turns it off)");
   m.collision_restitution = r.real("collision_restitution", 0.2);
   require(m.collision_restitution >= 0.0 && m.collision_restitution <= 1.0, r, "collision_restitution",
           "must be in [0, 1]");
@@ -460,6 +465,7 @@ std::string resolved_scene_toml(const Scene& s) {
                                  {"source_relaxation", m.source_relaxation},
                                  {"surface_threshold", m.surface_threshold},
                                  {"collision_distance", m.collision_distance},
+                                 {"wall_collision_distance", m.wall_collision_distance},
                                  {"collision_restitution", m.collision_restitution},
                                  {"clamp_negative_pressure", m.clamp_negative_pressure},
                                  {"compressibility", m.compressibility},

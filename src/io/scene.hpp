@@ -4,6 +4,7 @@
 // Keys and defaults: docs/scene-format.md (and ../shared/spec/interfaces.md).
 #include <filesystem>
 #include <optional>
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,7 @@ struct MpsParams {
   Real source_relaxation = 1.0;  // scales the standard source (Eq. 10); 1 = Eq. 10 as printed
   Real surface_threshold = 0.0;  // 0 = 0.97 (2D), 0.98 (3D)
   Real collision_distance = 0.5; // in l0; 0 = off
+  Real wall_collision_distance = -1.0;  // in l0, against wall and dummy particles; < 0 = automatic
   Real collision_restitution = 0.2;
   bool clamp_negative_pressure = true;
   Real compressibility = 0.0;    // [1/Pa]
@@ -50,6 +52,14 @@ struct MpsParams {
 
   Real effective_surface_threshold(int dimension) const {
     return surface_threshold > 0.0 ? surface_threshold : (dimension == 3 ? 0.98 : 0.97);
+  }
+  // Against walls: in 3D a particle sliding along a wall lattice can sit in the grooves between
+  // its rows (0.5 l0 from the nearest wall particles) or its holes (0.71 l0): 0.8 l0 closes both.
+  // In 2D the gaps are the grooves' 0.5 l0, and the fluid-fluid distance is kept.
+  Real effective_wall_collision_distance(int dimension) const {
+    if (collision_distance == 0.0) return 0.0;
+    if (wall_collision_distance >= 0.0) return wall_collision_distance;
+    return dimension == 3 ? std::max(collision_distance, 0.8) : collision_distance;
   }
   Real largest_radius() const;
 };

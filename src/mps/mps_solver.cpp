@@ -33,6 +33,7 @@ MpsSettings MpsSettings::from_scene(const Scene& scene) {
   s.laplacian_lattice = lattice_constants(s.weight, s.dimension, s.spacing, m.radius_laplacian * s.spacing);
   s.surface_threshold = m.effective_surface_threshold(s.dimension);
   s.collision_distance = m.collision_distance * s.spacing;
+  s.wall_collision_distance = m.effective_wall_collision_distance(s.dimension) * s.spacing;
   s.restitution = m.collision_restitution;
   s.clamp_negative_pressure = m.clamp_negative_pressure;
   s.compressibility = m.compressibility;
@@ -48,10 +49,10 @@ MpsSettings MpsSettings::from_scene(const Scene& scene) {
 
 MpsSolver::MpsSolver(MpsSettings settings, ParticleSet& particles) : s_(std::move(settings)), ps_(particles) {
   list_radius_ = std::max({s_.density_lattice.re, s_.gradient_lattice.re, s_.laplacian_lattice.re,
-                           s_.collision_distance}) + kListSkin * s_.spacing;
+                           s_.collision_distance, s_.wall_collision_distance}) + kListSkin * s_.spacing;
   // The short operators (number density, gradient, collision) loop over the near part of each row;
   // it is measured at r*, where n* and the gradient are evaluated.
-  near_radius_ = std::max({s_.density_lattice.re, s_.gradient_lattice.re, s_.collision_distance}) + kListSkin * s_.spacing;
+  near_radius_ = std::max({s_.density_lattice.re, s_.gradient_lattice.re, s_.collision_distance, s_.wall_collision_distance}) + kListSkin * s_.spacing;
   pcg_.preconditioner = s_.preconditioner;
   pcg_.tolerance = s_.solver_tolerance;
   pcg_.max_iterations = s_.solver_max_iterations;
@@ -92,7 +93,8 @@ std::vector<std::string> MpsSolver::pipeline() const {
   stages.push_back(os.str());
   if (s_.collision_distance > 0.0) {
     os.str("");
-    os << "collision: pairs closer than " << s_.collision_distance / s_.spacing << " l0, restitution " << s_.restitution;
+    os << "collision: fluid pairs closer than " << s_.collision_distance / s_.spacing << " l0, fluid-wall pairs closer than "
+       << s_.wall_collision_distance / s_.spacing << " l0, restitution " << s_.restitution;
     stages.push_back(os.str());
   }
   return stages;
@@ -370,6 +372,7 @@ void MpsSolver::collide(Real dt) {
   const auto t0 = Clock::now();
   const std::size_t n = ps_.size();
   const Real d2 = s_.collision_distance * s_.collision_distance;
+  const Real d2_wall = s_.wall_collision_distance * s_.wall_collision_distance;
   const Real e1 = 1.0 + s_.restitution;
   const auto& nl = neighbors_;
 #pragma omp parallel for schedule(static)
@@ -380,12 +383,13 @@ void MpsSolver::collide(Real dt) {
       const std::uint32_t j = nl.indices[s];
       const Real dx = ps_.x[j] - ps_.x[i], dy = ps_.y[j] - ps_.y[i], dz = ps_.z[j] - ps_.z[i];
       const Real r2 = dx * dx + dy * dy + dz * dz;
-      if (r2 >= d2 || r2 <= 0.0) continue;
+      const bool fluid_pair = is_fluid(ps_.kind[j]);
+      if (r2 >= (fluid_pair ? d2 : d2_wall) || r2 <= 0.0) continue;
       const Real r = std::sqrt(r2);
       const Real ex = dx / r, ey = dy / r, ez = dz / r;
       const Real approach = (ps_.vx[i] - ps_.vx[j]) * ex + (ps_.vy[i] - ps_.vy[j]) * ey + (ps_.vz[i] - ps_.vz[j]) * ez;
       if (approach <= 0.0) continue;
-      const Real share = is_fluid(ps_.kind[j]) ? 0.5 : 1.0;  // equal masses, or an immovable wall
+      const Real share = fluid_pair ? 0.5 : 1.0;  // equal masses, or an immovable wall
       const Real dv = -e1 * share * approach;
       ax_[i] += dv * ex;
       ay_[i] += dv * ey;

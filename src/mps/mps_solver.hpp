@@ -38,6 +38,7 @@ struct MpsSettings {
   LatticeConstants density_lattice, gradient_lattice, laplacian_lattice;
   Real surface_threshold = 0.97;
   Real collision_distance = 0.0;  // [m]; 0 = off
+  Real wall_collision_distance = 0.0;  // [m], between fluid and wall/dummy particles
   Real restitution = 0.2;
   bool clamp_negative_pressure = true;
   Real compressibility = 0.0;
