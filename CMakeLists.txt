@@ -53,8 +53,12 @@ target_link_libraries(ringflow_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX toml
 target_compile_definitions(ringflow_core PUBLIC RINGFLOW_VERSION="${PROJECT_VERSION}" ${HDF5_DEFINITIONS})
 target_compile_options(ringflow_core PRIVATE ${RINGFLOW_WARNINGS})
 
+# Geometry (assimp + FCL): mesh import, voxelisation, the pump generator. Only the executable
+# and the geometry tests link it.
+add_subdirectory(geometry)
+
 add_executable(ringflow src/app/main.cpp)
-target_link_libraries(ringflow PRIVATE ringflow_core)
+target_link_libraries(ringflow PRIVATE ringflow_core ringflow_geometry)
 target_compile_options(ringflow PRIVATE ${RINGFLOW_WARNINGS})
 
 if(RINGFLOW_BUILD_TESTS)

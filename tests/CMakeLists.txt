@@ -21,3 +21,16 @@ add_dependencies(ringflow_tests ringflow)
 # ctest -j2 runs two test processes on two cores: passive OpenMP waiting keeps a test that waits at
 # a barrier from spinning away the core the other test needs.
 gtest_discover_tests(ringflow_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=passive")
+
+# Geometry (links assimp and FCL through ringflow_geometry; the core tests above do not).
+add_executable(ringflow_geometry_tests
+  test_geometry.cpp
+  test_geometry_cli.cpp
+)
+target_link_libraries(ringflow_geometry_tests PRIVATE ringflow_geometry GTest::gtest GTest::gtest_main)
+target_compile_options(ringflow_geometry_tests PRIVATE ${RINGFLOW_WARNINGS})
+target_compile_definitions(ringflow_geometry_tests PRIVATE
+  RINGFLOW_BINARY="$<TARGET_FILE:ringflow>"
+  RINGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(ringflow_geometry_tests ringflow)
+gtest_discover_tests(ringflow_geometry_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 ENVIRONMENT "OMP_WAIT_POLICY=passive")

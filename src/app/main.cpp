@@ -1,6 +1,13 @@
 // The ringflow command line (interfaces: Command line).
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <optional>
+#include <sstream>
 #include <exception>
 #include <iostream>
 #include <map>
@@ -8,6 +15,10 @@
 #include <vector>
 
 #include "core/types.hpp"
+#include "geometry/mesh.hpp"
+#include "geometry/pump.hpp"
+#include "geometry/voxel_cache.hpp"
+#include "geometry/voxelise.hpp"
 #include "io/hdf5_writer.hpp"
 #include "sim/runner.hpp"
 
@@ -17,9 +28,18 @@ const char* kUsage =
     "usage:\n"
     "  ringflow run CASE.toml [--out DIR] [--set KEY=VALUE]... [--threads N] [--quiet] [--print-pipeline]\n"
     "      --print-pipeline: validate the scene, print its particle counts and stages, run nothing\n"
+    "  ringflow voxelise MESH.(stl|obj) --spacing H [--units m|cm|mm|in] [--scale S] [--role solid|container]\n"
+    "                  [--dimension 2|3] [--radius R] [--fill inside|none] [--out FILE.h5]\n"
+    "                  [--translate X,Y,Z] [--rotate-axis X,Y,Z --rotate-angle DEG] [--cache-dir DIR] [--no-cache]\n"
+    "                  [--memory-limit BYTES] [--threads N]\n"
+    "      writes the wall/dummy (and fill) particles of a closed mesh on the global lattice, prints the counts\n"
+    "  ringflow pump-geometry [--blades N] [--eccentricity E] [--impeller-radius R] [--hub-radius R]\n"
+    "                  [--casing-radius R] [--length L] [--blade-thickness T] [--blade-angle DEG]\n"
+    "                  [--clearance C] --out DIR\n"
+    "      writes DIR/impeller.stl and DIR/casing.stl (lengths in metres)\n"
     "  ringflow info FILE.h5\n"
     "  ringflow --version | --help\n"
-    "planned (not available yet): voxelise, pump-geometry, sweep\n"
+    "planned (not available yet): sweep\n"
     "exit codes: 0 ok, 2 bad input, 3 numerical failure, 130 interrupted, 1 other errors\n";
 
 int usage_error(const std::string& message) {
@@ -78,6 +98,207 @@ int command_info(const std::vector<std::string>& args) {
   return 0;
 }
 
+ringflow::Real parse_real(const std::string& flag, const std::string& v) {
+  try {
+    std::size_t used = 0;
+    const double x = std::stod(v, &used);
+    if (used != v.size() || !std::isfinite(x)) throw std::invalid_argument(v);
+    return x;
+  } catch (const std::exception&) {
+    throw ringflow::InputError("(command line)", flag, "expects a number, got '" + v + "'");
+  }
+}
+
+int parse_int(const std::string& flag, const std::string& v) {
+  try {
+    std::size_t used = 0;
+    const int x = std::stoi(v, &used);
+    if (used != v.size()) throw std::invalid_argument(v);
+    return x;
+  } catch (const std::exception&) {
+    throw ringflow::InputError("(command line)", flag, "expects an integer, got '" + v + "'");
+  }
+}
+
+ringflow::Vec3 parse_vec3(const std::string& flag, const std::string& v) {
+  ringflow::Vec3 out{0.0, 0.0, 0.0};
+  std::size_t start = 0;
+  std::string text = v;
+  if (!text.empty() && text.front() == '[' && text.back() == ']') text = text.substr(1, text.size() - 2);
+  for (int a = 0; a < 3; ++a) {
+    const std::size_t comma = text.find(',', start);
+    const bool last = comma == std::string::npos;
+    if (last && a < 1) throw ringflow::InputError("(command line)", flag, "expects X,Y[,Z], got '" + v + "'");
+    out[a] = parse_real(flag, text.substr(start, last ? std::string::npos : comma - start));
+    if (last) break;
+    start = comma + 1;
+    if (a == 2) throw ringflow::InputError("(command line)", flag, "expects X,Y[,Z], got '" + v + "'");
+  }
+  return out;
+}
+
+void print_report(const std::string& file, const ringflow::geometry::ImportResult& imported,
+                  const ringflow::geometry::MeshReport& r) {
+  std::printf("%s: %s, %zu triangles (%zu in the file), %zu vertices\n", file.c_str(), imported.format.c_str(), r.triangles,
+              imported.file_triangles, r.vertices);
+  if (imported.degenerate_dropped > 0)
+    std::fprintf(stderr, "%s: warning: dropped %zu degenerate triangles (zero area or repeated vertices)\n", file.c_str(),
+                 imported.degenerate_dropped);
+  std::printf("  bounding box [%.6g, %.6g, %.6g] .. [%.6g, %.6g, %.6g] m, volume %.6g m^3, area %.6g m^2\n", r.min[0],
+              r.min[1], r.min[2], r.max[0], r.max[1], r.max[2], r.volume, r.area);
+  std::printf("  closed: %s, consistently oriented: %s", r.closed ? "yes" : "no", r.oriented ? "yes" : "no");
+  if (r.boundary_edges) std::printf(", %zu hole edges", r.boundary_edges);
+  if (r.nonmanifold_edges) std::printf(", %zu non-manifold edges", r.nonmanifold_edges);
+  if (r.flipped_edges) std::printf(", %zu edges with flipped neighbours", r.flipped_edges);
+  if (r.closed && r.volume < 0.0) std::printf(" (normals point inwards)");
+  std::printf("\n");
+}
+
+int command_voxelise(const std::vector<std::string>& args) {
+  namespace g = ringflow::geometry;
+  std::string mesh_file, out_file, units = "m";
+  g::Placement placement;
+  g::VoxelOptions options;
+  ringflow::Real scale = 1.0;
+  bool have_spacing = false, use_cache = true;
+  std::filesystem::path cache_dir = g::default_cache_dir();
+  int threads = 0;
+  for (std::size_t k = 0; k < args.size(); ++k) {
+    const std::string& a = args[k];
+    auto value = [&](const char* flag) -> std::string {
+      if (k + 1 >= args.size()) throw ringflow::InputError("(command line)", flag, "expects a value");
+      return args[++k];
+    };
+    if (a == "--spacing") {
+      options.spacing = parse_real(a, value("--spacing"));
+      if (!(options.spacing > 0.0)) throw ringflow::InputError("(command line)", a, "must be positive");
+      have_spacing = true;
+    } else if (a == "--units") {
+      units = value("--units");
+      try {
+        (void)g::units_factor(units);
+      } catch (const std::invalid_argument& e) {
+        throw ringflow::InputError("(command line)", a, e.what());
+      }
+    } else if (a == "--scale") scale = parse_real(a, value("--scale"));
+    else if (a == "--role") {
+      try {
+        options.role = g::parse_role(value("--role"));
+      } catch (const std::invalid_argument& e) {
+        throw ringflow::InputError("(command line)", a, e.what());
+      }
+    } else if (a == "--dimension") {
+      options.dimension = parse_int(a, value("--dimension"));
+      if (options.dimension != 2 && options.dimension != 3) throw ringflow::InputError("(command line)", a, "must be 2 or 3");
+    } else if (a == "--radius") {
+      options.radius = parse_real(a, value("--radius"));
+      if (!(options.radius >= 1.0)) throw ringflow::InputError("(command line)", a, "must be at least 1 (spacings)");
+    } else if (a == "--fill") {
+      const std::string f = value("--fill");
+      if (f == "inside") options.fill = true;
+      else if (f == "none") options.fill = false;
+      else throw ringflow::InputError("(command line)", a, "expects inside or none, got '" + f + "'");
+    } else if (a == "--out") out_file = value("--out");
+    else if (a == "--translate") placement.translate = parse_vec3(a, value("--translate"));
+    else if (a == "--rotate-axis") placement.rotate_axis = parse_vec3(a, value("--rotate-axis"));
+    else if (a == "--rotate-angle") placement.rotate_angle_deg = parse_real(a, value("--rotate-angle"));
+    else if (a == "--cache-dir") cache_dir = value("--cache-dir");
+    else if (a == "--no-cache") use_cache = false;
+    else if (a == "--memory-limit") options.memory_limit_bytes = parse_real(a, value("--memory-limit"));
+    else if (a == "--threads") {
+      threads = parse_int(a, value("--threads"));
+      if (threads < 1) throw ringflow::InputError("(command line)", a, "expects a positive integer");
+    } else if (!a.empty() && a[0] == '-') throw ringflow::InputError("(command line)", a, "unknown option");
+    else if (mesh_file.empty()) mesh_file = a;
+    else throw ringflow::InputError("(command line)", a, "unexpected argument (one mesh file only)");
+  }
+  if (mesh_file.empty()) return usage_error("voxelise: missing the mesh file");
+  if (!have_spacing) throw ringflow::InputError("(command line)", "--spacing", "required option is missing");
+  if (options.fill && options.role != g::Role::Container)
+    throw ringflow::InputError("(command line)", "--fill", "only a container (--role container) can be filled");
+  if (threads > 0) omp_set_num_threads(threads);
+  placement.scale = g::units_factor(units) * scale;
+  if (out_file.empty()) out_file = std::filesystem::path(mesh_file).stem().string() + "_voxels.h5";
+
+  const auto imported = g::import_mesh(mesh_file, placement, "mesh");
+  const auto report = g::analyse(imported.mesh);
+  print_report(mesh_file, imported, report);
+  g::require_closed(report, mesh_file, "mesh");
+
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string key;
+  std::optional<g::Voxels> voxels;
+  if (use_cache) {
+    key = g::cache_key(mesh_file, placement, options);
+    voxels = g::cache_load(cache_dir, key);
+  }
+  if (!voxels) {
+    voxels = g::voxelise(imported.mesh, report, options, mesh_file, "mesh");
+    if (use_cache && !g::cache_store(cache_dir, key, *voxels, options))
+      std::fprintf(stderr, "%s: warning: cannot write the voxel cache under %s\n", mesh_file.c_str(), cache_dir.c_str());
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const auto& st = voxels->stats;
+  std::printf("voxelised as %s at spacing %g m (%dD, radius %g, layers %.3g m deep)%s\n", g::role_name(options.role),
+              options.spacing, options.dimension, options.radius, options.layer_depth(),
+              st.from_cache ? " from the cache" : "");
+  if (!st.from_cache)
+    std::printf("  lattice %zu points in %zu rows, %zu crossings (%s), %zu of %zu blocks near the surface, "
+                "%zu distance queries, memory estimate %.1f MiB\n",
+                st.lattice_points, st.rows, st.crossings, st.winding ? "winding number" : "parity", st.near_blocks,
+                st.blocks, st.distance_queries, st.estimate_bytes / (1024.0 * 1024.0));
+  std::printf("  particles %zu: fluid %zu, wall %zu, dummy %zu\n", voxels->size(), st.fluid, st.wall, st.dummy);
+  std::printf("  time %.3f s%s\n", seconds, st.from_cache ? " (cache hit)" : "");
+  std::ostringstream desc;
+  desc << "# ringflow voxelise\nmesh = \"" << mesh_file << "\"\n# " << placement.key() << "\n# " << options.key() << "\n";
+  g::write_voxels(out_file, *voxels, options, desc.str());
+  std::printf("  wrote %s\n", out_file.c_str());
+  return 0;
+}
+
+int command_pump_geometry(const std::vector<std::string>& args) {
+  namespace g = ringflow::geometry;
+  g::PumpParams p;
+  std::string out;
+  for (std::size_t k = 0; k < args.size(); ++k) {
+    const std::string& a = args[k];
+    auto value = [&](const char* flag) -> std::string {
+      if (k + 1 >= args.size()) throw ringflow::InputError("(command line)", flag, "expects a value");
+      return args[++k];
+    };
+    if (a == "--blades") p.blades = parse_int(a, value("--blades"));
+    else if (a == "--eccentricity") p.eccentricity = parse_real(a, value("--eccentricity"));
+    else if (a == "--impeller-radius") p.impeller_radius = parse_real(a, value("--impeller-radius"));
+    else if (a == "--hub-radius") p.hub_radius = parse_real(a, value("--hub-radius"));
+    else if (a == "--casing-radius") p.casing_radius = parse_real(a, value("--casing-radius"));
+    else if (a == "--length") p.length = parse_real(a, value("--length"));
+    else if (a == "--blade-thickness") p.blade_thickness = parse_real(a, value("--blade-thickness"));
+    else if (a == "--blade-angle") p.blade_angle = parse_real(a, value("--blade-angle"));
+    else if (a == "--clearance") p.clearance = parse_real(a, value("--clearance"));
+    else if (a == "--out") out = value("--out");
+    else throw ringflow::InputError("(command line)", a, a[0] == '-' ? "unknown option" : "unexpected argument");
+  }
+  if (out.empty()) throw ringflow::InputError("(command line)", "--out", "required option is missing");
+  try {
+    g::validate(p);
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    const auto colon = what.find(": ");
+    throw ringflow::InputError("(command line)", what.substr(0, colon), what.substr(colon + 2));
+  }
+  g::write_pump_geometry(p, out);
+  for (const char* name : {"impeller.stl", "casing.stl"}) {
+    const auto file = (std::filesystem::path(out) / name).string();
+    const auto imported = g::import_mesh(file, g::Placement{}, "mesh");
+    print_report(file, imported, g::analyse(imported.mesh));
+  }
+  std::printf("pump: %d blades, eccentricity %g m, impeller radius %g m (hub %g m), casing radius %g m, length %g m, "
+              "blade thickness %g m, blade angle %g deg, axial clearance %g m\n",
+              p.blades, p.eccentricity, p.impeller_radius, p.hub_radius, p.casing_radius, p.length, p.blade_thickness,
+              p.blade_angle, p.clearance);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -96,7 +317,9 @@ int main(int argc, char** argv) {
     }
     if (command == "run") return command_run(args);
     if (command == "info") return command_info(args);
-    if (command == "voxelise" || command == "pump-geometry" || command == "sweep")
+    if (command == "voxelise") return command_voxelise(args);
+    if (command == "pump-geometry") return command_pump_geometry(args);
+    if (command == "sweep")
       return usage_error("'" + command + "' is planned and not available yet");
     return usage_error("unknown command '" + command + "'");
   } catch (const ringflow::InputError& e) {
