@@ -37,6 +37,7 @@ add_library(ringflow_core
   src/mps/operators.cpp
   src/mps/pressure_solver.cpp
   src/mps/mps_solver.cpp
+  src/sph/sph_solver.cpp
   src/io/scene.cpp
   src/io/scene_overrides.cpp
   src/io/hdf5_writer.cpp

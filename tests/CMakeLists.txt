@@ -12,6 +12,7 @@ add_executable(ringflow_tests
   test_health.cpp
   test_probes.cpp
   test_particles.cpp
+  test_sph.cpp
 )
 target_link_libraries(ringflow_tests PRIVATE ringflow_core GTest::gtest GTest::gtest_main)
 target_compile_definitions(ringflow_tests PRIVATE

@@ -14,6 +14,7 @@
 #include "mps/operators.hpp"
 #include "sim/runner.hpp"
 #include "sim/scene_builder.hpp"
+#include "case_run.hpp"
 #include "test_util.hpp"
 
 using namespace ringflow;
@@ -50,68 +51,10 @@ position = [0.05, 0.105]
 }
 
 using test::replace_once;
+using test::CaseRun;
+using test::Series;
+using test::read_series;
 
-struct Series {
-  std::vector<std::string> names;
-  std::vector<std::vector<double>> rows;
-  std::size_t column(const std::string& name) const {
-    for (std::size_t c = 0; c < names.size(); ++c)
-      if (names[c] == name) return c;
-    throw std::runtime_error("no column " + name);
-  }
-  double mean(const std::string& name, double t0, double t1) const {
-    const auto c = column(name), t = column("time");
-    double sum = 0;
-    int k = 0;
-    for (const auto& r : rows)
-      if (r[t] >= t0 && r[t] <= t1) {
-        sum += r[c];
-        ++k;
-      }
-    return k ? sum / k : NAN;
-  }
-};
-
-Series read_series(const std::filesystem::path& csv) {
-  Series s;
-  std::stringstream in(test::read_file(csv));
-  std::string line;
-  std::getline(in, line);
-  std::stringstream header(line);
-  for (std::string cell; std::getline(header, cell, ',');) s.names.push_back(cell);
-  while (std::getline(in, line)) {
-    std::vector<double> row;
-    std::stringstream ls(line);
-    for (std::string cell; std::getline(ls, cell, ',');) row.push_back(std::stod(cell));
-    s.rows.push_back(row);
-  }
-  return s;
-}
-
-struct CaseRun {
-  std::filesystem::path dir, out;
-  int code = -1;
-  CaseRun(const std::string& name, const std::string& scene_text, const std::vector<std::string>& overrides = {}) {
-    dir = test::temp_dir(name);
-    out = dir / "out";
-    test::write_file(dir / "case.toml", scene_text);
-    RunOptions o;
-    o.scene = dir / "case.toml";
-    o.out_dir = out;
-    o.overrides = overrides;
-    o.quiet = true;
-    code = run_case(o);
-  }
-  ~CaseRun() { std::filesystem::remove_all(dir); }
-  Series series() const { return read_series(out / "timeseries.csv"); }
-  std::string summary() const { return test::read_file(out / "summary.json"); }
-  double summary_number(const std::string& key) const {
-    const std::string s = summary();
-    const auto pos = s.find("\"" + key + "\": ");
-    if (pos == std::string::npos) throw std::runtime_error("no " + key);
-    return std::stod(s.substr(pos + key.size() + 4));
-  }
-};
 }  // namespace
 
 TEST(Physics, HydrostaticPressureAfterSettling) {

@@ -133,7 +133,7 @@ TEST(Scene, FluidRegionsMustSitInsideTheWalls) {
 }
 
 TEST(Scene, PlannedFeaturesAreErrorsNotSilentlyIgnored) {
-  expect_error(replace(kMinimal, "method = \"mps\"", "method = \"sph\""), "simulation.method", "planned");
+  EXPECT_EQ(parse(replace(kMinimal, "method = \"mps\"", "method = \"sph\"")).simulation.method, "sph");
   expect_error(std::string(kMinimal) + "\n[mps]\nkernel = \"gaussian\"\n", "mps.kernel", "is not one of");
   expect_error(std::string(kMinimal) + "\n[[body]]\nname = \"x\"\n", "body", "planned");
 }

@@ -5,7 +5,7 @@
 namespace ringflow {
 
 void ParticleSet::reserve(std::size_t count) {
-  for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &p, &n, &n_prev, &n_prev2}) v->reserve(count);
+  for (auto* v : real_columns()) v->reserve(count);
   kind.reserve(count);
   free_surface.reserve(count);
   id.reserve(count);
@@ -16,7 +16,7 @@ void ParticleSet::add(const Vec3& position, ParticleKind k, std::int32_t body_in
   x.push_back(position[0]);
   y.push_back(position[1]);
   z.push_back(position[2]);
-  for (auto* v : {&vx, &vy, &vz, &p, &n, &n_prev, &n_prev2}) v->push_back(0.0);
+  for (auto* v : {&vx, &vy, &vz, &p, &n, &n_prev, &n_prev2, &rho, &rho_prev, &vx_prev, &vy_prev, &vz_prev}) v->push_back(0.0);
   kind.push_back(static_cast<std::uint8_t>(k));
   free_surface.push_back(0);
   id.push_back(next_id_++);
@@ -41,7 +41,7 @@ void permute_column(std::vector<T>& column, const std::vector<std::uint32_t>& or
 }  // namespace
 
 void ParticleSet::permute(const std::vector<std::uint32_t>& order) {
-  for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &p, &n, &n_prev, &n_prev2}) permute_column(*v, order, scratch_real_);
+  for (auto* v : real_columns()) permute_column(*v, order, scratch_real_);
   // Small integer columns go through the 32-bit scratch buffer (values fit exactly).
   permute_column(kind, order, scratch_u32_);
   permute_column(free_surface, order, scratch_u32_);
@@ -50,10 +50,9 @@ void ParticleSet::permute(const std::vector<std::uint32_t>& order) {
 }
 
 void ParticleSet::assign_state(const ParticleSet& o) {
-  x = o.x; y = o.y; z = o.z;
-  vx = o.vx; vy = o.vy; vz = o.vz;
-  p = o.p; n = o.n;
-  n_prev = o.n_prev; n_prev2 = o.n_prev2;
+  auto mine = real_columns();
+  const auto theirs = o.real_columns();
+  for (std::size_t c = 0; c < mine.size(); ++c) *mine[c] = *theirs[c];
   kind = o.kind; free_surface = o.free_surface;
   id = o.id; body = o.body;
   next_id_ = o.next_id_;
@@ -62,20 +61,18 @@ void ParticleSet::assign_state(const ParticleSet& o) {
 std::size_t ParticleSet::remove_flagged(const std::vector<std::uint8_t>& flag) {
   std::size_t kept = 0;
   const std::size_t count = size();
+  const auto columns = real_columns();
   for (std::size_t i = 0; i < count; ++i) {
     if (flag[i]) continue;
     if (kept != i) {
-      x[kept] = x[i]; y[kept] = y[i]; z[kept] = z[i];
-      vx[kept] = vx[i]; vy[kept] = vy[i]; vz[kept] = vz[i];
-      p[kept] = p[i]; n[kept] = n[i];
-      n_prev[kept] = n_prev[i]; n_prev2[kept] = n_prev2[i];
+      for (auto* v : columns) (*v)[kept] = (*v)[i];
       kind[kept] = kind[i]; free_surface[kept] = free_surface[i];
       id[kept] = id[i]; body[kept] = body[i];
     }
     ++kept;
   }
   const std::size_t removed = count - kept;
-  for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &p, &n, &n_prev, &n_prev2}) v->resize(kept);
+  for (auto* v : columns) v->resize(kept);
   kind.resize(kept);
   free_surface.resize(kept);
   id.resize(kept);

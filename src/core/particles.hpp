@@ -1,5 +1,6 @@
 #pragma once
 // Structure-of-arrays particle storage, one code path for 2D and 3D (z = 0 in 2D).
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -16,12 +17,22 @@ class ParticleSet {
   std::vector<Real> n;            // particle number density (MPS) [-]
   std::vector<Real> n_prev;       // number density at the end of the last step (Eq. 11: n^k)
   std::vector<Real> n_prev2;      // ... and of the step before (Eq. 11: n^{k-1})
+  std::vector<Real> rho;          // density (SPH) [kg/m^3]
+  std::vector<Real> rho_prev;     // SPH Verlet integrator: density and velocity of the step before
+  std::vector<Real> vx_prev, vy_prev, vz_prev;
   std::vector<std::uint8_t> kind; // ParticleKind
   std::vector<std::uint8_t> free_surface;  // 1 where the particle is on the free surface
   std::vector<std::uint32_t> id;  // stable id, assigned at creation
   std::vector<std::int32_t> body; // body index, -1 for none
 
   std::size_t size() const { return x.size(); }
+  // Every Real column, for the operations that treat them alike.
+  std::array<std::vector<Real>*, 15> real_columns() {
+    return {&x, &y, &z, &vx, &vy, &vz, &p, &n, &n_prev, &n_prev2, &rho, &rho_prev, &vx_prev, &vy_prev, &vz_prev};
+  }
+  std::array<const std::vector<Real>*, 15> real_columns() const {
+    return {&x, &y, &z, &vx, &vy, &vz, &p, &n, &n_prev, &n_prev2, &rho, &rho_prev, &vx_prev, &vy_prev, &vz_prev};
+  }
   void reserve(std::size_t count);
   void add(const Vec3& position, ParticleKind k, std::int32_t body_index = -1);
   std::size_t count(ParticleKind k) const;

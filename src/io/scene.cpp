@@ -10,9 +10,14 @@
 
 #include "io/scene_overrides.hpp"
 #include "kernels/registry.hpp"
+#include "kernels/sph_kernels.hpp"
 #include "mps/pressure_solver.hpp"
 
 namespace ringflow {
+
+Real SphParams::support_radius() const { return kernels::sph_support_ratio(kernel) * smoothing_ratio; }
+
+Real Scene::operator_radius() const { return simulation.method == "sph" ? sph.support_radius() : mps.largest_radius(); }
 
 Real MpsParams::largest_radius() const {
   return std::max({radius_density, radius_gradient, radius_laplacian});
@@ -164,7 +169,6 @@ std::string format_vec(const Vec3& v, int d) {
 void parse_simulation(Reader& r, Scene& s, const std::filesystem::path& file) {
   auto& sim = s.simulation;
   sim.method = r.choice("method", {"mps", "sph"});
-  if (sim.method == "sph") r.fail("method", "\"sph\" is planned (SPH solver issue) and not available yet");
   sim.dimension = r.integer("dimension");
   require(sim.dimension == 2 || sim.dimension == 3, r, "dimension", "must be 2 or 3");
   sim.name = r.string("name", file.stem().string());
@@ -251,7 +255,10 @@ void parse_sph(Reader& r, Scene& s) {
   require(p.artificial_viscosity >= 0.0, r, "artificial_viscosity", "must be >= 0");
   p.density_diffusion = r.real("density_diffusion", p.density_diffusion);
   require(p.density_diffusion >= 0.0, r, "density_diffusion", "must be >= 0");
+  p.density_diffusion_term = r.choice("density_diffusion_term", {"fourtakas", "molteni"}, p.density_diffusion_term);
   p.integrator = r.choice("integrator", {"symplectic", "verlet"}, p.integrator);
+  p.verlet_steps = r.integer("verlet_steps", p.verlet_steps);
+  require(p.verlet_steps >= 1, r, "verlet_steps", "must be >= 1");
   s.sph = p;
 }
 
@@ -266,6 +273,43 @@ bool boxes_overlap(const Vec3& amin, const Vec3& amax, const Vec3& bmin, const V
   for (int a = 0; a < d; ++a)
     if (amax[a] <= bmin[a] + tol || bmax[a] <= amin[a] + tol) return false;
   return true;
+}
+
+// shape = "mesh" keys (interfaces.md: Shapes). The file must exist; reading and voxelising it is
+// the geometry library's work when the scene is built.
+MeshShape parse_mesh_shape(Reader& r, int d, const std::filesystem::path& file_path, bool with_role) {
+  const std::string file = file_path.string();
+  MeshShape m;
+  m.file = r.string("mesh");
+  m.path = file_path.parent_path() / m.file;
+  if (!std::filesystem::is_regular_file(m.path)) r.fail("mesh", "mesh file not found: " + m.path.string());
+  m.units = r.choice("units", {"m", "cm", "mm", "in"}, m.units);
+  m.scale = r.real("scale", m.scale);
+  if (!(m.scale > 0.0)) r.fail("scale", "must be positive");
+  m.translate = r.vec("translate", d, m.translate);
+  if (const toml::table* rot = r.subtable("rotate")) {
+    Reader rr(*rot, r.key("rotate"), file);
+    if (d == 3) {
+      m.rotate_axis = rr.vec("axis", 3);
+      if (m.rotate_axis[0] == 0.0 && m.rotate_axis[1] == 0.0 && m.rotate_axis[2] == 0.0) rr.fail("axis", "must not be zero");
+    }
+    m.rotate_angle = rr.real("angle");
+    m.rotate_center = rr.vec("center", d, m.rotate_center);
+    rr.finish();
+  }
+  if (with_role) m.role = r.choice("role", {"solid", "container"}, m.role);
+  if (d == 2) {
+    if (const toml::table* sl = r.subtable("slice")) {
+      Reader sr(*sl, r.key("slice"), file);
+      m.slice_normal = sr.vec("normal", 3, m.slice_normal);
+      if (m.slice_normal[0] == 0.0 && m.slice_normal[1] == 0.0 && m.slice_normal[2] == 0.0) sr.fail("normal", "must not be zero");
+      m.slice_offset = sr.real("offset", m.slice_offset);
+      sr.finish();
+    }
+  } else if (r.has("slice")) {
+    r.fail("slice", "only a 2D scene cuts a mesh by a plane");
+  }
+  return m;
 }
 
 }  // namespace
@@ -305,11 +349,10 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
   parse_mps(mps_r, s);
   mps_r.finish();
 
-  if (const toml::table* sph = top.subtable("sph")) {
-    Reader sph_r(*sph, "sph", file);
-    parse_sph(sph_r, s);
-    sph_r.finish();
-  }
+  const toml::table* sph = top.subtable("sph");
+  Reader sph_r(sph ? *sph : empty, "sph", file);
+  parse_sph(sph_r, s);
+  sph_r.finish();
 
   if (top.has("body")) top.fail("body", "rigid bodies are planned (rigid-body issue) and not available yet");
   if (top.has("pump")) top.fail("pump", "the parametric pump is planned and not available yet");
@@ -322,13 +365,17 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
       Reader r(*regions->get(i)->as_table(), "fluid_region[" + std::to_string(i) + "]", file);
       FluidRegion fr;
       fr.shape = r.string("shape", "box");
-      if (fr.shape == "cylinder" || fr.shape == "annulus" || fr.shape == "mesh")
-        r.fail("shape", "\"" + fr.shape + "\" fluid regions are planned and not available yet (use \"box\")");
-      if (fr.shape != "box") r.fail("shape", "\"" + fr.shape + "\" is not one of \"box\"");
-      parse_box(r, d, fr.min, fr.max);
-      for (int a = 0; a < d; ++a)
-        if (fr.max[a] - fr.min[a] < l0 * (1.0 - 1e-9))
-          r.fail("max", "region thinner than one spacing along axis " + std::to_string(a) + ": it holds no particle");
+      if (fr.shape == "cylinder" || fr.shape == "annulus")
+        r.fail("shape", "\"" + fr.shape + "\" fluid regions are planned and not available yet (use \"box\" or \"mesh\")");
+      if (fr.shape != "box" && fr.shape != "mesh") r.fail("shape", "\"" + fr.shape + "\" is not one of \"box\", \"mesh\"");
+      if (fr.shape == "mesh") {
+        fr.mesh = parse_mesh_shape(r, d, file_path, false);
+      } else {
+        parse_box(r, d, fr.min, fr.max);
+        for (int a = 0; a < d; ++a)
+          if (fr.max[a] - fr.min[a] < l0 * (1.0 - 1e-9))
+            r.fail("max", "region thinner than one spacing along axis " + std::to_string(a) + ": it holds no particle");
+      }
       r.finish();
       s.fluid_regions.push_back(fr);
     }
@@ -340,10 +387,11 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
       Reader r(*walls->get(i)->as_table(), "wall[" + std::to_string(i) + "]", file);
       WallSpec w;
       w.shape = r.string("shape", "tank");
-      if (w.shape == "box" || w.shape == "cylinder" || w.shape == "mesh")
-        r.fail("shape", "\"" + w.shape + "\" walls are planned (geometry issue) and not available yet (use \"tank\")");
-      if (w.shape != "tank") r.fail("shape", "\"" + w.shape + "\" is not one of \"tank\"");
-      parse_box(r, d, w.min, w.max);
+      if (w.shape == "box" || w.shape == "cylinder")
+        r.fail("shape", "\"" + w.shape + "\" walls are planned and not available yet (use \"tank\" or \"mesh\")");
+      if (w.shape != "tank" && w.shape != "mesh") r.fail("shape", "\"" + w.shape + "\" is not one of \"tank\", \"mesh\"");
+      if (w.shape == "mesh") w.mesh = parse_mesh_shape(r, d, file_path, true);
+      else parse_box(r, d, w.min, w.max);
       r.finish();
       s.walls.push_back(w);
     }
@@ -356,6 +404,7 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
     const std::string key = "fluid_region[" + std::to_string(i) + "]";
     for (std::size_t k = 0; k < s.walls.size(); ++k) {
       const auto& w = s.walls[k];
+      if (fr.mesh || w.mesh) continue;  // mesh shapes: the builder removes fluid in and outside them
       bool inside = true;
       for (int a = 0; a < d; ++a)
         if (fr.min[a] < w.min[a] - tol || fr.max[a] > w.max[a] + tol) inside = false;
@@ -369,6 +418,7 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
     }
     for (std::size_t j = 0; j < i; ++j) {
       const auto& other = s.fluid_regions[j];
+      if (fr.mesh || other.mesh) continue;  // the builder drops fluid points that coincide
       if (boxes_overlap(fr.min, fr.max, other.min, other.max, d, tol))
         throw InputError(file, key + ".min", "region overlaps fluid_region[" + std::to_string(j) + "]");
     }
@@ -472,13 +522,44 @@ std::string resolved_scene_toml(const Scene& s) {
                                  {"preconditioner", m.preconditioner},
                                  {"solver_tolerance", m.solver_tolerance},
                                  {"solver_max_iterations", m.solver_max_iterations}});
+  const auto& sp = s.sph;
+  root.insert("sph", toml::table{{"kernel", sp.kernel},
+                                 {"smoothing_ratio", sp.smoothing_ratio},
+                                 {"sound_speed", sp.sound_speed},
+                                 {"artificial_viscosity", sp.artificial_viscosity},
+                                 {"density_diffusion", sp.density_diffusion},
+                                 {"density_diffusion_term", sp.density_diffusion_term},
+                                 {"integrator", sp.integrator},
+                                 {"verlet_steps", sp.verlet_steps}});
+  auto mesh_table = [&](const MeshShape& m, bool with_role) {
+    toml::table t{{"shape", "mesh"}, {"mesh", m.file}, {"units", m.units}, {"scale", m.scale}, {"translate", vec(m.translate)}};
+    if (m.rotate_angle != 0.0) {
+      toml::table rot{{"angle", m.rotate_angle}, {"center", vec(m.rotate_center)}};
+      if (d == 3) {
+        toml::array axis;
+        for (Real c : m.rotate_axis) axis.push_back(c);
+        rot.insert("axis", axis);
+      }
+      t.insert("rotate", rot);
+    }
+    if (with_role) t.insert("role", m.role);
+    if (d == 2) {
+      toml::array normal;
+      for (Real c : m.slice_normal) normal.push_back(c);
+      t.insert("slice", toml::table{{"normal", normal}, {"offset", m.slice_offset}});
+    }
+    return t;
+  };
   toml::array regions;
   for (const auto& fr : s.fluid_regions)
-    regions.push_back(toml::table{{"shape", fr.shape}, {"min", vec(fr.min)}, {"max", vec(fr.max)}});
+    regions.push_back(fr.mesh ? mesh_table(*fr.mesh, false)
+                              : toml::table{{"shape", fr.shape}, {"min", vec(fr.min)}, {"max", vec(fr.max)}});
   root.insert("fluid_region", regions);
   if (!s.walls.empty()) {
     toml::array walls;
-    for (const auto& w : s.walls) walls.push_back(toml::table{{"shape", w.shape}, {"min", vec(w.min)}, {"max", vec(w.max)}});
+    for (const auto& w : s.walls)
+      walls.push_back(w.mesh ? mesh_table(*w.mesh, true)
+                             : toml::table{{"shape", w.shape}, {"min", vec(w.min)}, {"max", vec(w.max)}});
     root.insert("wall", walls);
   }
   if (!s.probes.empty()) {

@@ -64,23 +64,47 @@ struct MpsParams {
   Real largest_radius() const;
 };
 
-struct SphParams {  // parsed and validated; the SPH solver is planned (issue 4)
+struct SphParams {
   std::string kernel = "wendland-c2";
-  Real smoothing_ratio = 1.3;
-  Real sound_speed = 0.0;
+  Real smoothing_ratio = 1.3;     // h / l0
+  Real sound_speed = 0.0;         // c0 [m/s]; 0 = 10 x the expected maximum speed
   Real artificial_viscosity = 0.01;
-  Real density_diffusion = 0.1;
+  Real density_diffusion = 0.1;   // delta; 0 = off
+  std::string density_diffusion_term = "fourtakas";  // "fourtakas" | "molteni"
   std::string integrator = "symplectic";
+  int verlet_steps = 40;          // Verlet: a first-order step every verlet_steps steps
+  // Kernel support in units of l0 (the depth the dummy layers must reach).
+  Real support_radius() const;
+};
+
+// A mesh shape (shape = "mesh"), voxelised on the global lattice by the geometry library:
+// the file (resolved against the scene file's folder), its units and placement
+// x' = R (units * scale * x) + translate (R: `rotate.angle` degrees about `rotate.axis` through
+// `rotate.center`), the role, and in 2D the plane that cuts it (the cut is laid into z = 0).
+struct MeshShape {
+  std::string file;            // as written in the scene
+  std::filesystem::path path;  // resolved
+  std::string units = "m";
+  Real scale = 1.0;
+  Vec3 translate{0.0, 0.0, 0.0};
+  Vec3 rotate_axis{0.0, 0.0, 1.0};
+  Real rotate_angle = 0.0;     // [deg]
+  Vec3 rotate_center{0.0, 0.0, 0.0};
+  std::string role = "solid";  // "solid" | "container" (walls; a fluid region fills the inside)
+  Vec3 slice_normal{0.0, 0.0, 1.0};
+  Real slice_offset = 0.0;
 };
 
 struct FluidRegion {
   std::string shape = "box";
   Vec3 min{}, max{};
+  std::optional<MeshShape> mesh;  // shape = "mesh": the inside of the mesh
 };
 
 struct WallSpec {
   std::string shape = "tank";
   Vec3 min{}, max{};
+  std::optional<MeshShape> mesh;  // shape = "mesh"
 };
 
 struct ProbeSpec {
@@ -105,12 +129,14 @@ struct Scene {
   SimulationParams simulation;
   FluidParams fluid;
   MpsParams mps;
-  std::optional<SphParams> sph;
+  SphParams sph;
   std::vector<FluidRegion> fluid_regions;
   std::vector<WallSpec> walls;
   std::vector<ProbeSpec> probes;
 
   std::string file_label() const { return file.string(); }
+  // The largest operator radius of the scene's method, in l0: MPS r_e, SPH kernel support.
+  Real operator_radius() const;
 };
 
 // Reads, applies the --set overrides (KEY=VALUE, see scene_overrides.hpp) and validates.

@@ -9,6 +9,7 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <sstream>
 
 #include "io/hdf5_writer.hpp"
@@ -16,6 +17,7 @@
 #include "io/scene.hpp"
 #include "io/text_output.hpp"
 #include "mps/mps_solver.hpp"
+#include "sph/sph_solver.hpp"
 #include "sim/health.hpp"
 #include "sim/probes.hpp"
 #include "sim/scene_builder.hpp"
@@ -29,13 +31,73 @@ extern "C" void on_stop_signal(int sig) { g_stop_signal = sig; }
 
 using Clock = std::chrono::steady_clock;
 
+// What the time loop needs of a method: MPS and SPH behind one face.
+struct StepOutcome {
+  bool has_solve = false;  // MPS: a pressure solve took place
+  mps::SolveStats solve;
+};
+
+class MethodSolver {
+ public:
+  virtual ~MethodSolver() = default;
+  virtual void prepare() = 0;
+  virtual StepOutcome step(Real dt) = 0;
+  virtual Real stable_dt(Real u_max, Real cfl, Real dt_max) const = 0;
+  virtual void particles_changed() = 0;
+  virtual std::vector<std::string> pipeline() const = 0;
+  virtual void add_timing(Json& timing) const = 0;  // seconds per stage
+};
+
+class MpsMethod final : public MethodSolver {
+ public:
+  MpsMethod(mps::MpsSettings s, ParticleSet& ps) : solver_(std::move(s), ps) {}
+  void prepare() override { solver_.prepare(); }
+  StepOutcome step(Real dt) override { return {true, solver_.step(dt).solve}; }
+  Real stable_dt(Real u_max, Real cfl, Real dt_max) const override { return solver_.stable_dt(u_max, cfl, dt_max); }
+  void particles_changed() override { solver_.particles_changed(); }
+  std::vector<std::string> pipeline() const override { return solver_.pipeline(); }
+  void add_timing(Json& t) const override {
+    const auto& tm = solver_.timing();
+    t.set("neighbour_search_s", tm.neighbours)
+        .set("explicit_s", tm.explicit_step)
+        .set("number_density_s", tm.number_density)
+        .set("assembly_s", tm.assembly)
+        .set("solve_s", tm.solve)
+        .set("correction_s", tm.correction)
+        .set("collision_s", tm.collision);
+  }
+
+ private:
+  mps::MpsSolver solver_;
+};
+
+class SphMethod final : public MethodSolver {
+ public:
+  SphMethod(sph::SphSettings s, ParticleSet& ps) : solver_(std::move(s), ps) {}
+  void prepare() override { solver_.prepare(); }
+  StepOutcome step(Real dt) override {
+    solver_.step(dt);
+    return {};
+  }
+  Real stable_dt(Real u_max, Real cfl, Real dt_max) const override { return solver_.stable_dt(u_max, cfl, dt_max); }
+  void particles_changed() override { solver_.particles_changed(); }
+  std::vector<std::string> pipeline() const override { return solver_.pipeline(); }
+  void add_timing(Json& t) const override {
+    const auto& tm = solver_.timing();
+    t.set("neighbour_search_s", tm.neighbours).set("interaction_s", tm.interaction).set("integration_s", tm.integration);
+  }
+
+ private:
+  sph::SphSolver solver_;
+};
+
 // One solver step; a numerical failure inside it (non-finite positions, a broken matrix) is
 // returned as a message instead of unwinding the run, so the last good state can be written.
-void advance(mps::MpsSolver& solver, Real dt, mps::StepReport& report, std::string& failure) {
+void advance(MethodSolver& solver, Real dt, StepOutcome& report, std::string& failure) {
   try {
     report = solver.step(dt);
   } catch (const NumericalError& e) {
-    report = mps::StepReport{};
+    report = StepOutcome{};
     failure = e.what();
   }
 }
@@ -99,19 +161,23 @@ int run_case(const RunOptions& options) {
     throw InputError(file, "simulation.speed_limit",
                      "the expected maximum speed is 0 (no gravity or no fluid height); set speed_limit explicitly");
 
-  mps::MpsSettings settings;
+  const bool sph_method = sim.method == "sph";
+  std::unique_ptr<MethodSolver> method;
   try {
-    settings = mps::MpsSettings::from_scene(scene);
+    if (sph_method)
+      method = std::make_unique<SphMethod>(sph::SphSettings::from_scene(scene, built.expected_max_speed), ps);
+    else
+      method = std::make_unique<MpsMethod>(mps::MpsSettings::from_scene(scene), ps);
   } catch (const std::invalid_argument& e) {
-    throw InputError(file, "mps", e.what());
+    throw InputError(file, sph_method ? "sph" : "mps", e.what());
   }
+  MethodSolver& solver = *method;
   ProbeSet probes = make_probes(scene, built.fluid_min, built.fluid_max);
   std::vector<ReferenceSeries> references(probes.surge_fronts.size());
   for (std::size_t k = 0; k < probes.surge_fronts.size(); ++k)
     if (!probes.surge_fronts[k].reference.empty()) references[k] = read_reference_csv(probes.surge_fronts[k].reference);
 
   if (options.threads > 0) omp_set_num_threads(options.threads);
-  mps::MpsSolver solver(settings, ps);
 
   const std::filesystem::path out_dir = options.out_dir.empty() ? std::filesystem::path("out") / sim.name : options.out_dir;
   if (!options.quiet || options.print_pipeline) {
@@ -142,7 +208,7 @@ int run_case(const RunOptions& options) {
   csv.open(out_dir / "timeseries.csv", columns);
 
   solver.prepare();
-  const Real particle_mass = sim.method == "mps" ? scene.fluid.density * std::pow(l0, d) : 0.0;
+  const Real particle_mass = scene.fluid.density * std::pow(l0, d);  // MPS and SPH alike
   std::vector<double> row;
   row.reserve(columns.size());
   std::vector<std::vector<Real>> front_time(probes.surge_fronts.size()), front_value(probes.surge_fronts.size());
@@ -241,13 +307,13 @@ int run_case(const RunOptions& options) {
     if (t_end - (t + dt) < 1e-3 * dt) dt = t_end - t;  // no sliver of a last step
 
     last_good.assign_state(ps);
-    mps::StepReport report;
+    StepOutcome report;
     std::string step_failure;
     advance(solver, dt, report, step_failure);
     t += dt;
     ++step;
     particle_steps += static_cast<double>(ps.size());
-    if (step_failure.empty()) {  // a step that threw has no solve to account for
+    if (step_failure.empty() && report.has_solve) {  // a step that threw has no solve to account for
       last_iterations = report.solve.iterations;
       last_residual = report.solve.residual;
       total_iterations += report.solve.iterations;
@@ -263,7 +329,7 @@ int run_case(const RunOptions& options) {
       health.ok = false;
       health.message = step_failure;
     }
-    if (health.ok && step_failure.empty() && !std::isfinite(report.solve.residual)) {
+    if (health.ok && step_failure.empty() && report.has_solve && !std::isfinite(report.solve.residual)) {
       health.ok = false;
       health.message = "the pressure solve diverged (residual not finite)";
     }
@@ -323,7 +389,7 @@ int run_case(const RunOptions& options) {
   Json summary = Json::object();
   summary.set("case", sim.name)
       .set("method", sim.method)
-      .set("kernel", scene.mps.kernel)
+      .set("kernel", sph_method ? scene.sph.kernel : scene.mps.kernel)
       .set("dimension", d)
       .set("particles", Json::object().set("fluid", fluid0).set("wall", wall0).set("dummy", dummy0))
       .set("steps", step)
@@ -342,7 +408,7 @@ int run_case(const RunOptions& options) {
       .set("unconverged_solves", unconverged)
       .set("preconditioner", scene.mps.preconditioner)
       .set("tolerance", scene.mps.solver_tolerance);
-  summary.set("pressure_solver", pressure);
+  if (!sph_method) summary.set("pressure_solver", pressure);
 
   Json validation = Json::object();
   bool any_validation = false;
@@ -379,17 +445,10 @@ int run_case(const RunOptions& options) {
   }
   if (any_validation) summary.set("validation", validation);
 
-  const auto& tm = solver.timing();
-  summary.set("timing", Json::object()
-                            .set("neighbour_search_s", tm.neighbours)
-                            .set("explicit_s", tm.explicit_step)
-                            .set("number_density_s", tm.number_density)
-                            .set("assembly_s", tm.assembly)
-                            .set("solve_s", tm.solve)
-                            .set("correction_s", tm.correction)
-                            .set("collision_s", tm.collision)
-                            .set("output_s", output_seconds)
-                            .set("time_loop_s", loop_seconds));
+  Json timing = Json::object();
+  solver.add_timing(timing);
+  timing.set("output_s", output_seconds).set("time_loop_s", loop_seconds);
+  summary.set("timing", timing);
   write_text_atomically(out_dir / "summary.json", summary.dump());
 
   if (!options.quiet || status != "ok") {

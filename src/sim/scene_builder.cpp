@@ -1,7 +1,9 @@
 #include "sim/scene_builder.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <unordered_map>
 #include <vector>
 
 namespace ringflow {
@@ -10,6 +12,62 @@ int dummy_layers_for_radius(Real radius_in_spacings) {
   // Layers sit 1, 2, ... spacings behind the wall layer; a layer at exactly r_max has zero weight.
   return std::max(0, static_cast<int>(std::ceil(radius_in_spacings - 1e-9)) - 1);
 }
+
+namespace {
+MeshBuilder& mesh_builder() {
+  static MeshBuilder builder;
+  return builder;
+}
+}  // namespace
+
+void set_mesh_builder(MeshBuilder builder) { mesh_builder() = std::move(builder); }
+
+namespace {
+const MeshBuilder& require_mesh_builder(const Scene& scene, const std::string& key) {
+  const MeshBuilder& b = mesh_builder();
+  if (!b.particles || !b.excluded)
+    throw InputError(scene.file_label(), key + ".mesh", "mesh shapes need the geometry library (the ringflow executable has it)");
+  return b;
+}
+
+// Removes the fluid particles within l0/2 of a wall or dummy particle, or of an earlier fluid
+// particle (overlapping regions), through a hash grid of cell l0.
+void drop_close_fluid(ParticleSet& ps, Real l0) {
+  struct KeyHash {
+    std::size_t operator()(const std::array<long, 3>& k) const {
+      return static_cast<std::size_t>(k[0] * 73856093L ^ k[1] * 19349663L ^ k[2] * 83492791L);
+    }
+  };
+  std::unordered_map<std::array<long, 3>, std::vector<std::uint32_t>, KeyHash> grid;
+  auto cell = [l0](Real x, Real y, Real z) {
+    return std::array<long, 3>{static_cast<long>(std::floor(x / l0)), static_cast<long>(std::floor(y / l0)),
+                               static_cast<long>(std::floor(z / l0))};
+  };
+  std::vector<std::uint8_t> drop(ps.size(), 0);
+  auto close_to_any = [&](std::size_t i) {
+    const auto c = cell(ps.x[i], ps.y[i], ps.z[i]);
+    for (long dz = -1; dz <= 1; ++dz)
+      for (long dy = -1; dy <= 1; ++dy)
+        for (long dx = -1; dx <= 1; ++dx) {
+          const auto it = grid.find({c[0] + dx, c[1] + dy, c[2] + dz});
+          if (it == grid.end()) continue;
+          for (auto j : it->second) {
+            const Real ex = ps.x[i] - ps.x[j], ey = ps.y[i] - ps.y[j], ez = ps.z[i] - ps.z[j];
+            if (ex * ex + ey * ey + ez * ez < 0.25 * l0 * l0) return true;
+          }
+        }
+    return false;
+  };
+  for (std::size_t i = 0; i < ps.size(); ++i)
+    if (!is_fluid(ps.kind[i])) grid[cell(ps.x[i], ps.y[i], ps.z[i])].push_back(static_cast<std::uint32_t>(i));
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    if (!is_fluid(ps.kind[i])) continue;
+    if (close_to_any(i)) drop[i] = 1;
+    else grid[cell(ps.x[i], ps.y[i], ps.z[i])].push_back(static_cast<std::uint32_t>(i));
+  }
+  ps.remove_flagged(drop);
+}
+}  // namespace
 
 namespace {
 int lattice_count(Real length, Real l0) { return static_cast<int>(std::floor(length / l0 + 1e-9)); }
@@ -65,21 +123,76 @@ BuiltScene build_scene(const Scene& scene) {
   BuiltScene out;
   const Real l0 = scene.simulation.spacing;
   const int d = scene.simulation.dimension;
-  const int layers = 1 + dummy_layers_for_radius(scene.mps.largest_radius());
+  const Real operator_radius = scene.operator_radius();
+  const int layers = 1 + dummy_layers_for_radius(operator_radius);
 
-  out.fluid_min = scene.fluid_regions.front().min;
-  out.fluid_max = scene.fluid_regions.front().max;
-  for (const auto& fr : scene.fluid_regions) {
-    add_fluid_box(out.particles, fr, l0, d);
-    for (int a = 0; a < 3; ++a) {
-      out.fluid_min[a] = std::min(out.fluid_min[a], fr.min[a]);
-      out.fluid_max[a] = std::max(out.fluid_max[a], fr.max[a]);
+  auto request = [&](const MeshShape& m, const std::string& key, bool fill) {
+    MeshRequest q;
+    q.shape = &m;
+    q.scene_file = scene.file_label();
+    q.key = key;
+    q.fill = fill;
+    q.spacing = l0;
+    q.dimension = d;
+    q.radius = operator_radius;
+    return q;
+  };
+  bool meshes = false;
+  for (std::size_t r = 0; r < scene.fluid_regions.size(); ++r) {
+    const auto& fr = scene.fluid_regions[r];
+    if (fr.mesh) {
+      const std::string key = "fluid_region[" + std::to_string(r) + "]";
+      const MeshParticles mp = require_mesh_builder(scene, key).particles(request(*fr.mesh, key, true));
+      for (std::size_t i = 0; i < mp.position.size(); ++i)
+        if (mp.kind[i] == static_cast<std::uint8_t>(ParticleKind::Fluid)) out.particles.add(mp.position[i], ParticleKind::Fluid);
+      meshes = true;
+    } else {
+      add_fluid_box(out.particles, fr, l0, d);
     }
   }
-  for (const auto& w : scene.walls) {
-    add_tank(out.particles, w, l0, d, layers);
-    out.tanks.push_back({w.min, w.max, layers * l0});
+  // Fluid in mesh walls: box points inside a solid or outside a container are no fluid.
+  for (std::size_t k = 0; k < scene.walls.size(); ++k) {
+    const auto& w = scene.walls[k];
+    if (!w.mesh) continue;
+    const std::string key = "wall[" + std::to_string(k) + "]";
+    std::vector<Vec3> points;
+    for (std::size_t i = 0; i < out.particles.size(); ++i) points.push_back({out.particles.x[i], out.particles.y[i], out.particles.z[i]});
+    const auto flags = require_mesh_builder(scene, key).excluded(request(*w.mesh, key, false), points);
+    out.particles.remove_flagged(flags);
   }
+  for (std::size_t k = 0; k < scene.walls.size(); ++k) {
+    const auto& w = scene.walls[k];
+    if (w.mesh) {
+      const std::string key = "wall[" + std::to_string(k) + "]";
+      const MeshParticles mp = require_mesh_builder(scene, key).particles(request(*w.mesh, key, false));
+      for (std::size_t i = 0; i < mp.position.size(); ++i) out.particles.add(mp.position[i], static_cast<ParticleKind>(mp.kind[i]));
+      meshes = true;
+    } else {
+      add_tank(out.particles, w, l0, d, layers);
+      out.tanks.push_back({w.min, w.max, layers * l0});
+    }
+  }
+  if (meshes) drop_close_fluid(out.particles, l0);
+  if (out.particles.count(ParticleKind::Fluid) == 0)
+    throw InputError(scene.file_label(), "fluid_region", "the fluid regions hold no fluid particle (inside the walls)");
+  // Bounding box of the fluid: the regions' faces (boxes), the particles +- l0/2 (meshes).
+  out.fluid_min = {INFINITY, INFINITY, INFINITY};
+  out.fluid_max = {-INFINITY, -INFINITY, -INFINITY};
+  for (const auto& fr : scene.fluid_regions)
+    if (!fr.mesh)
+      for (int a = 0; a < 3; ++a) {
+        out.fluid_min[a] = std::min(out.fluid_min[a], fr.min[a]);
+        out.fluid_max[a] = std::max(out.fluid_max[a], fr.max[a]);
+      }
+  for (std::size_t i = 0; i < out.particles.size(); ++i) {
+    if (!is_fluid(out.particles.kind[i])) continue;
+    const Real p[3] = {out.particles.x[i], out.particles.y[i], out.particles.z[i]};
+    for (int a = 0; a < d; ++a) {
+      out.fluid_min[a] = std::min(out.fluid_min[a], p[a] - 0.5 * l0);
+      out.fluid_max[a] = std::max(out.fluid_max[a], p[a] + 0.5 * l0);
+    }
+  }
+  for (int a = d; a < 3; ++a) out.fluid_min[a] = out.fluid_max[a] = 0.0;
 
   // Expected maximum speed: free fall over the fluid's height along gravity.
   const Vec3& g = scene.fluid.gravity;

@@ -1,6 +1,9 @@
 #pragma once
 // Turns a scene into particles: fluid regions on the global lattice, tanks as one wall layer
 // plus dummy layers deep enough for the largest operator radius (interfaces: geometry conventions).
+#include <cstdint>
+#include <functional>
+#include <string>
 #include <vector>
 
 #include "core/particles.hpp"
@@ -25,6 +28,28 @@ struct BuiltScene {
 // Number of dummy layers behind the wall layer so that a wall particle's neighbourhood of radius
 // r_max (in spacings) is complete.
 int dummy_layers_for_radius(Real radius_in_spacings);
+
+// Mesh shapes (shape = "mesh") are voxelised by the geometry library, which the core does not
+// link: the ringflow executable installs a builder (geometry/scene_meshes.hpp). Without one a
+// scene with a mesh shape is an input error.
+struct MeshRequest {
+  const MeshShape* shape = nullptr;
+  std::string scene_file, key;  // for messages: "FILE: KEY.mesh: reason"
+  bool fill = false;            // a fluid region: the inside as fluid (no layers)
+  Real spacing = 0.0;
+  int dimension = 3;
+  Real radius = 3.1;            // largest operator radius in spacings (the layer depth)
+};
+struct MeshParticles {
+  std::vector<Vec3> position;
+  std::vector<std::uint8_t> kind;  // ParticleKind
+};
+// flags[i] = 1 where points[i] lies inside the solid (or outside the container) `shape`.
+struct MeshBuilder {
+  std::function<MeshParticles(const MeshRequest&)> particles;
+  std::function<std::vector<std::uint8_t>(const MeshRequest&, const std::vector<Vec3>& points)> excluded;
+};
+void set_mesh_builder(MeshBuilder builder);
 
 BuiltScene build_scene(const Scene& scene);
 

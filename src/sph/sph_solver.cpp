@@ -1,0 +1,381 @@
+#include "sph/sph_solver.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace ringflow::sph {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+constexpr Real kSkinFraction = 0.1;  // neighbour-list skin, a fraction of the kernel support
+constexpr long kReorderBuilds = 10;  // list builds between locality reorderings
+}  // namespace
+
+SphSettings SphSettings::from_scene(const Scene& scene, Real expected_max_speed) {
+  const auto& sp = scene.sph;
+  SphSettings s;
+  s.dimension = scene.simulation.dimension;
+  s.spacing = scene.simulation.spacing;
+  s.density = scene.fluid.density;
+  s.viscosity = scene.fluid.kinematic_viscosity;
+  s.gravity = scene.fluid.gravity;
+  s.kernel_name = sp.kernel;
+  s.h = sp.smoothing_ratio * s.spacing;
+  s.kernel = kernels::make_sph_kernel(sp.kernel, s.h, s.dimension);
+  s.support = kernels::sph_support_ratio(sp.kernel) * s.h;
+  s.sound_speed = sp.sound_speed > 0.0 ? sp.sound_speed : 10.0 * expected_max_speed;
+  if (!(s.sound_speed > 0.0))
+    throw std::invalid_argument("the expected maximum speed is 0 (no gravity or no fluid height): set sph.sound_speed");
+  s.tait_b = s.sound_speed * s.sound_speed * s.density / 7.0;
+  s.alpha = sp.artificial_viscosity;
+  s.delta = sp.density_diffusion;
+  s.diffusion = sp.density_diffusion_term == "molteni" ? DiffusionTerm::Molteni : DiffusionTerm::Fourtakas;
+  s.integrator = sp.integrator == "verlet" ? Integrator::Verlet : Integrator::Symplectic;
+  s.verlet_steps = sp.verlet_steps;
+  s.mass = s.density * std::pow(s.spacing, s.dimension);
+  s.skin = kSkinFraction * s.support;
+  return s;
+}
+
+SphSolver::SphSolver(SphSettings settings, ParticleSet& particles) : s_(std::move(settings)), ps_(particles) {}
+
+std::vector<std::string> SphSolver::pipeline() const {
+  std::vector<std::string> stages;
+  std::ostringstream os;
+  os << "neighbours: cell list, Verlet list to " << (s_.support + s_.skin) / s_.spacing
+     << " l0, rebuilt when a particle has moved half the skin (" << s_.skin / s_.spacing << " l0), sorted by cell";
+  stages.push_back(os.str());
+  os.str("");
+  os << "interaction (one pass): kernel " << s_.kernel_name << " (h = " << s_.h / s_.spacing << " l0, support "
+     << s_.support / s_.spacing << " l0); continuity";
+  if (s_.delta > 0.0)
+    os << " + density diffusion (" << (s_.diffusion == DiffusionTerm::Fourtakas ? "Fourtakas 2019" : "Molteni & Colagrossi 2009")
+       << ", delta = " << s_.delta << ")";
+  else
+    os << " (no density diffusion)";
+  os << "; momentum: Tait pressure (c0 = " << s_.sound_speed << " m/s), artificial viscosity alpha = " << s_.alpha;
+  os << (s_.viscosity > 0.0 ? ", laminar viscosity (Lo & Shao)" : ", no laminar viscosity") << ", gravity";
+  stages.push_back(os.str());
+  os.str("");
+  if (s_.integrator == Integrator::Symplectic)
+    os << "integrator: symplectic (predictor half step, second interaction, corrector)";
+  else
+    os << "integrator: Verlet (leapfrog over two steps, a first-order step every " << s_.verlet_steps << " steps)";
+  stages.push_back(os.str());
+  stages.push_back("boundaries: wall and dummy particles as dynamic boundary particles (continuity + equation of state, "
+                   "fixed positions, density >= rho0)");
+  return stages;
+}
+
+void SphSolver::prepare() {
+  const std::size_t n = ps_.size();
+  // Fluid starts in hydrostatic balance below the highest fluid particle (+ l0/2), from the Tait
+  // equation inverted: rho = rho0 (1 + rho0 |g| depth / B)^(1/7); boundary particles at rho0.
+  const Real g = std::sqrt(s_.gravity[0] * s_.gravity[0] + s_.gravity[1] * s_.gravity[1] + s_.gravity[2] * s_.gravity[2]);
+  Real top = -1e300;
+  auto height = [&](std::size_t i) {  // along -g
+    return g > 0.0 ? -(s_.gravity[0] * ps_.x[i] + s_.gravity[1] * ps_.y[i] + s_.gravity[2] * ps_.z[i]) / g : 0.0;
+  };
+  for (std::size_t i = 0; i < n; ++i)
+    if (is_fluid(ps_.kind[i])) top = std::max(top, height(i) + 0.5 * s_.spacing);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(ps_.rho[i] > 0.0)) {
+      ps_.rho[i] = s_.density;
+      if (is_fluid(ps_.kind[i]) && g > 0.0)
+        ps_.rho[i] = s_.density * std::pow(1.0 + s_.density * g * (top - height(i)) / s_.tait_b, 1.0 / 7.0);
+    }
+    ps_.rho_prev[i] = ps_.rho[i];
+    ps_.vx_prev[i] = ps_.vx[i];
+    ps_.vy_prev[i] = ps_.vy[i];
+    ps_.vz_prev[i] = ps_.vz[i];
+  }
+  particles_changed();
+  update_pressure();
+}
+
+void SphSolver::particles_changed() {
+  const std::size_t n = ps_.size();
+  for (auto* v : {&bx_, &by_, &bz_, &ax_, &ay_, &az_, &drho_, &x0_, &y0_, &z0_, &vx0_, &vy0_, &vz0_, &rho0_, &pressure_term_})
+    v->resize(n);
+  query_.assign(n, 1);
+  list_valid_ = false;
+}
+
+void SphSolver::build_neighbors(bool reorder) {
+  const auto t0 = Clock::now();
+  const std::size_t n = ps_.size();
+  const Real radius = s_.support + s_.skin;
+  cells_.build(ps_.x.data(), ps_.y.data(), ps_.z.data(), n, radius, s_.dimension);
+  if (reorder) {  // memory follows space: neighbours sit close in the arrays
+    ps_.permute(cells_.sorted_indices());
+    cells_.build(ps_.x.data(), ps_.y.data(), ps_.z.data(), n, radius, s_.dimension);
+  }
+  cells_.neighbor_list(ps_.x.data(), ps_.y.data(), ps_.z.data(), radius, query_.data(), neighbors_);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    bx_[i] = ps_.x[i];
+    by_[i] = ps_.y[i];
+    bz_[i] = ps_.z[i];
+  }
+  list_valid_ = true;
+  ++list_builds_;
+  timing_.neighbours += seconds_since(t0);
+}
+
+void SphSolver::ensure_neighbors(bool may_reorder) {
+  if (list_valid_) {
+    // The list holds every pair within support + skin at its build: it stays complete while no
+    // particle has moved more than half the skin since.
+    const auto t0 = Clock::now();
+    const std::size_t n = ps_.size();
+    Real worst = 0.0;
+#pragma omp parallel for reduction(max : worst) schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      const Real dx = ps_.x[i] - bx_[i], dy = ps_.y[i] - by_[i], dz = ps_.z[i] - bz_[i];
+      worst = std::max(worst, dx * dx + dy * dy + dz * dz);
+    }
+    timing_.neighbours += seconds_since(t0);
+    if (4.0 * worst < s_.skin * s_.skin) return;
+  }
+  build_neighbors(may_reorder && list_builds_ % kReorderBuilds == 0);
+}
+
+void SphSolver::update_pressure() {
+  // Tait: p = B ((rho/rho0)^7 - 1). Boundary particles keep rho >= rho0 (dynamic boundary
+  // condition: a wall never pulls fluid towards itself).
+  const std::size_t n = ps_.size();
+  const Real inv_rho0 = 1.0 / s_.density, b = s_.tait_b;
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!is_fluid(ps_.kind[i]) && ps_.rho[i] < s_.density) ps_.rho[i] = s_.density;
+    const Real r = ps_.rho[i] * inv_rho0;
+    const Real r2 = r * r, r4 = r2 * r2;
+    ps_.p[i] = b * (r4 * r2 * r - 1.0);
+    pressure_term_[i] = ps_.p[i] / (ps_.rho[i] * ps_.rho[i]);
+  }
+}
+
+void SphSolver::interact() {
+  ensure_neighbors(false);
+  update_pressure();
+  interaction_pass();
+}
+
+void SphSolver::interaction_pass() {
+  const auto t0 = Clock::now();
+  std::visit([&](const auto& k) { interact_with(k); }, s_.kernel);
+  timing_.interaction += seconds_since(t0);
+}
+
+template <class K>
+void SphSolver::interact_with(const K& kernel) {
+  const std::size_t n = ps_.size();
+  const Real* x = ps_.x.data();
+  const Real* y = ps_.y.data();
+  const Real* z = ps_.z.data();
+  const Real* vx = ps_.vx.data();
+  const Real* vy = ps_.vy.data();
+  const Real* vz = ps_.vz.data();
+  const Real* rho = ps_.rho.data();
+  const Real* pt = pressure_term_.data();
+  const std::uint8_t* kind = ps_.kind.data();
+  const auto& nl = neighbors_;
+  const Real support2 = s_.support * s_.support;
+  const Real m = s_.mass;
+  const Real h = s_.h;
+  const Real eta2 = 0.01 * h * h;
+  const Real c0 = s_.sound_speed;
+  const Real alpha_c0 = s_.alpha * c0;
+  const bool diffusion = s_.delta > 0.0;
+  const Real diff_coef = 2.0 * s_.delta * h * c0 * m;  // delta h c0 x 2 (psi) x m (V_b = m / rho_b)
+  const bool fourtakas = s_.diffusion == DiffusionTerm::Fourtakas;
+  // Fourtakas et al. 2019: the hydrostatic part of the density difference, rho^H_b - rho^H_a =
+  // rho0 g.(r_b - r_a) / c0^2 (the Tait equation linearised about rho0), is taken out.
+  const Real hx = s_.density * s_.gravity[0] / (c0 * c0), hy = s_.density * s_.gravity[1] / (c0 * c0),
+             hz = s_.density * s_.gravity[2] / (c0 * c0);
+  const bool laminar = s_.viscosity > 0.0;
+  const Real lam_coef = 4.0 * s_.viscosity * m;
+  const Real gx = s_.gravity[0], gy = s_.gravity[1], gz = s_.gravity[2];
+  Real a_max2 = 0.0, mu_max = 0.0;
+  const auto count = static_cast<std::int64_t>(n);
+#pragma omp parallel for reduction(max : a_max2, mu_max) schedule(static)
+  for (std::int64_t ii = 0; ii < count; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    const Real xi = x[i], yi = y[i], zi = z[i];
+    const Real vxi = vx[i], vyi = vy[i], vzi = vz[i];
+    const Real rhoi = rho[i];
+    const bool fluid_i = is_fluid(kind[i]);
+    Real drho = 0.0, axi = 0.0, ayi = 0.0, azi = 0.0;
+    const std::uint32_t begin = nl.offsets[i], end = nl.offsets[i + 1];
+    if (!fluid_i) {
+      // A boundary particle: only the continuity equation, with its fluid neighbours.
+      for (std::uint32_t s = begin; s < end; ++s) {
+        const std::uint32_t j = nl.indices[s];
+        if (!is_fluid(kind[j])) continue;
+        const Real dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
+        const Real r2 = dx * dx + dy * dy + dz * dz;
+        if (r2 >= support2 || r2 <= 0.0) continue;
+        const Real f = kernel.f(std::sqrt(r2));
+        drho += m * ((vxi - vx[j]) * dx + (vyi - vy[j]) * dy + (vzi - vz[j]) * dz) * f;
+      }
+      drho_[i] = drho;
+      ax_[i] = ay_[i] = az_[i] = 0.0;
+      continue;
+    }
+    const Real pti = pt[i];
+    for (std::uint32_t s = begin; s < end; ++s) {
+      const std::uint32_t j = nl.indices[s];
+      const Real dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
+      const Real r2 = dx * dx + dy * dy + dz * dz;
+      if (r2 >= support2 || r2 <= 0.0) continue;
+      const Real f = kernel.f(std::sqrt(r2));  // grad_i W_ij = (dx, dy, dz) f
+      const Real dvx = vxi - vx[j], dvy = vyi - vy[j], dvz = vzi - vz[j];
+      const Real vdotr = dvx * dx + dvy * dy + dvz * dz;
+      const Real rhoj = rho[j];
+      // Continuity: d rho_i / dt = sum_j m_j (v_i - v_j) . grad_i W_ij.
+      drho += m * vdotr * f;
+      if (diffusion && is_fluid(kind[j])) {
+        Real d_rho = rhoj - rhoi;
+        if (fourtakas) d_rho += hx * dx + hy * dy + hz * dz;
+        drho += diff_coef * d_rho * (-r2 * f) / ((r2 + eta2) * rhoj);
+      }
+      // Momentum: -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2 + Pi_ij) grad_i W_ij.
+      Real pij = pti + pt[j];
+      if (vdotr < 0.0) {
+        const Real mu = h * vdotr / (r2 + eta2);
+        pij -= alpha_c0 * mu * 2.0 / (rhoi + rhoj);  // Monaghan 1992: Pi = -alpha c mu / rho_bar
+        mu_max = std::max(mu_max, -mu);
+      }
+      Real scale = -m * pij * f;
+      axi += scale * dx;
+      ayi += scale * dy;
+      azi += scale * dz;
+      if (laminar) {  // Lo & Shao 2002: sum_j m_j 4 nu (r_ij . grad W) / ((rho_i + rho_j)(r^2 + eta^2)) v_ij
+        scale = lam_coef * r2 * f / ((rhoi + rhoj) * (r2 + eta2));
+        axi += scale * dvx;
+        ayi += scale * dvy;
+        azi += scale * dvz;
+      }
+    }
+    axi += gx;
+    ayi += gy;
+    azi += gz;
+    drho_[i] = drho;
+    ax_[i] = axi;
+    ay_[i] = ayi;
+    az_[i] = azi;
+    a_max2 = std::max(a_max2, axi * axi + ayi * ayi + azi * azi);
+  }
+  a_max_ = std::sqrt(a_max2);
+  mu_max_ = mu_max;
+}
+
+Real SphSolver::stable_dt(Real u_max, Real cfl, Real dt_max) const {
+  Real dt = s_.h / (s_.sound_speed + std::max(u_max, mu_max_));
+  if (a_max_ > 0.0) dt = std::min(dt, std::sqrt(s_.h / a_max_));
+  if (s_.viscosity > 0.0) dt = std::min(dt, 0.125 * s_.h * s_.h / s_.viscosity);
+  return std::min(cfl * dt, dt_max);
+}
+
+void SphSolver::step(Real dt) {
+  if (s_.integrator == Integrator::Symplectic)
+    step_symplectic(dt);
+  else
+    step_verlet(dt);
+  ++step_count_;
+}
+
+void SphSolver::step_verlet(Real dt) {
+  ensure_neighbors(true);
+  interaction_pass();
+  const auto t0 = Clock::now();
+  const std::size_t n = ps_.size();
+  // Verlet (Verlet 1967, as in DualSPHysics): v^{n+1} = v^{n-1} + 2 dt a^n,
+  // r^{n+1} = r^n + dt v^n + dt^2/2 a^n, rho^{n+1} = rho^{n-1} + 2 dt D^n; every verlet_steps
+  // steps v^{n+1} = v^n + dt a^n, rho^{n+1} = rho^n + dt D^n, which keeps the two interleaved
+  // solutions from drifting apart.
+  const bool first_order = step_count_ % s_.verlet_steps == 0;
+  const Real half_dt2 = 0.5 * dt * dt;
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    const Real rho_old = first_order ? ps_.rho[i] : ps_.rho_prev[i];
+    const Real rho_dt = first_order ? dt : 2.0 * dt;
+    ps_.rho_prev[i] = ps_.rho[i];
+    ps_.rho[i] = rho_old + rho_dt * drho_[i];
+    if (!is_fluid(ps_.kind[i])) continue;
+    const Real vx = ps_.vx[i], vy = ps_.vy[i], vz = ps_.vz[i];
+    ps_.x[i] += dt * vx + half_dt2 * ax_[i];
+    ps_.y[i] += dt * vy + half_dt2 * ay_[i];
+    ps_.z[i] += dt * vz + half_dt2 * az_[i];
+    if (first_order) {
+      ps_.vx[i] = vx + dt * ax_[i];
+      ps_.vy[i] = vy + dt * ay_[i];
+      ps_.vz[i] = vz + dt * az_[i];
+    } else {
+      ps_.vx[i] = ps_.vx_prev[i] + 2.0 * dt * ax_[i];
+      ps_.vy[i] = ps_.vy_prev[i] + 2.0 * dt * ay_[i];
+      ps_.vz[i] = ps_.vz_prev[i] + 2.0 * dt * az_[i];
+    }
+    ps_.vx_prev[i] = vx;
+    ps_.vy_prev[i] = vy;
+    ps_.vz_prev[i] = vz;
+  }
+  update_pressure();
+  timing_.integration += seconds_since(t0);
+}
+
+void SphSolver::step_symplectic(Real dt) {
+  // Symplectic position Verlet (Leimkuhler 1996, as in DualSPHysics): a predictor half step,
+  // a second interaction at the half step, and a corrector with the density update of
+  // Monaghan's form rho^{n+1} = rho^n (2 - eps) / (2 + eps), eps = -(D^{n+1/2} / rho^{n+1/2}) dt.
+  ensure_neighbors(true);
+  interaction_pass();
+  auto t0 = Clock::now();
+  const std::size_t n = ps_.size();
+  const Real half = 0.5 * dt;
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    rho0_[i] = ps_.rho[i];
+    ps_.rho[i] += half * drho_[i];
+    if (!is_fluid(ps_.kind[i])) continue;
+    x0_[i] = ps_.x[i];
+    y0_[i] = ps_.y[i];
+    z0_[i] = ps_.z[i];
+    vx0_[i] = ps_.vx[i];
+    vy0_[i] = ps_.vy[i];
+    vz0_[i] = ps_.vz[i];
+    ps_.x[i] += half * ps_.vx[i];
+    ps_.y[i] += half * ps_.vy[i];
+    ps_.z[i] += half * ps_.vz[i];
+    ps_.vx[i] += half * ax_[i];
+    ps_.vy[i] += half * ay_[i];
+    ps_.vz[i] += half * az_[i];
+  }
+  update_pressure();
+  timing_.integration += seconds_since(t0);
+  // The list may be rebuilt here (a fast particle), but never reordered: x0_... are indexed by particle.
+  ensure_neighbors(false);
+  interaction_pass();
+  t0 = Clock::now();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    const Real eps = -drho_[i] / ps_.rho[i] * dt;
+    ps_.rho[i] = rho0_[i] * (2.0 - eps) / (2.0 + eps);
+    if (!is_fluid(ps_.kind[i])) continue;
+    const Real vx = vx0_[i] + dt * ax_[i], vy = vy0_[i] + dt * ay_[i], vz = vz0_[i] + dt * az_[i];
+    ps_.x[i] = x0_[i] + half * (vx + vx0_[i]);
+    ps_.y[i] = y0_[i] + half * (vy + vy0_[i]);
+    ps_.z[i] = z0_[i] + half * (vz + vz0_[i]);
+    ps_.vx[i] = vx;
+    ps_.vy[i] = vy;
+    ps_.vz[i] = vz;
+  }
+  update_pressure();
+  timing_.integration += seconds_since(t0);
+}
+
+}  // namespace ringflow::sph

@@ -1,0 +1,101 @@
+#pragma once
+// Weakly compressible SPH (Monaghan 1994), built from the scene's pieces only:
+//   neighbours (Verlet list with a skin) -> one interaction pass: continuity (Eq. 5 form) with
+//   optional density diffusion, momentum with the Tait pressure, artificial viscosity [+ laminar
+//   viscosity] and gravity -> integrator (symplectic: two passes a step; Verlet: one).
+// Boundaries: the MPS wall and dummy particles, as dynamic boundary particles (Crespo et al.
+// 2007): their density follows the continuity equation, their pressure the equation of state,
+// their positions are fixed.
+#include <string>
+#include <vector>
+
+#include "core/particles.hpp"
+#include "io/scene.hpp"
+#include "kernels/sph_kernels.hpp"
+#include "neighbor/cell_list.hpp"
+
+namespace ringflow::sph {
+
+enum class Integrator { Symplectic, Verlet };
+enum class DiffusionTerm { Molteni, Fourtakas };
+
+struct SphSettings {
+  int dimension = 2;
+  Real spacing = 0.0;
+  Real density = 1000.0;   // rho0
+  Real viscosity = 0.0;    // laminar kinematic viscosity; 0 = no laminar term
+  Vec3 gravity{};
+  std::string kernel_name = "wendland-c2";
+  kernels::SphKernel kernel = kernels::SphWendlandC2(1.0, 2);
+  Real h = 0.0;            // smoothing length
+  Real support = 0.0;      // kernel support radius [m]
+  Real sound_speed = 0.0;  // c0
+  Real tait_b = 0.0;       // B = c0^2 rho0 / 7
+  Real alpha = 0.01;       // artificial viscosity
+  Real delta = 0.1;        // density diffusion; 0 = off
+  DiffusionTerm diffusion = DiffusionTerm::Fourtakas;
+  Integrator integrator = Integrator::Symplectic;
+  int verlet_steps = 40;
+  Real mass = 0.0;         // rho0 l0^d, the same for every particle
+  Real skin = 0.0;         // neighbour-list skin [m]
+
+  // expected_max_speed picks c0 = 10 x it when sound_speed = 0.
+  static SphSettings from_scene(const Scene& scene, Real expected_max_speed);
+};
+
+struct SphTiming {
+  double neighbours = 0, interaction = 0, integration = 0;
+};
+
+class SphSolver {
+ public:
+  SphSolver(SphSettings settings, ParticleSet& particles);
+
+  // Sets the densities to rho0 (pressure 0) unless already set, and builds the first list.
+  void prepare();
+  void particles_changed();
+  void step(Real dt);
+  // dt = cfl min(h / (c0 + max(u_max, mu_max)), sqrt(h / a_max)) [, 0.125 h^2 / nu], <= dt_max.
+  Real stable_dt(Real u_max, Real cfl, Real dt_max) const;
+
+  const SphSettings& settings() const { return s_; }
+  std::vector<std::string> pipeline() const;
+  const SphTiming& timing() const { return timing_; }
+  long list_builds() const { return list_builds_; }
+  Real max_acceleration() const { return a_max_; }
+
+  // One interaction pass at the current state (for the tests; prepare() first): the pressure from
+  // the current densities, the acceleration of fluid particles and the density rate of all.
+  void interact();
+  const std::vector<Real>& density_rate() const { return drho_; }
+  const std::vector<Real>& ax() const { return ax_; }
+  const std::vector<Real>& ay() const { return ay_; }
+  const std::vector<Real>& az() const { return az_; }
+
+ private:
+  void ensure_neighbors(bool may_reorder);
+  void build_neighbors(bool reorder);
+  void update_pressure();
+  void step_symplectic(Real dt);
+  void step_verlet(Real dt);
+  void interaction_pass();
+  template <class K>
+  void interact_with(const K& kernel);
+
+  SphSettings s_;
+  ParticleSet& ps_;
+  CellList cells_;
+  NeighborList neighbors_;
+  std::vector<std::uint8_t> query_;
+  std::vector<Real> bx_, by_, bz_;  // positions at the last list build
+  std::vector<Real> ax_, ay_, az_, drho_;
+  std::vector<Real> x0_, y0_, z0_, vx0_, vy0_, vz0_, rho0_;  // symplectic: the state at the step start
+  std::vector<Real> pressure_term_;  // p / rho^2
+  Real a_max_ = 0.0, mu_max_ = 0.0;
+  long step_count_ = 0;
+  long list_builds_ = 0;
+  bool list_valid_ = false;
+  SphTiming timing_;
+};
+
+}  // namespace ringflow::sph

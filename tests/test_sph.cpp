@@ -1,0 +1,279 @@
+// Weakly compressible SPH: the five kernels (normalisation, gradient, support, symmetry), the
+// interaction terms one by one on particle pairs, and coarse runs of every option of [sph].
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "case_run.hpp"
+#include "io/scene.hpp"
+#include "kernels/sph_kernels.hpp"
+#include "sim/scene_builder.hpp"
+#include "sph/sph_solver.hpp"
+#include "test_util.hpp"
+
+using namespace ringflow;
+using test::CaseRun;
+using test::replace_once;
+
+namespace {
+
+// Sum of f over a square (cubic) lattice of spacing dx around the origin, offset by `shift`.
+template <class F>
+double lattice_sum(int d, double dx, double reach, double shift, F&& f) {
+  const int n = static_cast<int>(std::ceil(reach / dx)) + 1;
+  double sum = 0.0;
+  for (int k = (d == 3 ? -n : 0); k <= (d == 3 ? n : 0); ++k)
+    for (int j = -n; j <= n; ++j)
+      for (int i = -n; i <= n; ++i) {
+        const double x = i * dx + shift, y = j * dx + 0.5 * shift, z = d == 3 ? k * dx + 0.25 * shift : 0.0;
+        sum += f(x, y, z);
+      }
+  return sum;
+}
+
+class SphKernelTest : public ::testing::TestWithParam<std::tuple<std::string, int>> {};
+
+TEST_P(SphKernelTest, NormalisedCompactSmoothAndSymmetric) {
+  const auto [name, d] = GetParam();
+  const double h = 0.013;
+  const auto kernel = kernels::make_sph_kernel(name, h, d);
+  const double support = kernels::sph_support_ratio(name) * h;
+  std::visit([&, d = d](const auto& k) {
+    // Normalisation (Eq. 3): the integral of W over a fine lattice (h/20; h/10 in 3D) is 1.
+    const double dx = h / (d == 3 ? 10.0 : 20.0);
+    const double integral = lattice_sum(d, dx, support, 0.3 * dx, [&](double x, double y, double z) {
+      return k.w(std::sqrt(x * x + y * y + z * z));
+    }) * std::pow(dx, d);
+    EXPECT_NEAR(integral, 1.0, 2e-3) << name << " " << d << "D";
+    // Compact support: zero at and beyond the support, positive just inside.
+    EXPECT_LT(k.w(support), 1e-30 * k.w(0.0));  // zero up to the rounding of r / h
+    EXPECT_EQ(k.w(support * (1.0 + 1e-12)), 0.0);
+    EXPECT_EQ(k.f(support * (1.0 + 1e-12)), 0.0);
+    EXPECT_EQ(k.w(1.5 * support), 0.0);
+    EXPECT_GT(k.w(0.999 * support), 0.0);
+    EXPECT_GT(k.w(0.0), 0.0);  // finite at r = 0
+    EXPECT_TRUE(std::isfinite(k.w(0.0)));
+    // Monotone decreasing, and F = (1/r) dW/dr against a central difference.
+    double previous = k.w(0.0);
+    for (double q = 0.05; q < support / h - 0.01; q += 0.05) {
+      const double r = q * h, e = 1e-7 * h;
+      EXPECT_LE(k.w(r), previous * (1.0 + 1e-12)) << name << " q = " << q;
+      previous = k.w(r);
+      const double fd = (k.w(r + e) - k.w(r - e)) / (2.0 * e);
+      EXPECT_NEAR(r * k.f(r), fd, 1e-5 * std::abs(k.w(0.0)) / h) << name << " q = " << q;
+    }
+    // Symmetry: on a full lattice around a particle the gradients cancel.
+    const double l0 = h / 1.3;
+    double gx = 0.0, gy = 0.0, gz = 0.0, scale = 0.0;
+    lattice_sum(d, l0, support, 0.0, [&](double x, double y, double z) {
+      const double r = std::sqrt(x * x + y * y + z * z);
+      if (r > 0.0) {
+        gx += x * k.f(r);
+        gy += y * k.f(r);
+        gz += z * k.f(r);
+        scale += std::abs(x * k.f(r));
+      }
+      return 0.0;
+    });
+    EXPECT_LT(std::abs(gx) + std::abs(gy) + std::abs(gz), 1e-12 * scale) << name;
+  }, kernel);
+}
+
+INSTANTIATE_TEST_SUITE_P(AllKernels, SphKernelTest,
+                         ::testing::Combine(::testing::Values("gaussian", "cubic-spline", "quintic-spline", "wendland-c2",
+                                                              "hyperbolic"),
+                                            ::testing::Values(2, 3)));
+
+// A bare 2D scene (no walls, no gravity) with SPH settings; particles are placed by the tests.
+sph::SphSettings pair_settings(const std::vector<std::string>& overrides = {}) {
+  const std::string text = R"(
+[simulation]
+method = "sph"
+dimension = 2
+spacing = 0.01
+end_time = 1.0
+[fluid]
+kinematic_viscosity = 0.0
+gravity = [0.0, 0.0]
+[sph]
+sound_speed = 20.0
+density_diffusion = 0.0
+artificial_viscosity = 0.0
+[[fluid_region]]
+min = [0.0, 0.0]
+max = [0.1, 0.1]
+)";
+  return sph::SphSettings::from_scene(parse_scene_text(text, "pair.toml", overrides), 1.0);
+}
+
+struct Pair {
+  ParticleSet ps;
+  sph::SphSolver solver;
+  // Two fluid particles 1 l0 apart along x.
+  explicit Pair(const sph::SphSettings& s) : solver(s, ps) {
+    ps.add({0.0, 0.0, 0.0}, ParticleKind::Fluid);
+    ps.add({0.01, 0.0, 0.0}, ParticleKind::Fluid);
+    solver.prepare();
+  }
+};
+
+}  // namespace
+
+TEST(Sph, PressureRepelsAndConservesMomentum) {
+  Pair pair(pair_settings());
+  pair.ps.rho[0] = pair.ps.rho[1] = 1010.0;  // compressed: p > 0
+  pair.solver.interact();
+  EXPECT_GT(pair.ps.p[0], 0.0);
+  EXPECT_LT(pair.solver.ax()[0], 0.0);  // particle 0 (left) is pushed left
+  EXPECT_NEAR(pair.solver.ax()[0], -pair.solver.ax()[1], 1e-12 * std::abs(pair.solver.ax()[0]));
+  EXPECT_EQ(pair.solver.density_rate()[0], 0.0);  // at rest: no density change
+}
+
+TEST(Sph, ContinuityRaisesTheDensityOfApproachingParticles) {
+  Pair pair(pair_settings());
+  pair.ps.vx[0] = 0.1;
+  pair.ps.vx[1] = -0.1;
+  pair.solver.interact();
+  EXPECT_GT(pair.solver.density_rate()[0], 0.0);
+  EXPECT_DOUBLE_EQ(pair.solver.density_rate()[0], pair.solver.density_rate()[1]);
+}
+
+TEST(Sph, ArtificialViscosityActsOnApproachOnly) {
+  auto decel = [](Real alpha, Real v) {
+    Pair pair(pair_settings({"sph.artificial_viscosity=" + std::to_string(alpha)}));
+    pair.ps.vx[0] = v;
+    pair.ps.vx[1] = -v;
+    pair.solver.interact();
+    return pair.solver.ax()[0];
+  };
+  EXPECT_EQ(decel(0.0, 0.1), 0.0);
+  EXPECT_LT(decel(0.3, 0.1), 0.0);   // approaching: slowed
+  EXPECT_EQ(decel(0.3, -0.1), 0.0);  // separating: untouched (Monaghan)
+}
+
+TEST(Sph, LaminarViscosityDampsShear) {
+  auto shear_accel = [](Real nu) {
+    Pair pair(pair_settings({"fluid.kinematic_viscosity=" + std::to_string(nu), "sph.artificial_viscosity=0.3"}));
+    pair.ps.vy[0] = 0.1;  // sliding past each other: no approach, so no artificial viscosity
+    pair.ps.vy[1] = -0.1;
+    pair.solver.interact();
+    return std::pair{pair.solver.ay()[0], pair.solver.pipeline()[1]};
+  };
+  const auto [inviscid, stage0] = shear_accel(0.0);
+  const auto [viscous, stage1] = shear_accel(1e-3);
+  EXPECT_EQ(inviscid, 0.0);
+  EXPECT_LT(viscous, 0.0);
+  EXPECT_NE(stage0.find("no laminar viscosity"), std::string::npos);
+  EXPECT_NE(stage1.find("laminar viscosity (Lo & Shao)"), std::string::npos);
+}
+
+TEST(Sph, FourtakasDiffusionLeavesAHydrostaticDensityAlone) {
+  // Two particles one above the other with the hydrostatic density difference of c0 = 20 m/s:
+  // rho_below - rho_above = rho0 g l0 / c0^2. Molteni & Colagrossi's term diffuses it away;
+  // Fourtakas et al.'s term removes the hydrostatic part first and leaves it.
+  auto rate = [](const std::string& term) {
+    auto s = pair_settings({"sph.density_diffusion=0.1", "sph.density_diffusion_term=" + term, "fluid.gravity=[0.0, -9.8]"});
+    ParticleSet ps;
+    sph::SphSolver solver(s, ps);
+    ps.add({0.0, 0.0, 0.0}, ParticleKind::Fluid);
+    ps.add({0.0, 0.01, 0.0}, ParticleKind::Fluid);
+    ps.rho[0] = 1000.0 + 1000.0 * 9.8 * 0.01 / 400.0;
+    ps.rho[1] = 1000.0;
+    solver.prepare();
+    solver.interact();
+    return solver.density_rate()[0];
+  };
+  EXPECT_LT(rate("molteni"), 0.0);  // the denser lower particle loses density
+  EXPECT_NEAR(rate("fourtakas"), 0.0, 1e-9);
+}
+
+namespace {
+std::string coarse_sph_dam_break(double end_time, const std::string& extra_sph = "") {
+  std::ostringstream os;
+  os << "[simulation]\nmethod = \"sph\"\ndimension = 2\nspacing = 0.02\nend_time = " << end_time
+     << "\noutput_interval = 0.1\n[fluid]\nkinematic_viscosity = 0.0\n[sph]\n"
+     << extra_sph << "\n[[fluid_region]]\nmin = [0.0, 0.0]\nmax = [0.2, 0.4]\n"
+     << "[[wall]]\nshape = \"tank\"\nmin = [0.0, 0.0]\nmax = [0.8, 1.0]\n"
+     << "[[probe]]\ntype = \"surge_front\"\nreference = \"" << RINGFLOW_SOURCE_DIR
+     << "/cases/data/martin_moyce_1952_surge_front_2d_n2-2_a2.25in_table.csv\"\n"
+     << "[[probe]]\ntype = \"pressure\"\nname = \"bottom\"\nposition = [0.1, 0.03]\n";
+  return os.str();
+}
+}  // namespace
+
+class SphDamBreak : public ::testing::TestWithParam<std::tuple<std::string, std::string>> {};
+
+TEST_P(SphDamBreak, CoarseFrontFollowsMartinMoyceAndWallsHold) {
+  // l0 = 0.02 m (10 x 20 fluid particles) to t = 0.3 s (T = 2.1): the front against the
+  // experiment; no particle in or through a wall; density within the weakly compressible range.
+  const auto [kernel, integrator] = GetParam();
+  CaseRun run("sph_" + kernel + "_" + integrator,
+              coarse_sph_dam_break(0.3, "kernel = \"" + kernel + "\"\nintegrator = \"" + integrator + "\"\n"));
+  ASSERT_EQ(run.code, 0) << run.summary();
+  EXPECT_GE(run.summary_number("martin_moyce_points"), 8.0);
+  EXPECT_LT(run.summary_number("martin_moyce_rms"), 0.2) << run.summary();
+  EXPECT_EQ(run.summary_number("wall_penetrations"), 0.0);
+  EXPECT_EQ(run.summary_number("lost_particles"), 0.0);
+  const auto s = run.series();
+  EXPECT_GT(s.rows.back()[s.column("surge_front")], 0.5);  // moved from 0.2 m well towards the far wall
+  // The pressure under the collapsing column stays positive on average and bounded.
+  const double bottom = s.mean("pressure:bottom", 0.0, 0.3);
+  EXPECT_GT(bottom, 0.0);
+  EXPECT_LT(bottom, 1000 * 9.8 * 0.4);
+}
+
+INSTANTIATE_TEST_SUITE_P(KernelsAndIntegrators, SphDamBreak,
+                         ::testing::Combine(::testing::Values("gaussian", "cubic-spline", "quintic-spline", "wendland-c2",
+                                                              "hyperbolic"),
+                                            ::testing::Values("symplectic", "verlet")));
+
+TEST(Sph, RestingColumnStaysAtRestWithHydrostaticPressure) {
+  // 0.1 x 0.2 m at l0 = 0.01 m for 0.5 s, both diffusion terms: the bottom probe against
+  // rho g (H - y); the column neither drifts nor boils.
+  for (const char* term : {"fourtakas", "molteni"}) {
+    const std::string text = replace_once(
+        replace_once(replace_once(coarse_sph_dam_break(0.5, std::string("density_diffusion_term = \"") + term + "\"\n"),
+                                  "spacing = 0.02", "spacing = 0.01"),
+                     "max = [0.2, 0.4]", "max = [0.1, 0.2]"),
+        "max = [0.8, 1.0]", "max = [0.1, 0.3]");
+    CaseRun run(std::string("sph_rest_") + term, replace_once(text, "position = [0.1, 0.03]", "position = [0.05, 0.03]"));
+    ASSERT_EQ(run.code, 0) << run.summary();
+    const auto s = run.series();
+    EXPECT_NEAR(s.mean("pressure:bottom", 0.25, 0.5), 1000 * 9.8 * (0.2 - 0.03), 0.1 * 1000 * 9.8 * 0.2) << term;
+    EXPECT_LT(s.mean("max_speed", 0.25, 0.5), 0.05 * std::sqrt(9.8 * 0.2)) << term;
+  }
+}
+
+TEST(Sph, OptionsReachTheSolver) {
+  Scene scene = parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml",
+                                 {"sph.sound_speed=50", "sph.integrator=verlet", "sph.verlet_steps=25",
+                                  "sph.density_diffusion=0", "sph.smoothing_ratio=1.2"});
+  const auto s = sph::SphSettings::from_scene(scene, 2.8);
+  EXPECT_DOUBLE_EQ(s.sound_speed, 50.0);
+  EXPECT_DOUBLE_EQ(s.h, 1.2 * 0.02);
+  EXPECT_EQ(s.verlet_steps, 25);
+  ParticleSet ps;
+  sph::SphSolver solver(s, ps);
+  const auto stages = solver.pipeline();
+  EXPECT_NE(stages[1].find("no density diffusion"), std::string::npos);
+  EXPECT_NE(stages[2].find("every 25 steps"), std::string::npos);
+  // The automatic sound speed: 10 x the expected maximum speed.
+  const auto automatic = sph::SphSettings::from_scene(parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml"), 2.8);
+  EXPECT_DOUBLE_EQ(automatic.sound_speed, 28.0);
+  // The dummy layers reach the kernel support: 2h = 2.6 l0 -> wall + 2 dummy layers; 3h -> 3.
+  EXPECT_DOUBLE_EQ(scene.operator_radius(), 2.4);
+  Scene quintic = parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml", {"sph.kernel=quintic-spline"});
+  EXPECT_DOUBLE_EQ(quintic.operator_radius(), 3.0 * 1.3);
+  EXPECT_GT(build_scene(quintic).particles.count(ParticleKind::Dummy), build_scene(scene).particles.count(ParticleKind::Dummy));
+}
+
+TEST(Sph, SummaryHasTheSphTimingAndNoPressureSolver) {
+  CaseRun run("sph_summary", coarse_sph_dam_break(0.05));
+  ASSERT_EQ(run.code, 0) << run.summary();
+  const std::string summary = run.summary();
+  EXPECT_NE(summary.find("\"method\": \"sph\""), std::string::npos);
+  EXPECT_NE(summary.find("\"kernel\": \"wendland-c2\""), std::string::npos);
+  EXPECT_NE(summary.find("\"interaction_s\""), std::string::npos);
+  EXPECT_EQ(summary.find("\"pressure_solver\""), std::string::npos);
+}
