@@ -11,6 +11,7 @@ add_library(ringflow_geometry
   voxelise.cpp
   voxel_cache.cpp
   pump.cpp
+  scene_meshes.cpp
 )
 target_include_directories(ringflow_geometry PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ringflow_geometry PUBLIC ringflow_core PRIVATE assimp::assimp fcl)

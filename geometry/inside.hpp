@@ -46,4 +46,8 @@ class RowCrossings {
   std::vector<std::int8_t> sign_;  // +1 entering (normal towards -x), -1 leaving
 };
 
+// Inside flags of arbitrary points (same rays and tie rule as RowCrossings; points that share
+// their (y, z) share a ray). Cost: the triangles' projected areas over a grid of the rays.
+std::vector<std::uint8_t> inside_points(const TriangleMesh& mesh, const std::vector<Vec3>& points, bool winding);
+
 }  // namespace ringflow::geometry

@@ -17,6 +17,7 @@
 #include "core/types.hpp"
 #include "geometry/mesh.hpp"
 #include "geometry/pump.hpp"
+#include "geometry/scene_meshes.hpp"
 #include "geometry/voxel_cache.hpp"
 #include "geometry/voxelise.hpp"
 #include "io/hdf5_writer.hpp"
@@ -74,6 +75,7 @@ int command_run(const std::vector<std::string>& args) {
     else throw ringflow::InputError("(command line)", a, "unexpected argument (one scene file only)");
   }
   if (options.scene.empty()) return usage_error("run: missing the scene file");
+  ringflow::geometry::install_scene_mesh_builder();  // [[wall]] / [[fluid_region]] shape = "mesh"
   return ringflow::run_case(options);
 }
 

@@ -531,22 +531,22 @@ std::string resolved_scene_toml(const Scene& s) {
                                  {"density_diffusion_term", sp.density_diffusion_term},
                                  {"integrator", sp.integrator},
                                  {"verlet_steps", sp.verlet_steps}});
-  auto mesh_table = [&](const MeshShape& m, bool with_role) {
-    toml::table t{{"shape", "mesh"}, {"mesh", m.file}, {"units", m.units}, {"scale", m.scale}, {"translate", vec(m.translate)}};
-    if (m.rotate_angle != 0.0) {
-      toml::table rot{{"angle", m.rotate_angle}, {"center", vec(m.rotate_center)}};
+  auto mesh_table = [&](const MeshShape& ms, bool with_role) {
+    toml::table t{{"shape", "mesh"}, {"mesh", ms.file}, {"units", ms.units}, {"scale", ms.scale}, {"translate", vec(ms.translate)}};
+    if (ms.rotate_angle != 0.0) {
+      toml::table rot{{"angle", ms.rotate_angle}, {"center", vec(ms.rotate_center)}};
       if (d == 3) {
         toml::array axis;
-        for (Real c : m.rotate_axis) axis.push_back(c);
+        for (Real c : ms.rotate_axis) axis.push_back(c);
         rot.insert("axis", axis);
       }
       t.insert("rotate", rot);
     }
-    if (with_role) t.insert("role", m.role);
+    if (with_role) t.insert("role", ms.role);
     if (d == 2) {
       toml::array normal;
-      for (Real c : m.slice_normal) normal.push_back(c);
-      t.insert("slice", toml::table{{"normal", normal}, {"offset", m.slice_offset}});
+      for (Real c : ms.slice_normal) normal.push_back(c);
+      t.insert("slice", toml::table{{"normal", normal}, {"offset", ms.slice_offset}});
     }
     return t;
   };

@@ -1,0 +1,19 @@
+#pragma once
+// Scene integration: installs the mesh builder of the scene builder (sim/scene_builder.hpp), so
+// that `[[wall]] shape = "mesh"` and `[[fluid_region]] shape = "mesh"` are voxelised on the
+// scene's lattice (with the voxel cache). The core never links this; the executable does.
+#include "geometry/mesh.hpp"
+#include "io/scene.hpp"
+
+namespace ringflow::geometry {
+
+void install_scene_mesh_builder();
+
+// The placement of a scene mesh (units, scale, rotate, translate).
+Placement placement_of(const MeshShape& shape, int dimension);
+
+// A scene mesh as placed, and in 2D laid so that its slice plane is z = 0. Warns on stderr about
+// dropped degenerate triangles.
+TriangleMesh load_scene_mesh(const MeshShape& shape, int dimension, const std::string& key);
+
+}  // namespace ringflow::geometry

@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Regenerates the pump meshes of meshes/ with `ringflow pump-geometry` (parameters: meshes/README.md).
+# Usage: scripts/make_pump_meshes.sh [RINGFLOW_BINARY]   (default: build/ringflow)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bin=${1:-build/ringflow}
+"$bin" pump-geometry --out meshes                                   # the default pump
+"$bin" pump-geometry --blades 8 --out meshes/variants/blades8
+"$bin" pump-geometry --blades 16 --out meshes/variants/blades16
+"$bin" pump-geometry --blade-angle 30 --out meshes/variants/curved30
+"$bin" pump-geometry --eccentricity 0.004 --out meshes/variants/eccentricity4mm

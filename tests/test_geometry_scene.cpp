@@ -1,0 +1,152 @@
+// Mesh shapes in scenes: `[[wall]] shape = "mesh"` (solid and container) and
+// `[[fluid_region]] shape = "mesh"`, built on the scene's lattice through the geometry library.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "geometry/scene_meshes.hpp"
+#include "io/scene.hpp"
+#include "sim/scene_builder.hpp"
+#include "test_util.hpp"
+
+using namespace ringflow;
+
+namespace {
+const std::string kBinary = RINGFLOW_BINARY;
+const std::string kMeshes = std::string(RINGFLOW_SOURCE_DIR) + "/meshes/test/";
+constexpr double kPi = 3.14159265358979323846;
+
+std::string header(int d, double spacing) {
+  std::ostringstream os;
+  os << "[simulation]\nmethod = \"mps\"\ndimension = " << d << "\nspacing = " << spacing
+     << "\nend_time = 0.004\noutput_interval = 0.0\n[fluid]\n" << (d == 3 ? "gravity = [0.0, -9.8, 0.0]\n" : "")
+     << "[mps]\ncompressibility = 1e-7\n";
+  return os.str();
+}
+
+// Half a cylinder of water (y < 0) in a cylindrical container, around a small sphere.
+std::string container_scene() {
+  return header(3, 0.004) +
+         "[[fluid_region]]\nmin = [-0.03, -0.03, -0.04]\nmax = [0.03, 0.0, 0.04]\n"
+         "[[wall]]\nshape = \"mesh\"\nmesh = \"" + kMeshes + "cylinder.stl\"\nrole = \"container\"\n"
+         "[[wall]]\nshape = \"mesh\"\nmesh = \"" + kMeshes + "sphere.stl\"\nscale = 0.3\ntranslate = [0.0, -0.012, 0.0]\n";
+}
+
+struct CacheDir {
+  std::filesystem::path dir = test::temp_dir("geo_scene_cache");
+  CacheDir() { setenv("RINGFLOW_CACHE_DIR", dir.c_str(), 1); }
+  ~CacheDir() {
+    unsetenv("RINGFLOW_CACHE_DIR");
+    std::filesystem::remove_all(dir);
+  }
+};
+
+void expect_error(const std::string& text, const std::string& key, const std::string& reason) {
+  try {
+    parse_scene_text(text, "case.toml");
+    ADD_FAILURE() << "no error for " << key;
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.key(), key) << e.what();
+    EXPECT_NE(e.reason().find(reason), std::string::npos) << e.what();
+  }
+}
+}  // namespace
+
+TEST(GeometryScene, MeshKeysAreValidated) {
+  const std::string base = header(3, 0.004) + "[[fluid_region]]\nmin = [-0.02, -0.02, -0.02]\nmax = [0.02, 0.0, 0.02]\n";
+  const std::string wall = "[[wall]]\nshape = \"mesh\"\nmesh = \"" + kMeshes + "cylinder.stl\"\n";
+  expect_error(base + "[[wall]]\nshape = \"mesh\"\nmesh = \"absent.stl\"\n", "wall[0].mesh", "mesh file not found");
+  expect_error(base + "[[wall]]\nshape = \"mesh\"\n", "wall[0].mesh", "required key is missing");
+  expect_error(base + wall + "role = \"lid\"\n", "wall[0].role", "is not one of");
+  expect_error(base + wall + "units = \"furlong\"\n", "wall[0].units", "is not one of");
+  expect_error(base + wall + "scale = -1.0\n", "wall[0].scale", "must be positive");
+  expect_error(base + wall + "slice = { normal = [0.0, 0.0, 1.0] }\n", "wall[0].slice", "only a 2D scene");
+  expect_error(base + wall + "rotate = { axis = [0.0, 0.0, 1.0] }\n", "wall[0].rotate.angle", "required key is missing");
+  expect_error(base + wall + "rotate = { angle = 10.0, axis = [0.0, 0.0, 1.0], spin = 1 }\n", "wall[0].rotate.spin", "unknown key");
+  expect_error(base + wall + "colour = \"red\"\n", "wall[0].colour", "unknown key");
+  expect_error(base + wall + "[[body]]\nname = \"x\"\nshape = \"mesh\"\n", "body", "planned");
+  // The resolved scene keeps the mesh keys.
+  const Scene s = parse_scene_text(base + wall + "units = \"mm\"\nscale = 2.0\nrotate = { angle = 30.0, axis = [1.0, 0.0, 0.0] }\nrole = \"container\"\n",
+                                   "case.toml");
+  ASSERT_TRUE(s.walls[0].mesh.has_value());
+  const Scene again = parse_scene_text(resolved_scene_toml(s), "case.toml");
+  ASSERT_TRUE(again.walls[0].mesh.has_value());
+  EXPECT_EQ(again.walls[0].mesh->units, "mm");
+  EXPECT_EQ(again.walls[0].mesh->role, "container");
+  EXPECT_DOUBLE_EQ(again.walls[0].mesh->scale, 2.0);
+  EXPECT_DOUBLE_EQ(again.walls[0].mesh->rotate_angle, 30.0);
+  EXPECT_EQ(again.walls[0].mesh->rotate_axis, (Vec3{1.0, 0.0, 0.0}));
+}
+
+TEST(GeometryScene, ContainerMinusSolidBelowALevel) {
+  CacheDir cache;
+  geometry::install_scene_mesh_builder();
+  const Scene scene = parse_scene_text(container_scene(), "case.toml");
+  const BuiltScene b = build_scene(scene);
+  const ParticleSet& ps = b.particles;
+  const std::size_t fluid = ps.count(ParticleKind::Fluid);
+  // The box's lattice points inside the cylinder (axis (0.0011, 0.0009), r = 0.03) and outside the
+  // sphere (r = 0.015 at (0.0004, -0.0122, 0.0003)): 1354, counted analytically.
+  EXPECT_NEAR(static_cast<double>(fluid), 1354.0, 10.0);
+  EXPECT_GT(ps.count(ParticleKind::Wall), 500u);
+  EXPECT_GT(ps.count(ParticleKind::Dummy), 1000u);
+  const Vec3 c{0.0013 * 0.3, -0.0007 * 0.3 - 0.012, 0.0011 * 0.3};
+  Real min_gap = INFINITY;
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    if (!is_fluid(ps.kind[i])) continue;
+    EXPECT_LT(std::hypot(ps.x[i] - 0.0011, ps.y[i] - 0.0009), 0.03 + 1e-4);
+    EXPECT_GT(std::sqrt(std::pow(ps.x[i] - c[0], 2) + std::pow(ps.y[i] - c[1], 2) + std::pow(ps.z[i] - c[2], 2)), 0.015 - 2e-4);
+    for (std::size_t j = 0; j < ps.size(); ++j)
+      if (!is_fluid(ps.kind[j]))
+        min_gap = std::min(min_gap, std::sqrt(std::pow(ps.x[i] - ps.x[j], 2) + std::pow(ps.y[i] - ps.y[j], 2) + std::pow(ps.z[i] - ps.z[j], 2)));
+  }
+  EXPECT_GE(min_gap, 0.5 * 0.004);
+  EXPECT_LT(b.fluid_max[1], 0.0 + 1e-12);
+  EXPECT_TRUE(b.tanks.empty());
+  // Without the geometry library a mesh shape is an input error.
+  set_mesh_builder({});
+  try {
+    build_scene(scene);
+    ADD_FAILURE() << "built without a mesh builder";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("need the geometry library"), std::string::npos) << e.what();
+  }
+  geometry::install_scene_mesh_builder();
+}
+
+TEST(GeometryScene, MeshFluidRegionFillsTheInside) {
+  CacheDir cache;
+  geometry::install_scene_mesh_builder();
+  const double l0 = 0.005;
+  const std::string text = header(3, l0) + "[[fluid_region]]\nshape = \"mesh\"\nmesh = \"" + kMeshes +
+                           "sphere.stl\"\ntranslate = [0.1, 0.06, 0.1]\n"
+                           "[[wall]]\nshape = \"tank\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.2, 0.2, 0.2]\n";
+  const BuiltScene b = build_scene(parse_scene_text(text, "case.toml"));
+  const double expected = 4.0 / 3.0 * kPi * std::pow(0.05, 3) / std::pow(l0, 3);
+  EXPECT_NEAR(static_cast<double>(b.particles.count(ParticleKind::Fluid)), expected, 0.03 * expected);
+  EXPECT_NEAR(b.fluid_min[1], 0.06 - 0.05, l0);
+  EXPECT_GT(b.expected_max_speed, 0.0);
+}
+
+TEST(GeometryScene, TwoDimensionalPumpSliceRuns) {
+  const auto dir = test::temp_dir("geo_scene_2d");
+  const std::string meshes = std::string(RINGFLOW_SOURCE_DIR) + "/meshes/";
+  const std::string text = header(2, 0.004) +
+                           "[[fluid_region]]\nmin = [-0.06, -0.06]\nmax = [0.06, -0.025]\n"
+                           "[[wall]]\nshape = \"mesh\"\nmesh = \"" + meshes + "casing.stl\"\nrole = \"container\"\n"
+                           "[[wall]]\nshape = \"mesh\"\nmesh = \"" + meshes +
+                           "impeller.stl\"\nslice = { normal = [0.0, 0.0, 1.0], offset = 0.0 }\n";
+  test::write_file(dir / "pump.toml", text);
+  const std::string env = "RINGFLOW_CACHE_DIR='" + (dir / "cache").string() + "' ";
+  auto r = test::run_command(env + kBinary + " run '" + (dir / "pump.toml").string() + "' --out '" + (dir / "out").string() + "' --quiet",
+                             dir / "log.txt");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  const std::string summary = test::read_file(dir / "out" / "summary.json");
+  EXPECT_NE(summary.find("\"status\": \"ok\""), std::string::npos) << summary;
+  // An open mesh in a scene: exit 2 naming the mesh file, the key and where the hole is.
+  test::write_file(dir / "open.toml", test::replace_once(text, meshes + "impeller.stl", kMeshes + "open_box.stl"));
+  r = test::run_command(env + kBinary + " run '" + (dir / "open.toml").string() + "' --out '" + (dir / "out2").string() + "'", dir / "log.txt");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("open_box.stl: wall[1].mesh: the mesh is not closed: 4 hole edges"), std::string::npos) << r.output;
+  std::filesystem::remove_all(dir);
+}
