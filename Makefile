@@ -8,7 +8,7 @@ CASE_NAME = $(basename $(notdir $(CASE)))
 OUT ?= out/$(CASE_NAME)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build run test bench study-mps clean
+.PHONY: all deps configure build run test bench study-mps study-sph clean
 
 all: build
 
@@ -34,6 +34,9 @@ bench: build
 
 study-mps: build
 	@/usr/bin/python3 scripts/study_mps.py
+
+study-sph: build
+	@/usr/bin/python3 scripts/study_sph.py
 
 clean:
 	rm -rf $(BUILD_DIR) $(BUILD_DIR).configure.log

@@ -99,7 +99,7 @@ void SphSolver::prepare() {
 
 void SphSolver::particles_changed() {
   const std::size_t n = ps_.size();
-  for (auto* v : {&bx_, &by_, &bz_, &ax_, &ay_, &az_, &drho_, &x0_, &y0_, &z0_, &vx0_, &vy0_, &vz0_, &rho0_, &pressure_term_})
+  for (auto* v : {&bx_, &by_, &bz_, &ax_, &ay_, &az_, &drho_, &x0_, &y0_, &z0_, &vx0_, &vy0_, &vz0_, &rho0_, &pressure_term_, &inv_rho_})
     v->resize(n);
   query_.assign(n, 1);
   list_valid_ = false;
@@ -114,7 +114,8 @@ void SphSolver::build_neighbors(bool reorder) {
     ps_.permute(cells_.sorted_indices());
     cells_.build(ps_.x.data(), ps_.y.data(), ps_.z.data(), n, radius, s_.dimension);
   }
-  cells_.neighbor_list(ps_.x.data(), ps_.y.data(), ps_.z.data(), radius, query_.data(), neighbors_);
+  cells_.neighbor_list(ps_.x.data(), ps_.y.data(), ps_.z.data(), radius, query_.data(), full_list_);
+  keep_fluid_neighbours_of_boundaries();
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     bx_[i] = ps_.x[i];
@@ -124,6 +125,38 @@ void SphSolver::build_neighbors(bool reorder) {
   list_valid_ = true;
   ++list_builds_;
   timing_.neighbours += seconds_since(t0);
+}
+
+void SphSolver::keep_fluid_neighbours_of_boundaries() {
+  // A boundary particle interacts with fluid particles only (boundary pairs do not move relative
+  // to each other): its row keeps just those, and a wall far from the fluid costs nothing.
+  const std::size_t n = ps_.size();
+  const auto& full = full_list_;
+  row_count_.resize(n);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (is_fluid(ps_.kind[i])) {
+      row_count_[i] = full.offsets[i + 1] - full.offsets[i];
+      continue;
+    }
+    std::uint32_t k = 0;
+    for (std::uint32_t s = full.offsets[i]; s < full.offsets[i + 1]; ++s) k += is_fluid(ps_.kind[full.indices[s]]);
+    row_count_[i] = k;
+  }
+  neighbors_.offsets.resize(n + 1);
+  neighbors_.offsets[0] = 0;
+  for (std::size_t i = 0; i < n; ++i) neighbors_.offsets[i + 1] = neighbors_.offsets[i] + row_count_[i];
+  neighbors_.indices.resize(neighbors_.offsets[n]);
+  neighbors_.radius = full.radius;
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t out = neighbors_.offsets[i];
+    const bool fluid = is_fluid(ps_.kind[i]);
+    for (std::uint32_t s = full.offsets[i]; s < full.offsets[i + 1]; ++s) {
+      const std::uint32_t j = full.indices[s];
+      if (fluid || is_fluid(ps_.kind[j])) neighbors_.indices[out++] = j;
+    }
+  }
 }
 
 void SphSolver::ensure_neighbors(bool may_reorder) {
@@ -155,7 +188,8 @@ void SphSolver::update_pressure() {
     const Real r = ps_.rho[i] * inv_rho0;
     const Real r2 = r * r, r4 = r2 * r2;
     ps_.p[i] = b * (r4 * r2 * r - 1.0);
-    pressure_term_[i] = ps_.p[i] / (ps_.rho[i] * ps_.rho[i]);
+    inv_rho_[i] = 1.0 / ps_.rho[i];
+    pressure_term_[i] = ps_.p[i] * inv_rho_[i] * inv_rho_[i];
   }
 }
 
@@ -182,6 +216,7 @@ void SphSolver::interact_with(const K& kernel) {
   const Real* vz = ps_.vz.data();
   const Real* rho = ps_.rho.data();
   const Real* pt = pressure_term_.data();
+  const Real* inv_rho = inv_rho_.data();
   const std::uint8_t* kind = ps_.kind.data();
   const auto& nl = neighbors_;
   const Real support2 = s_.support * s_.support;
@@ -213,9 +248,8 @@ void SphSolver::interact_with(const K& kernel) {
     const std::uint32_t begin = nl.offsets[i], end = nl.offsets[i + 1];
     if (!fluid_i) {
       // A boundary particle: only the continuity equation, with its fluid neighbours.
-      for (std::uint32_t s = begin; s < end; ++s) {
+      for (std::uint32_t s = begin; s < end; ++s) {  // fluid neighbours only (see the list build)
         const std::uint32_t j = nl.indices[s];
-        if (!is_fluid(kind[j])) continue;
         const Real dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
         const Real r2 = dx * dx + dy * dy + dz * dz;
         if (r2 >= support2 || r2 <= 0.0) continue;
@@ -236,17 +270,18 @@ void SphSolver::interact_with(const K& kernel) {
       const Real dvx = vxi - vx[j], dvy = vyi - vy[j], dvz = vzi - vz[j];
       const Real vdotr = dvx * dx + dvy * dy + dvz * dz;
       const Real rhoj = rho[j];
+      const Real inv_r2e = 1.0 / (r2 + eta2);
       // Continuity: d rho_i / dt = sum_j m_j (v_i - v_j) . grad_i W_ij.
       drho += m * vdotr * f;
       if (diffusion && is_fluid(kind[j])) {
         Real d_rho = rhoj - rhoi;
         if (fourtakas) d_rho += hx * dx + hy * dy + hz * dz;
-        drho += diff_coef * d_rho * (-r2 * f) / ((r2 + eta2) * rhoj);
+        drho -= diff_coef * d_rho * r2 * f * inv_r2e * inv_rho[j];
       }
       // Momentum: -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2 + Pi_ij) grad_i W_ij.
       Real pij = pti + pt[j];
       if (vdotr < 0.0) {
-        const Real mu = h * vdotr / (r2 + eta2);
+        const Real mu = h * vdotr * inv_r2e;
         pij -= alpha_c0 * mu * 2.0 / (rhoi + rhoj);  // Monaghan 1992: Pi = -alpha c mu / rho_bar
         mu_max = std::max(mu_max, -mu);
       }
@@ -255,7 +290,7 @@ void SphSolver::interact_with(const K& kernel) {
       ayi += scale * dy;
       azi += scale * dz;
       if (laminar) {  // Lo & Shao 2002: sum_j m_j 4 nu (r_ij . grad W) / ((rho_i + rho_j)(r^2 + eta^2)) v_ij
-        scale = lam_coef * r2 * f / ((rhoi + rhoj) * (r2 + eta2));
+        scale = lam_coef * r2 * f * inv_r2e / (rhoi + rhoj);
         axi += scale * dvx;
         ayi += scale * dvy;
         azi += scale * dvz;

@@ -75,6 +75,7 @@ class SphSolver {
  private:
   void ensure_neighbors(bool may_reorder);
   void build_neighbors(bool reorder);
+  void keep_fluid_neighbours_of_boundaries();
   void update_pressure();
   void step_symplectic(Real dt);
   void step_verlet(Real dt);
@@ -85,12 +86,15 @@ class SphSolver {
   SphSettings s_;
   ParticleSet& ps_;
   CellList cells_;
-  NeighborList neighbors_;
+  NeighborList full_list_;   // every pair within support + skin
+  NeighborList neighbors_;   // the same, boundary rows reduced to their fluid neighbours
+  std::vector<std::uint32_t> row_count_;
   std::vector<std::uint8_t> query_;
   std::vector<Real> bx_, by_, bz_;  // positions at the last list build
   std::vector<Real> ax_, ay_, az_, drho_;
   std::vector<Real> x0_, y0_, z0_, vx0_, vy0_, vz0_, rho0_;  // symplectic: the state at the step start
   std::vector<Real> pressure_term_;  // p / rho^2
+  std::vector<Real> inv_rho_;
   Real a_max_ = 0.0, mu_max_ = 0.0;
   long step_count_ = 0;
   long list_builds_ = 0;
