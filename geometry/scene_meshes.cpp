@@ -22,8 +22,6 @@ Placement placement_of(const MeshShape& m, int dimension) {
   return p;
 }
 
-namespace {
-// Lays the plane n . x = offset into z = 0: a rotation taking n to +z, then a shift along z.
 void lay_slice(TriangleMesh& mesh, const Vec3& normal, Real offset) {
   const Real len = std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
   const Vec3 n{normal[0] / len, normal[1] / len, normal[2] / len};
@@ -40,6 +38,8 @@ void lay_slice(TriangleMesh& mesh, const Vec3& normal, Real offset) {
   p.translate = {0.0, 0.0, -offset};
   apply_placement(mesh, p);
 }
+
+namespace {
 
 std::string slice_key(const MeshShape& m, int dimension) {
   if (dimension != 2) return "";

@@ -12,6 +12,10 @@ void install_scene_mesh_builder();
 // The placement of a scene mesh (units, scale, rotate, translate).
 Placement placement_of(const MeshShape& shape, int dimension);
 
+// Lays the plane n . x = offset into z = 0 (a rotation taking n to +z, then a shift along z): the
+// 2D lattice plane. Used for the slice of 2D scenes and `voxelise --dimension 2`.
+void lay_slice(TriangleMesh& mesh, const Vec3& normal, Real offset);
+
 // A scene mesh as placed, and in 2D laid so that its slice plane is z = 0. Warns on stderr about
 // dropped degenerate triangles.
 TriangleMesh load_scene_mesh(const MeshShape& shape, int dimension, const std::string& key);

@@ -340,6 +340,40 @@ TEST(GeometryVoxelise, ContainerLayersOfCylinderAndTorus) {
   check_coverage(tor, torus_sdf, l0, 4.1 * l0, Role::Solid, 2e-4, {-0.06, -0.06, -0.02}, {0.06, 0.06, 0.02});
 }
 
+TEST(GeometryVoxelise, ContainerShellMatchesSteinersFormula) {
+  // The layers outside a convex container fill its parallel body: V(K + D) - V(K) =
+  // S D + M D^2 + 4/3 pi D^3 (Steiner), for the cylinder S = 2 pi r L + 2 pi r^2, M = pi L + pi^2 r.
+  const auto mesh = load("cylinder.stl");
+  const Real r = 0.03 * std::cos(kPi / 96), L = 0.08;  // the 96-gon's mean radius, about
+  double previous = INFINITY;
+  for (Real l0 : {0.004, 0.002}) {
+    const auto v = run(mesh, l0, Role::Container);
+    const Real D = 4.1 * l0;
+    const double S = 2 * kPi * r * L + 2 * kPi * r * r, M = kPi * L + kPi * kPi * r;
+    const double shell = (S * D + M * D * D + 4.0 / 3.0 * kPi * D * D * D) / std::pow(l0, 3);
+    const double err = std::abs(static_cast<double>(v.size()) - shell) / shell;
+    EXPECT_LT(err, 0.03) << l0;
+    EXPECT_LT(err, previous + 0.005) << l0;
+    previous = err;
+  }
+}
+
+TEST(GeometryVoxelise, RotatedAndScaledBoxHoldsItsVolume) {
+  Placement p;
+  p.scale = 1.5;
+  p.rotate_axis = {1.0, 1.0, 1.0};
+  p.rotate_angle_deg = 30.0;
+  p.translate = {0.011, -0.007, 0.003};
+  const auto box = load("box.stl", p);
+  EXPECT_NEAR(box.report.volume, 1.5 * 1.5 * 1.5 * load("box.stl").report.volume, 1e-12);
+  for (Real l0 : {0.004, 0.002}) {
+    const auto v = run(box, l0, Role::Container, true);
+    const double expected = box.report.volume / std::pow(l0, 3);
+    const double surface_share = box.report.area * l0 / box.report.volume;
+    EXPECT_LT(std::abs(static_cast<double>(v.stats.fluid) - expected) / expected, 0.1 * surface_share) << l0;
+  }
+}
+
 TEST(GeometryVoxelise, DistanceMatchesTheAnalyticSphere) {
   const auto mesh = load("sphere.stl");
   const SurfaceDistance dist(mesh.imported.mesh);

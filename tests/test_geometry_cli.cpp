@@ -148,6 +148,16 @@ TEST(GeometryCli, ContainerFillAndTwoDimensions) {
   EXPECT_EQ(counts[0], 30u * 20u);
   EXPECT_EQ(counts[1], 32u * 22u - 30u * 20u);
   for (std::size_t i = 0; i < d.frames[0].size(); ++i) EXPECT_EQ(d.frames[0].position[3 * i + 2], 0.0);
+  // A slice through the cylinder's axis (the plane x = 0.0011): a 0.06 x 0.08 rectangle.
+  r = f.run("voxelise " + q(kMeshes / "cylinder.stl") +
+            " --spacing 0.002 --dimension 2 --slice-normal 1,0,0 --slice-offset 0.0011 --role container --fill inside --no-cache --out " +
+            q(f.dir / "s.h5"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto sl = read_particle_file(f.dir / "s.h5");
+  std::size_t sfluid = 0;
+  for (auto k : sl.frames[0].kind) sfluid += k == 0;
+  EXPECT_NEAR(static_cast<double>(sfluid), 0.06 * 0.08 / (0.002 * 0.002), 0.05 * 1200.0);
+  EXPECT_EQ(f.run("voxelise " + q(kMeshes / "cylinder.stl") + " --spacing 0.002 --slice-offset 0.1").exit_code, 2);
 }
 
 TEST(GeometryPump, MeshesAreClosedWithTheBladesAndEccentricityAsked) {

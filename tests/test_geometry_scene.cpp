@@ -103,6 +103,13 @@ TEST(GeometryScene, ContainerMinusSolidBelowALevel) {
   EXPECT_GE(min_gap, 0.5 * 0.004);
   EXPECT_LT(b.fluid_max[1], 0.0 + 1e-12);
   EXPECT_TRUE(b.tanks.empty());
+  // The walls' voxelisations are in the cache; a rebuild reads them and gives the same particles.
+  std::size_t entries = 0;
+  for (const auto& e : std::filesystem::directory_iterator(cache.dir)) entries += e.path().extension() == ".h5";
+  EXPECT_EQ(entries, 2u);
+  const BuiltScene again = build_scene(scene);
+  EXPECT_EQ(again.particles.x, ps.x);
+  EXPECT_EQ(again.particles.kind, ps.kind);
   // Without the geometry library a mesh shape is an input error.
   set_mesh_builder({});
   try {

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <iomanip>
 #include <optional>
 #include <sstream>
 #include <exception>
@@ -32,8 +33,9 @@ const char* kUsage =
     "  ringflow voxelise MESH.(stl|obj) --spacing H [--units m|cm|mm|in] [--scale S] [--role solid|container]\n"
     "                  [--dimension 2|3] [--radius R] [--fill inside|none] [--out FILE.h5]\n"
     "                  [--translate X,Y,Z] [--rotate-axis X,Y,Z --rotate-angle DEG] [--cache-dir DIR] [--no-cache]\n"
-    "                  [--memory-limit BYTES] [--threads N]\n"
-    "      writes the wall/dummy (and fill) particles of a closed mesh on the global lattice, prints the counts\n"
+    "                  [--slice-normal X,Y,Z] [--slice-offset O] [--memory-limit BYTES] [--threads N]\n"
+    "      writes the wall/dummy (and fill) particles of a closed mesh on the global lattice, prints the counts;\n"
+    "      2D: the mesh cut by the plane normal . x = offset (default z = 0), laid into z = 0\n"
     "  ringflow pump-geometry [--blades N] [--eccentricity E] [--impeller-radius R] [--hub-radius R]\n"
     "                  [--casing-radius R] [--length L] [--blade-thickness T] [--blade-angle DEG]\n"
     "                  [--clearance C] --out DIR\n"
@@ -165,13 +167,24 @@ int command_voxelise(const std::vector<std::string>& args) {
   bool have_spacing = false, use_cache = true;
   std::filesystem::path cache_dir = g::default_cache_dir();
   int threads = 0;
+  ringflow::Vec3 slice_normal{0.0, 0.0, 1.0};
+  ringflow::Real slice_offset = 0.0;
+  bool sliced = false;
   for (std::size_t k = 0; k < args.size(); ++k) {
     const std::string& a = args[k];
     auto value = [&](const char* flag) -> std::string {
       if (k + 1 >= args.size()) throw ringflow::InputError("(command line)", flag, "expects a value");
       return args[++k];
     };
-    if (a == "--spacing") {
+    if (a == "--slice-normal") {
+      slice_normal = parse_vec3(a, value("--slice-normal"));
+      if (slice_normal[0] == 0.0 && slice_normal[1] == 0.0 && slice_normal[2] == 0.0)
+        throw ringflow::InputError("(command line)", a, "must not be zero");
+      sliced = true;
+    } else if (a == "--slice-offset") {
+      slice_offset = parse_real(a, value("--slice-offset"));
+      sliced = true;
+    } else if (a == "--spacing") {
       options.spacing = parse_real(a, value("--spacing"));
       if (!(options.spacing > 0.0)) throw ringflow::InputError("(command line)", a, "must be positive");
       have_spacing = true;
@@ -218,11 +231,14 @@ int command_voxelise(const std::vector<std::string>& args) {
   if (!have_spacing) throw ringflow::InputError("(command line)", "--spacing", "required option is missing");
   if (options.fill && options.role != g::Role::Container)
     throw ringflow::InputError("(command line)", "--fill", "only a container (--role container) can be filled");
+  if (sliced && options.dimension != 2)
+    throw ringflow::InputError("(command line)", "--slice-normal", "a slice needs --dimension 2");
   if (threads > 0) omp_set_num_threads(threads);
   placement.scale = g::units_factor(units) * scale;
   if (out_file.empty()) out_file = std::filesystem::path(mesh_file).stem().string() + "_voxels.h5";
 
-  const auto imported = g::import_mesh(mesh_file, placement, "mesh");
+  auto imported = g::import_mesh(mesh_file, placement, "mesh");
+  if (options.dimension == 2) g::lay_slice(imported.mesh, slice_normal, slice_offset);
   const auto report = g::analyse(imported.mesh);
   print_report(mesh_file, imported, report);
   g::require_closed(report, mesh_file, "mesh");
@@ -232,6 +248,12 @@ int command_voxelise(const std::vector<std::string>& args) {
   std::optional<g::Voxels> voxels;
   if (use_cache) {
     key = g::cache_key(mesh_file, placement, options);
+    if (options.dimension == 2) {
+      std::ostringstream sk;
+      sk << std::setprecision(17) << " slice=" << slice_normal[0] << "," << slice_normal[1] << "," << slice_normal[2] << ":"
+         << slice_offset;
+      key += sk.str();
+    }
     voxels = g::cache_load(cache_dir, key);
   }
   if (!voxels) {
