@@ -6,6 +6,7 @@
 #include <cmath>
 #include <functional>
 #include <map>
+#include <random>
 #include <set>
 
 #include "geometry/distance.hpp"
@@ -268,6 +269,34 @@ TEST(GeometryInside, RowsThroughEdgesAndVerticesCountOnce) {
           ASSERT_EQ(in[static_cast<std::size_t>(i)], first_inside) << "a row on a face flips";
         }
       }
+    }
+  }
+}
+
+TEST(GeometryInside, ArbitraryPointsAgainstTheAnalyticTorusAndSphere) {
+  // inside_points (the fluid-against-mesh-wall test): random points, and a few sharing rays.
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<Real> u(-0.07, 0.07);
+  std::vector<Vec3> pts;
+  for (int i = 0; i < 20000; ++i) pts.push_back({u(rng), u(rng), 0.4 * u(rng)});
+  for (int i = 0; i < 200; ++i) pts.push_back({u(rng), pts[0][1], pts[0][2]});
+  struct Shape {
+    const char* file;
+    std::function<Real(const Vec3&)> sdf;
+    Real tol;
+  };
+  for (const auto& s : std::vector<Shape>{{"torus.stl", torus_sdf, 2e-4}, {"sphere.stl", sphere_sdf, 4.5e-4}}) {
+    const auto mesh = load(s.file);
+    for (bool winding : {true, false}) {
+      const auto in = inside_points(mesh.imported.mesh, pts, winding);
+      std::size_t checked = 0;
+      for (std::size_t i = 0; i < pts.size(); ++i) {
+        const Real d = s.sdf(pts[i]);
+        if (std::abs(d) < s.tol) continue;
+        ++checked;
+        ASSERT_EQ(in[i] != 0, d < 0.0) << s.file << " point " << i;
+      }
+      EXPECT_GT(checked, 19000u);
     }
   }
 }

@@ -157,3 +157,16 @@ TEST(GeometryScene, TwoDimensionalPumpSliceRuns) {
   EXPECT_NE(r.output.find("open_box.stl: wall[1].mesh: the mesh is not closed: 4 hole edges"), std::string::npos) << r.output;
   std::filesystem::remove_all(dir);
 }
+
+TEST(GeometryScene, TheGeometryCasesBuild) {
+  const auto dir = test::temp_dir("geo_scene_cases");
+  const std::string env = "RINGFLOW_CACHE_DIR='" + (dir / "cache").string() + "' ";
+  const std::string cases = std::string(RINGFLOW_SOURCE_DIR) + "/cases/";
+  auto r = test::run_command(env + kBinary + " run " + cases + "pump_static_2d.toml --print-pipeline", dir / "log.txt");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("particles: 738 fluid, 560 wall, 768 dummy"), std::string::npos) << r.output;
+  r = test::run_command(env + kBinary + " run " + cases + "mesh_drop_2d.toml --print-pipeline", dir / "log.txt");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("particles: 314 fluid"), std::string::npos) << r.output;
+  std::filesystem::remove_all(dir);
+}
