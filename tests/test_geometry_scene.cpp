@@ -170,3 +170,60 @@ TEST(GeometryScene, TheGeometryCasesBuild) {
   EXPECT_NE(r.output.find("particles: 314 fluid"), std::string::npos) << r.output;
   std::filesystem::remove_all(dir);
 }
+
+TEST(GeometryScene, CylinderAndAnnulusFluidRegions) {
+  // 2D annulus in a tank: pi (R^2 - r^2) / l0^2 points, all within the radii.
+  const double l0 = 0.005;
+  const std::string tank = "[[wall]]\nshape = \"tank\"\nmin = [0.0, 0.0]\nmax = [0.6, 0.6]\n";
+  const std::string text = header(2, l0) +
+                           "[[fluid_region]]\nshape = \"annulus\"\ncenter = [0.3013, 0.2987]\ninner_radius = 0.1\nouter_radius = 0.2\n" + tank;
+  const Scene s = parse_scene_text(text, "case.toml");
+  const BuiltScene b = build_scene(s);
+  const double expected = kPi * (0.2 * 0.2 - 0.1 * 0.1) / (l0 * l0);
+  EXPECT_NEAR(static_cast<double>(b.particles.count(ParticleKind::Fluid)), expected, 0.01 * expected);
+  for (std::size_t i = 0; i < b.particles.size(); ++i) {
+    if (!is_fluid(b.particles.kind[i])) continue;
+    const Real r = std::hypot(b.particles.x[i] - 0.3013, b.particles.y[i] - 0.2987);
+    EXPECT_TRUE(r >= 0.1 && r < 0.2) << r;
+    // on the global lattice
+    EXPECT_NEAR(std::fmod(b.particles.x[i] / l0 + 1000.0, 1.0), 0.5, 1e-6);
+  }
+  const Scene again = parse_scene_text(resolved_scene_toml(s), "case.toml");
+  EXPECT_EQ(again.fluid_regions[0].shape, "annulus");
+  EXPECT_DOUBLE_EQ(again.fluid_regions[0].inner_radius, 0.1);
+  expect_error(header(2, l0) + "[[fluid_region]]\nshape = \"annulus\"\ncenter = [0.3, 0.3]\ninner_radius = 0.2\nouter_radius = 0.1\n" + tank,
+               "fluid_region[0].outer_radius", "must exceed inner_radius");
+  expect_error(header(2, l0) + "[[fluid_region]]\nshape = \"cylinder\"\ncenter = [0.3, 0.3]\nradius = 0.4\n" + tank,
+               "fluid_region[0].max", "overlaps the walls");
+  // 3D cylinder along x: pi r^2 L / l0^3.
+  const std::string text3 = header(3, l0) +
+                            "[[fluid_region]]\nshape = \"cylinder\"\ncenter = [0.3, 0.3, 0.3]\nradius = 0.08\naxis = [1.0, 0.0, 0.0]\n"
+                            "length = 0.3\n[[wall]]\nshape = \"tank\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.6, 0.6, 0.6]\n";
+  const BuiltScene b3 = build_scene(parse_scene_text(text3, "case.toml"));
+  const double expected3 = kPi * 0.08 * 0.08 * 0.3 / std::pow(l0, 3);
+  EXPECT_NEAR(static_cast<double>(b3.particles.count(ParticleKind::Fluid)), expected3, 0.02 * expected3);
+}
+
+TEST(GeometryScene, WaterRingInThePumpIsTheAnnulusMinusTheImpeller) {
+  CacheDir cache;
+  geometry::install_scene_mesh_builder();
+  const std::string meshes = std::string(RINGFLOW_SOURCE_DIR) + "/meshes/";
+  const double l0 = 0.002;
+  const std::string text = header(2, l0) +
+                           "[[fluid_region]]\nshape = \"annulus\"\ncenter = [0.0, 0.0]\ninner_radius = 0.045\nouter_radius = 0.06\n"
+                           "[[wall]]\nshape = \"mesh\"\nmesh = \"" + meshes + "casing.stl\"\nrole = \"container\"\n"
+                           "[[wall]]\nshape = \"mesh\"\nmesh = \"" + meshes + "impeller.stl\"\n";
+  const BuiltScene b = build_scene(parse_scene_text(text, "case.toml"));
+  std::size_t fluid = 0;
+  for (std::size_t i = 0; i < b.particles.size(); ++i) {
+    if (!is_fluid(b.particles.kind[i])) continue;
+    ++fluid;
+    const Real r = std::hypot(b.particles.x[i], b.particles.y[i]);
+    EXPECT_LT(r, 0.06);
+    EXPECT_GE(r, 0.045);
+  }
+  // The ring's area less the blade tips inside it, on the lattice: between 80 % and 100 %.
+  const double ring = kPi * (0.06 * 0.06 - 0.045 * 0.045) / (l0 * l0);
+  EXPECT_GT(static_cast<double>(fluid), 0.8 * ring);
+  EXPECT_LT(static_cast<double>(fluid), ring);
+}

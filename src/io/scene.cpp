@@ -365,11 +365,37 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
       Reader r(*regions->get(i)->as_table(), "fluid_region[" + std::to_string(i) + "]", file);
       FluidRegion fr;
       fr.shape = r.string("shape", "box");
-      if (fr.shape == "cylinder" || fr.shape == "annulus")
-        r.fail("shape", "\"" + fr.shape + "\" fluid regions are planned and not available yet (use \"box\" or \"mesh\")");
-      if (fr.shape != "box" && fr.shape != "mesh") r.fail("shape", "\"" + fr.shape + "\" is not one of \"box\", \"mesh\"");
+      if (fr.shape != "box" && fr.shape != "mesh" && fr.shape != "cylinder" && fr.shape != "annulus")
+        r.fail("shape", "\"" + fr.shape + "\" is not one of \"box\", \"cylinder\", \"annulus\", \"mesh\"");
       if (fr.shape == "mesh") {
         fr.mesh = parse_mesh_shape(r, d, file_path, false);
+      } else if (fr.shape == "cylinder" || fr.shape == "annulus") {
+        fr.center = r.vec("center", d);
+        if (fr.shape == "cylinder") {
+          fr.outer_radius = r.real("radius");
+          if (!(fr.outer_radius > 0.0)) r.fail("radius", "must be positive");
+        } else {
+          fr.inner_radius = r.real("inner_radius");
+          fr.outer_radius = r.real("outer_radius");
+          if (!(fr.inner_radius >= 0.0)) r.fail("inner_radius", "must not be negative");
+          if (!(fr.outer_radius > fr.inner_radius)) r.fail("outer_radius", "must exceed inner_radius");
+        }
+        if (d == 3) {
+          fr.axis = r.vec("axis", 3, fr.axis);
+          const Real n = std::sqrt(fr.axis[0] * fr.axis[0] + fr.axis[1] * fr.axis[1] + fr.axis[2] * fr.axis[2]);
+          if (!(n > 0.0)) r.fail("axis", "must not be zero");
+          for (auto& c : fr.axis) c /= n;
+          fr.length = r.real("length");
+          if (!(fr.length > 0.0)) r.fail("length", "must be positive");
+        }
+        for (int a = 0; a < 3; ++a) {  // bounding box
+          const Real half = a >= d ? 0.0
+                            : d == 2 ? fr.outer_radius
+                                     : fr.outer_radius * std::sqrt(std::max(0.0, 1.0 - fr.axis[a] * fr.axis[a])) +
+                                           0.5 * fr.length * std::abs(fr.axis[a]);
+          fr.min[a] = fr.center[a] - half;
+          fr.max[a] = fr.center[a] + half;
+        }
       } else {
         parse_box(r, d, fr.min, fr.max);
         for (int a = 0; a < d; ++a)
@@ -418,7 +444,7 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
     }
     for (std::size_t j = 0; j < i; ++j) {
       const auto& other = s.fluid_regions[j];
-      if (fr.mesh || other.mesh) continue;  // the builder drops fluid points that coincide
+      if (fr.shape != "box" || other.shape != "box") continue;  // the builder drops fluid points that coincide
       if (boxes_overlap(fr.min, fr.max, other.min, other.max, d, tol))
         throw InputError(file, key + ".min", "region overlaps fluid_region[" + std::to_string(j) + "]");
     }
@@ -552,8 +578,25 @@ std::string resolved_scene_toml(const Scene& s) {
   };
   toml::array regions;
   for (const auto& fr : s.fluid_regions)
-    regions.push_back(fr.mesh ? mesh_table(*fr.mesh, false)
-                              : toml::table{{"shape", fr.shape}, {"min", vec(fr.min)}, {"max", vec(fr.max)}});
+    if (fr.mesh) {
+      regions.push_back(mesh_table(*fr.mesh, false));
+    } else if (fr.shape == "cylinder" || fr.shape == "annulus") {
+      toml::table t{{"shape", fr.shape}, {"center", vec(fr.center)}};
+      if (fr.shape == "cylinder") t.insert("radius", fr.outer_radius);
+      else {
+        t.insert("inner_radius", fr.inner_radius);
+        t.insert("outer_radius", fr.outer_radius);
+      }
+      if (d == 3) {
+        toml::array axis;
+        for (Real c : fr.axis) axis.push_back(c);
+        t.insert("axis", axis);
+        t.insert("length", fr.length);
+      }
+      regions.push_back(t);
+    } else {
+      regions.push_back(toml::table{{"shape", fr.shape}, {"min", vec(fr.min)}, {"max", vec(fr.max)}});
+    }
   root.insert("fluid_region", regions);
   if (!s.walls.empty()) {
     toml::array walls;

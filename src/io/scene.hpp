@@ -97,8 +97,14 @@ struct MeshShape {
 
 struct FluidRegion {
   std::string shape = "box";
-  Vec3 min{}, max{};
+  Vec3 min{}, max{};              // box: the faces; cylinder, annulus: the bounding box
   std::optional<MeshShape> mesh;  // shape = "mesh": the inside of the mesh
+  // shape = "cylinder" (inner_radius = 0) | "annulus": inner_radius <= r < outer_radius from the
+  // axis through `center` (2D: z; 3D: `axis`, within length / 2 of the centre along it).
+  Vec3 center{0.0, 0.0, 0.0};
+  Real inner_radius = 0.0, outer_radius = 0.0;
+  Vec3 axis{0.0, 0.0, 1.0};
+  Real length = 0.0;
 };
 
 struct WallSpec {

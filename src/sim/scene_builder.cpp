@@ -85,6 +85,28 @@ void add_fluid_box(ParticleSet& ps, const FluidRegion& fr, Real l0, int d) {
       }
 }
 
+// A cylinder or annulus of fluid on the global lattice (i + 1/2) l0 (where mesh walls lie):
+// inner_radius <= r < outer_radius from the axis, within length / 2 along it (3D).
+void add_fluid_round(ParticleSet& ps, const FluidRegion& fr, Real l0, int d) {
+  long lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  for (int a = 0; a < d; ++a) {
+    lo[a] = static_cast<long>(std::ceil(fr.min[a] / l0 - 0.5));
+    hi[a] = static_cast<long>(std::floor(fr.max[a] / l0 - 0.5));
+  }
+  for (long k = lo[2]; k <= hi[2]; ++k)
+    for (long j = lo[1]; j <= hi[1]; ++j)
+      for (long i = lo[0]; i <= hi[0]; ++i) {
+        const Vec3 p{(static_cast<Real>(i) + 0.5) * l0, (static_cast<Real>(j) + 0.5) * l0,
+                     d == 3 ? (static_cast<Real>(k) + 0.5) * l0 : 0.0};
+        Vec3 v{p[0] - fr.center[0], p[1] - fr.center[1], d == 3 ? p[2] - fr.center[2] : 0.0};
+        const Real along = d == 3 ? v[0] * fr.axis[0] + v[1] * fr.axis[1] + v[2] * fr.axis[2] : 0.0;
+        if (d == 3 && !(std::abs(along) < 0.5 * fr.length)) continue;
+        for (int a = 0; a < 3; ++a) v[a] -= along * (d == 3 ? fr.axis[a] : 0.0);
+        const Real r = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        if (r >= fr.inner_radius && r < fr.outer_radius) ps.add(p, ParticleKind::Fluid);
+      }
+}
+
 // An open box: floor and side walls. Along each axis the points are the interior lattice
 // min + (i + 1/2) l0 and the layers min - (k + 1/2) l0 and max + (k + 1/2) l0 outside the faces
 // (none above the top: the box is open), so the first layer sits l0/2 outside every inner face
@@ -146,11 +168,14 @@ BuiltScene build_scene(const Scene& scene) {
       for (std::size_t i = 0; i < mp.position.size(); ++i)
         if (mp.kind[i] == static_cast<std::uint8_t>(ParticleKind::Fluid)) out.particles.add(mp.position[i], ParticleKind::Fluid);
       meshes = true;
+    } else if (fr.shape == "cylinder" || fr.shape == "annulus") {
+      add_fluid_round(out.particles, fr, l0, d);
+      meshes = true;  // on the global lattice: drop points that coincide with other regions
     } else {
       add_fluid_box(out.particles, fr, l0, d);
     }
   }
-  // Fluid in mesh walls: box points inside a solid or outside a container are no fluid.
+  // Fluid in mesh walls: region points inside a solid or outside a container are no fluid.
   for (std::size_t k = 0; k < scene.walls.size(); ++k) {
     const auto& w = scene.walls[k];
     if (!w.mesh) continue;
@@ -175,11 +200,11 @@ BuiltScene build_scene(const Scene& scene) {
   if (meshes) drop_close_fluid(out.particles, l0);
   if (out.particles.count(ParticleKind::Fluid) == 0)
     throw InputError(scene.file_label(), "fluid_region", "the fluid regions hold no fluid particle (inside the walls)");
-  // Bounding box of the fluid: the regions' faces (boxes), the particles +- l0/2 (meshes).
+  // Bounding box of the fluid: the regions' faces (boxes), the particles +- l0/2 (other shapes).
   out.fluid_min = {INFINITY, INFINITY, INFINITY};
   out.fluid_max = {-INFINITY, -INFINITY, -INFINITY};
   for (const auto& fr : scene.fluid_regions)
-    if (!fr.mesh)
+    if (fr.shape == "box")
       for (int a = 0; a < 3; ++a) {
         out.fluid_min[a] = std::min(out.fluid_min[a], fr.min[a]);
         out.fluid_max[a] = std::max(out.fluid_max[a], fr.max[a]);
