@@ -81,6 +81,12 @@ Voxels voxelise(const TriangleMesh& mesh, const MeshReport& report, const VoxelO
   if (o.dimension != 2 && o.dimension != 3) throw InputError(file, "dimension", "must be 2 or 3");
   if (o.fill && o.role != Role::Container) throw InputError(file, "fill", "only a container can be filled");
   require_closed(report, file, key);
+  if (o.dimension == 2 && !(report.min[2] <= 0.0 && report.max[2] >= 0.0)) {
+    std::ostringstream os;
+    os << std::setprecision(6) << "the 2D slice misses the mesh: after laying the slice plane into z = 0 the mesh spans z = "
+       << report.min[2] << " .. " << report.max[2] << " m";
+    throw InputError(file, key, os.str());
+  }
 
   Voxels out;
   VoxelStats& st = out.stats;

@@ -157,7 +157,10 @@ TEST(GeometryCli, ContainerFillAndTwoDimensions) {
   std::size_t sfluid = 0;
   for (auto k : sl.frames[0].kind) sfluid += k == 0;
   EXPECT_NEAR(static_cast<double>(sfluid), 0.06 * 0.08 / (0.002 * 0.002), 0.05 * 1200.0);
-  EXPECT_EQ(f.run("voxelise " + q(kMeshes / "cylinder.stl") + " --spacing 0.002 --slice-offset 0.1").exit_code, 2);
+  EXPECT_EQ(f.run("voxelise " + q(kMeshes / "cylinder.stl") + " --spacing 0.002 --slice-offset 0.1").exit_code, 2);  // 3D
+  r = f.run("voxelise " + q(kMeshes / "cylinder.stl") + " --spacing 0.002 --dimension 2 --slice-offset 0.1 --no-cache");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("mesh: the 2D slice misses the mesh"), std::string::npos) << r.output;
 }
 
 TEST(GeometryPump, MeshesAreClosedWithTheBladesAndEccentricityAsked) {
