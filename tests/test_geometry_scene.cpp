@@ -227,3 +227,56 @@ TEST(GeometryScene, WaterRingInThePumpIsTheAnnulusMinusTheImpeller) {
   EXPECT_GT(static_cast<double>(fluid), 0.8 * ring);
   EXPECT_LT(static_cast<double>(fluid), ring);
 }
+
+TEST(GeometryScene, BoxAndCylinderWalls) {
+  // 2D solid box on the lattice: 20 x 10 points inside, wall = the outer ring, 4 layers deep.
+  const double l0 = 0.01;
+  const std::string tank = "[[wall]]\nshape = \"tank\"\nmin = [0.0, 0.0]\nmax = [0.6, 0.6]\n";
+  const std::string water = "[[fluid_region]]\nmin = [0.0, 0.0]\nmax = [0.6, 0.4]\n";
+  BuiltScene b = build_scene(parse_scene_text(
+      header(2, l0) + water + tank + "[[wall]]\nshape = \"box\"\nmin = [0.1, 0.1]\nmax = [0.3, 0.2]\n", "case.toml"));
+  EXPECT_EQ(b.particles.count(ParticleKind::Fluid), 60u * 40u - 200u);
+  std::size_t wall = 0, dummy = 0;
+  for (std::size_t i = 0; i < b.particles.size(); ++i) {
+    const bool in_box = b.particles.x[i] > 0.1 && b.particles.x[i] < 0.3 && b.particles.y[i] > 0.1 && b.particles.y[i] < 0.2;
+    if (!in_box) continue;
+    EXPECT_FALSE(is_fluid(b.particles.kind[i]));
+    wall += is_wall(b.particles.kind[i]);
+    dummy += is_dummy(b.particles.kind[i]);
+  }
+  EXPECT_EQ(wall, 200u - 18u * 8u);
+  EXPECT_EQ(wall + dummy, 200u - 12u * 2u);
+  // 2D solid disc: its layers fill the ring of depth (1 + 3.1) l0.
+  b = build_scene(parse_scene_text(header(2, 0.005) + water + tank +
+                                       "[[wall]]\nshape = \"cylinder\"\ncenter = [0.3013, 0.2011]\nradius = 0.1\n",
+                                   "case.toml"));
+  const double D = 4.1 * 0.005;
+  const double ring = kPi * (0.1 * 0.1 - (0.1 - D) * (0.1 - D)) / (0.005 * 0.005);
+  std::size_t layers = 0;
+  for (std::size_t i = 0; i < b.particles.size(); ++i) {
+    const Real r = std::hypot(b.particles.x[i] - 0.3013, b.particles.y[i] - 0.2011);
+    if (r < 0.1) {
+      EXPECT_FALSE(is_fluid(b.particles.kind[i]));
+      EXPECT_GT(r, 0.1 - D);
+      ++layers;
+    }
+  }
+  EXPECT_NEAR(static_cast<double>(layers), ring, 0.02 * ring);
+  // 3D cylinder container filled by a box: pi r^2 L / l0^3 fluid, the layers outside by Steiner.
+  const double h = 0.005, r = 0.04, L = 0.1, D3 = 4.1 * h;
+  b = build_scene(parse_scene_text(header(3, h) + "[[fluid_region]]\nmin = [-0.05, -0.05, -0.05]\nmax = [0.05, 0.05, 0.05]\n"
+                                                  "[[wall]]\nshape = \"cylinder\"\nrole = \"container\"\ncenter = [0.0011, 0.0007, 0.0]\n"
+                                                  "radius = 0.04\naxis = [0.0, 0.0, 1.0]\nlength = 0.1\n",
+                                   "case.toml"));
+  const double fluid = kPi * r * r * L / std::pow(h, 3);
+  EXPECT_NEAR(static_cast<double>(b.particles.count(ParticleKind::Fluid)), fluid, 0.03 * fluid);
+  const double S = 2 * kPi * r * L + 2 * kPi * r * r, M = kPi * L + kPi * kPi * r;
+  const double shell = (S * D3 + M * D3 * D3 + 4.0 / 3.0 * kPi * D3 * D3 * D3) / std::pow(h, 3);
+  const double layers3 = static_cast<double>(b.particles.count(ParticleKind::Wall) + b.particles.count(ParticleKind::Dummy));
+  EXPECT_NEAR(layers3, shell, 0.03 * shell);
+  EXPECT_TRUE(b.tanks.empty());
+  expect_error(header(2, l0) + water + tank + "[[wall]]\nshape = \"cylinder\"\ncenter = [0.3, 0.3]\n", "wall[1].radius",
+               "required key is missing");
+  expect_error(header(2, l0) + water + tank + "[[wall]]\nshape = \"box\"\nrole = \"lid\"\nmin = [0.1, 0.1]\nmax = [0.2, 0.2]\n",
+               "wall[1].role", "is not one of");
+}

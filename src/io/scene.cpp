@@ -413,11 +413,27 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
       Reader r(*walls->get(i)->as_table(), "wall[" + std::to_string(i) + "]", file);
       WallSpec w;
       w.shape = r.string("shape", "tank");
-      if (w.shape == "box" || w.shape == "cylinder")
-        r.fail("shape", "\"" + w.shape + "\" walls are planned and not available yet (use \"tank\" or \"mesh\")");
-      if (w.shape != "tank" && w.shape != "mesh") r.fail("shape", "\"" + w.shape + "\" is not one of \"tank\", \"mesh\"");
-      if (w.shape == "mesh") w.mesh = parse_mesh_shape(r, d, file_path, true);
-      else parse_box(r, d, w.min, w.max);
+      if (w.shape != "tank" && w.shape != "box" && w.shape != "cylinder" && w.shape != "mesh")
+        r.fail("shape", "\"" + w.shape + "\" is not one of \"tank\", \"box\", \"cylinder\", \"mesh\"");
+      if (w.shape == "mesh") {
+        w.mesh = parse_mesh_shape(r, d, file_path, true);
+      } else if (w.shape == "cylinder") {
+        w.role = r.choice("role", {"solid", "container"}, w.role);
+        w.center = r.vec("center", d);
+        w.radius = r.real("radius");
+        if (!(w.radius > 0.0)) r.fail("radius", "must be positive");
+        if (d == 3) {
+          w.axis = r.vec("axis", 3, w.axis);
+          const Real n = std::sqrt(w.axis[0] * w.axis[0] + w.axis[1] * w.axis[1] + w.axis[2] * w.axis[2]);
+          if (!(n > 0.0)) r.fail("axis", "must not be zero");
+          for (auto& c : w.axis) c /= n;
+          w.length = r.real("length");
+          if (!(w.length > 0.0)) r.fail("length", "must be positive");
+        }
+      } else {
+        if (w.shape == "box") w.role = r.choice("role", {"solid", "container"}, w.role);
+        parse_box(r, d, w.min, w.max);
+      }
       r.finish();
       s.walls.push_back(w);
     }
@@ -430,7 +446,7 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
     const std::string key = "fluid_region[" + std::to_string(i) + "]";
     for (std::size_t k = 0; k < s.walls.size(); ++k) {
       const auto& w = s.walls[k];
-      if (fr.mesh || w.mesh) continue;  // mesh shapes: the builder removes fluid in and outside them
+      if (fr.mesh || w.shape != "tank") continue;  // other walls: the builder removes fluid in and outside them
       bool inside = true;
       for (int a = 0; a < d; ++a)
         if (fr.min[a] < w.min[a] - tol || fr.max[a] > w.max[a] + tol) inside = false;
@@ -601,8 +617,22 @@ std::string resolved_scene_toml(const Scene& s) {
   if (!s.walls.empty()) {
     toml::array walls;
     for (const auto& w : s.walls)
-      walls.push_back(w.mesh ? mesh_table(*w.mesh, true)
-                             : toml::table{{"shape", w.shape}, {"min", vec(w.min)}, {"max", vec(w.max)}});
+      if (w.mesh) {
+        walls.push_back(mesh_table(*w.mesh, true));
+      } else if (w.shape == "cylinder") {
+        toml::table t{{"shape", w.shape}, {"role", w.role}, {"center", vec(w.center)}, {"radius", w.radius}};
+        if (d == 3) {
+          toml::array axis;
+          for (Real c : w.axis) axis.push_back(c);
+          t.insert("axis", axis);
+          t.insert("length", w.length);
+        }
+        walls.push_back(t);
+      } else if (w.shape == "box") {
+        walls.push_back(toml::table{{"shape", w.shape}, {"role", w.role}, {"min", vec(w.min)}, {"max", vec(w.max)}});
+      } else {
+        walls.push_back(toml::table{{"shape", w.shape}, {"min", vec(w.min)}, {"max", vec(w.max)}});
+      }
     root.insert("wall", walls);
   }
   if (!s.probes.empty()) {

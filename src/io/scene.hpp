@@ -108,9 +108,14 @@ struct FluidRegion {
 };
 
 struct WallSpec {
-  std::string shape = "tank";
-  Vec3 min{}, max{};
+  std::string shape = "tank";     // "tank" | "box" | "cylinder" | "mesh"
+  Vec3 min{}, max{};              // tank, box: the faces
   std::optional<MeshShape> mesh;  // shape = "mesh"
+  std::string role = "solid";     // box, cylinder: "solid" | "container"
+  Vec3 center{0.0, 0.0, 0.0};     // cylinder: a point of the axis, the middle of its length
+  Real radius = 0.0;
+  Vec3 axis{0.0, 0.0, 1.0};       // 3D (unit); 2D: z
+  Real length = 0.0;              // 3D
 };
 
 struct ProbeSpec {

@@ -107,6 +107,68 @@ void add_fluid_round(ParticleSet& ps, const FluidRegion& fr, Real l0, int d) {
       }
 }
 
+// Signed distance (negative inside) of a box or cylinder wall (interfaces: Shapes), exact.
+Real primitive_sdf(const WallSpec& w, int d, const Vec3& p) {
+  Real q[2];
+  if (w.shape == "box") {
+    Real outside = 0.0, inside = -INFINITY;
+    for (int a = 0; a < d; ++a) {
+      const Real e = std::max(w.min[a] - p[a], p[a] - w.max[a]);
+      outside += e > 0.0 ? e * e : 0.0;
+      inside = std::max(inside, e);
+    }
+    return outside > 0.0 ? std::sqrt(outside) : inside;
+  }
+  Vec3 v{p[0] - w.center[0], p[1] - w.center[1], d == 3 ? p[2] - w.center[2] : 0.0};
+  const Real along = d == 3 ? v[0] * w.axis[0] + v[1] * w.axis[1] + v[2] * w.axis[2] : 0.0;
+  for (int a = 0; a < 3; ++a) v[a] -= d == 3 ? along * w.axis[a] : 0.0;
+  q[0] = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) - w.radius;
+  if (d == 2) return q[0];
+  q[1] = std::abs(along) - 0.5 * w.length;
+  const Real ox = std::max(q[0], 0.0), oy = std::max(q[1], 0.0);
+  return std::sqrt(ox * ox + oy * oy) + std::min(std::max(q[0], q[1]), 0.0);
+}
+
+// The bounding box of a box or cylinder wall.
+void primitive_bounds(const WallSpec& w, int d, Vec3& mn, Vec3& mx) {
+  if (w.shape == "box") {
+    mn = w.min;
+    mx = w.max;
+    return;
+  }
+  for (int a = 0; a < 3; ++a) {
+    const Real half = a >= d ? 0.0
+                      : d == 2 ? w.radius
+                               : w.radius * std::sqrt(std::max(0.0, 1.0 - w.axis[a] * w.axis[a])) + 0.5 * w.length * std::abs(w.axis[a]);
+    mn[a] = w.center[a] - half;
+    mx[a] = w.center[a] + half;
+  }
+}
+
+// A box or cylinder wall on the global lattice, as a mesh wall: a solid gets the wall layer
+// (depth < l0) and dummies (depth < depth_max) inside, a container outside.
+void add_primitive_wall(ParticleSet& ps, const WallSpec& w, Real l0, int d, Real depth_max) {
+  Vec3 mn, mx;
+  primitive_bounds(w, d, mn, mx);
+  const bool solid = w.role == "solid";
+  const Real margin = solid ? 0.0 : depth_max;
+  long lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  for (int a = 0; a < d; ++a) {
+    lo[a] = static_cast<long>(std::ceil((mn[a] - margin) / l0 - 0.5));
+    hi[a] = static_cast<long>(std::floor((mx[a] + margin) / l0 - 0.5));
+  }
+  for (long k = lo[2]; k <= hi[2]; ++k)
+    for (long j = lo[1]; j <= hi[1]; ++j)
+      for (long i = lo[0]; i <= hi[0]; ++i) {
+        const Vec3 p{(static_cast<Real>(i) + 0.5) * l0, (static_cast<Real>(j) + 0.5) * l0,
+                     d == 3 ? (static_cast<Real>(k) + 0.5) * l0 : 0.0};
+        const Real s = primitive_sdf(w, d, p);
+        const Real depth = solid ? -s : s;
+        if (!(depth > 0.0) || depth >= depth_max) continue;
+        ps.add(p, depth < l0 ? ParticleKind::Wall : ParticleKind::Dummy);
+      }
+}
+
 // An open box: floor and side walls. Along each axis the points are the interior lattice
 // min + (i + 1/2) l0 and the layers min - (k + 1/2) l0 and max + (k + 1/2) l0 outside the faces
 // (none above the top: the box is open), so the first layer sits l0/2 outside every inner face
@@ -178,6 +240,15 @@ BuiltScene build_scene(const Scene& scene) {
   // Fluid in mesh walls: region points inside a solid or outside a container are no fluid.
   for (std::size_t k = 0; k < scene.walls.size(); ++k) {
     const auto& w = scene.walls[k];
+    if (w.shape == "box" || w.shape == "cylinder") {
+      std::vector<std::uint8_t> outside(out.particles.size(), 0);
+      for (std::size_t i = 0; i < out.particles.size(); ++i) {
+        const Real s = primitive_sdf(w, d, {out.particles.x[i], out.particles.y[i], out.particles.z[i]});
+        outside[i] = w.role == "solid" ? s < 0.0 : s > 0.0;
+      }
+      out.particles.remove_flagged(outside);
+      continue;
+    }
     if (!w.mesh) continue;
     const std::string key = "wall[" + std::to_string(k) + "]";
     std::vector<Vec3> points;
@@ -191,6 +262,9 @@ BuiltScene build_scene(const Scene& scene) {
       const std::string key = "wall[" + std::to_string(k) + "]";
       const MeshParticles mp = require_mesh_builder(scene, key).particles(request(*w.mesh, key, false));
       for (std::size_t i = 0; i < mp.position.size(); ++i) out.particles.add(mp.position[i], static_cast<ParticleKind>(mp.kind[i]));
+      meshes = true;
+    } else if (w.shape == "box" || w.shape == "cylinder") {
+      add_primitive_wall(out.particles, w, l0, d, (1.0 + operator_radius) * l0);
       meshes = true;
     } else {
       add_tank(out.particles, w, l0, d, layers);
