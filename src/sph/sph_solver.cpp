@@ -1,5 +1,7 @@
 #include "sph/sph_solver.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -13,6 +15,9 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 constexpr Real kSkinFraction = 0.1;  // neighbour-list skin, a fraction of the kernel support
 constexpr long kReorderBuilds = 10;  // list builds between locality reorderings
+// The per-particle updates are a few flops each: below this many particles a second thread's
+// fork and join cost more than it saves.
+constexpr std::size_t kParallelMin = 20000;
 }  // namespace
 
 SphSettings SphSettings::from_scene(const Scene& scene, Real expected_max_speed) {
@@ -115,8 +120,8 @@ void SphSolver::build_neighbors(bool reorder) {
     cells_.build(ps_.x.data(), ps_.y.data(), ps_.z.data(), n, radius, s_.dimension);
   }
   cells_.neighbor_list(ps_.x.data(), ps_.y.data(), ps_.z.data(), radius, query_.data(), full_list_);
-  keep_fluid_neighbours_of_boundaries();
-#pragma omp parallel for schedule(static)
+  build_pair_list();
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
     bx_[i] = ps_.x[i];
     by_[i] = ps_.y[i];
@@ -127,20 +132,20 @@ void SphSolver::build_neighbors(bool reorder) {
   timing_.neighbours += seconds_since(t0);
 }
 
-void SphSolver::keep_fluid_neighbours_of_boundaries() {
-  // A boundary particle interacts with fluid particles only (boundary pairs do not move relative
-  // to each other): its row keeps just those, and a wall far from the fluid costs nothing.
+void SphSolver::build_pair_list() {
+  // Each pair once (j > i), and only pairs with a fluid end: boundary pairs do not move relative
+  // to each other, so a wall far from the fluid costs nothing.
   const std::size_t n = ps_.size();
   const auto& full = full_list_;
   row_count_.resize(n);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
-    if (is_fluid(ps_.kind[i])) {
-      row_count_[i] = full.offsets[i + 1] - full.offsets[i];
-      continue;
-    }
+    const bool fluid = is_fluid(ps_.kind[i]);
     std::uint32_t k = 0;
-    for (std::uint32_t s = full.offsets[i]; s < full.offsets[i + 1]; ++s) k += is_fluid(ps_.kind[full.indices[s]]);
+    for (std::uint32_t s = full.offsets[i]; s < full.offsets[i + 1]; ++s) {
+      const std::uint32_t j = full.indices[s];
+      k += j > i && (fluid || is_fluid(ps_.kind[j]));
+    }
     row_count_[i] = k;
   }
   neighbors_.offsets.resize(n + 1);
@@ -148,13 +153,13 @@ void SphSolver::keep_fluid_neighbours_of_boundaries() {
   for (std::size_t i = 0; i < n; ++i) neighbors_.offsets[i + 1] = neighbors_.offsets[i] + row_count_[i];
   neighbors_.indices.resize(neighbors_.offsets[n]);
   neighbors_.radius = full.radius;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
     std::uint32_t out = neighbors_.offsets[i];
     const bool fluid = is_fluid(ps_.kind[i]);
     for (std::uint32_t s = full.offsets[i]; s < full.offsets[i + 1]; ++s) {
       const std::uint32_t j = full.indices[s];
-      if (fluid || is_fluid(ps_.kind[j])) neighbors_.indices[out++] = j;
+      if (j > i && (fluid || is_fluid(ps_.kind[j]))) neighbors_.indices[out++] = j;
     }
   }
 }
@@ -166,7 +171,7 @@ void SphSolver::ensure_neighbors(bool may_reorder) {
     const auto t0 = Clock::now();
     const std::size_t n = ps_.size();
     Real worst = 0.0;
-#pragma omp parallel for reduction(max : worst) schedule(static)
+#pragma omp parallel for reduction(max : worst) schedule(static) if (n > kParallelMin)
     for (std::size_t i = 0; i < n; ++i) {
       const Real dx = ps_.x[i] - bx_[i], dy = ps_.y[i] - by_[i], dz = ps_.z[i] - bz_[i];
       worst = std::max(worst, dx * dx + dy * dy + dz * dz);
@@ -181,15 +186,22 @@ void SphSolver::update_pressure() {
   // Tait: p = B ((rho/rho0)^7 - 1). Boundary particles keep rho >= rho0 (dynamic boundary
   // condition: a wall never pulls fluid towards itself).
   const std::size_t n = ps_.size();
-  const Real inv_rho0 = 1.0 / s_.density, b = s_.tait_b;
-#pragma omp parallel for schedule(static)
+  const Real rho0 = s_.density, inv_rho0 = 1.0 / s_.density, b = s_.tait_b;
+  // Raw pointers: the compiler cannot tell the columns apart through ps_ and would reload them.
+  Real* rho = ps_.rho.data();
+  Real* p = ps_.p.data();
+  Real* inv_rho = inv_rho_.data();
+  Real* pt = pressure_term_.data();
+  const std::uint8_t* kind = ps_.kind.data();
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
-    if (!is_fluid(ps_.kind[i]) && ps_.rho[i] < s_.density) ps_.rho[i] = s_.density;
-    const Real r = ps_.rho[i] * inv_rho0;
+    if (!is_fluid(kind[i]) && rho[i] < rho0) rho[i] = rho0;
+    const Real r = rho[i] * inv_rho0;
     const Real r2 = r * r, r4 = r2 * r2;
-    ps_.p[i] = b * (r4 * r2 * r - 1.0);
-    inv_rho_[i] = 1.0 / ps_.rho[i];
-    pressure_term_[i] = ps_.p[i] * inv_rho_[i] * inv_rho_[i];
+    p[i] = b * (r4 * r2 * r - 1.0);
+    const Real inv = 1.0 / rho[i];
+    inv_rho[i] = inv;
+    pt[i] = p[i] * inv * inv;
   }
 }
 
@@ -237,73 +249,99 @@ void SphSolver::interact_with(const K& kernel) {
   const Real gx = s_.gravity[0], gy = s_.gravity[1], gz = s_.gravity[2];
   Real a_max2 = 0.0, mu_max = 0.0;
   const auto count = static_cast<std::int64_t>(n);
-#pragma omp parallel for reduction(max : a_max2, mu_max) schedule(static)
-  for (std::int64_t ii = 0; ii < count; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    const Real xi = x[i], yi = y[i], zi = z[i];
-    const Real vxi = vx[i], vyi = vy[i], vzi = vz[i];
-    const Real rhoi = rho[i];
-    const bool fluid_i = is_fluid(kind[i]);
-    Real drho = 0.0, axi = 0.0, ayi = 0.0, azi = 0.0;
-    const std::uint32_t begin = nl.offsets[i], end = nl.offsets[i + 1];
-    if (!fluid_i) {
-      // A boundary particle: only the continuity equation, with its fluid neighbours.
-      for (std::uint32_t s = begin; s < end; ++s) {  // fluid neighbours only (see the list build)
-        const std::uint32_t j = nl.indices[s];
+  // Each pair (i < j) is computed once; both particles' sums go to the thread's own accumulators
+  // (density rate, acceleration), which are added up afterwards: no races, no atomics.
+#pragma omp parallel reduction(max : a_max2, mu_max)
+  {
+    const int threads = omp_get_num_threads(), me = omp_get_thread_num();
+#pragma omp single
+    accumulators_.resize(static_cast<std::size_t>(threads));
+    std::vector<Real>& acc = accumulators_[static_cast<std::size_t>(me)];
+    acc.assign(4 * n, 0.0);
+    Real* a_rho = acc.data();
+    Real* a_x = a_rho + n;
+    Real* a_y = a_x + n;
+    Real* a_z = a_y + n;
+#pragma omp for schedule(dynamic, 64)
+    for (std::int64_t ii = 0; ii < count; ++ii) {
+      const auto i = static_cast<std::size_t>(ii);
+      const Real xi = x[i], yi = y[i], zi = z[i];
+      const Real vxi = vx[i], vyi = vy[i], vzi = vz[i];
+      const Real rhoi = rho[i], pti = pt[i], inv_rhoi = inv_rho[i];
+      const bool fluid_i = is_fluid(kind[i]);
+      Real drho = 0.0, axi = 0.0, ayi = 0.0, azi = 0.0;
+      for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+        const std::uint32_t j = nl.indices[s];  // j > i, and i or j is fluid
         const Real dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
         const Real r2 = dx * dx + dy * dy + dz * dz;
         if (r2 >= support2 || r2 <= 0.0) continue;
-        const Real f = kernel.f(std::sqrt(r2));
-        drho += m * ((vxi - vx[j]) * dx + (vyi - vy[j]) * dy + (vzi - vz[j]) * dz) * f;
+        const Real f = kernel.f(std::sqrt(r2));  // grad_i W_ij = (dx, dy, dz) f = -grad_j W_ji
+        const Real dvx = vxi - vx[j], dvy = vyi - vy[j], dvz = vzi - vz[j];
+        const Real vdotr = dvx * dx + dvy * dy + dvz * dz;
+        // Continuity: d rho_i / dt = sum_j m (v_i - v_j) . grad_i W_ij, the same for j.
+        const Real continuity = m * vdotr * f;
+        drho += continuity;
+        a_rho[j] += continuity;
+        const bool fluid_j = is_fluid(kind[j]);
+        const Real inv_r2e = 1.0 / (r2 + eta2);
+        if (diffusion && fluid_i && fluid_j) {
+          Real d_rho = rho[j] - rhoi;
+          if (fourtakas) d_rho += hx * dx + hy * dy + hz * dz;
+          const Real w = -diff_coef * r2 * f * inv_r2e;  // > 0
+          drho += w * d_rho * inv_rho[j];
+          a_rho[j] -= w * d_rho * inv_rhoi;
+        }
+        if (!fluid_i && !fluid_j) continue;
+        // Momentum: -sum_j m (p_i/rho_i^2 + p_j/rho_j^2 + Pi_ij) grad_i W_ij; j gets the opposite.
+        Real pij = pti + pt[j];
+        if (vdotr < 0.0) {
+          const Real mu = h * vdotr * inv_r2e;
+          pij -= alpha_c0 * mu * 2.0 / (rhoi + rho[j]);  // Monaghan 1992: Pi = -alpha c mu / rho_bar
+          mu_max = std::max(mu_max, -mu);
+        }
+        Real fx = -m * pij * f * dx, fy = -m * pij * f * dy, fz = -m * pij * f * dz;
+        if (laminar) {  // Lo & Shao 2002: sum_j m 4 nu (r_ij . grad W) / ((rho_i + rho_j)(r^2 + eta^2)) v_ij
+          const Real scale = lam_coef * r2 * f * inv_r2e / (rhoi + rho[j]);
+          fx += scale * dvx;
+          fy += scale * dvy;
+          fz += scale * dvz;
+        }
+        axi += fx;
+        ayi += fy;
+        azi += fz;
+        a_x[j] -= fx;
+        a_y[j] -= fy;
+        a_z[j] -= fz;
       }
-      drho_[i] = drho;
-      ax_[i] = ay_[i] = az_[i] = 0.0;
-      continue;
+      a_rho[i] += drho;
+      a_x[i] += axi;
+      a_y[i] += ayi;
+      a_z[i] += azi;
     }
-    const Real pti = pt[i];
-    for (std::uint32_t s = begin; s < end; ++s) {
-      const std::uint32_t j = nl.indices[s];
-      const Real dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
-      const Real r2 = dx * dx + dy * dy + dz * dz;
-      if (r2 >= support2 || r2 <= 0.0) continue;
-      const Real f = kernel.f(std::sqrt(r2));  // grad_i W_ij = (dx, dy, dz) f
-      const Real dvx = vxi - vx[j], dvy = vyi - vy[j], dvz = vzi - vz[j];
-      const Real vdotr = dvx * dx + dvy * dy + dvz * dz;
-      const Real rhoj = rho[j];
-      const Real inv_r2e = 1.0 / (r2 + eta2);
-      // Continuity: d rho_i / dt = sum_j m_j (v_i - v_j) . grad_i W_ij.
-      drho += m * vdotr * f;
-      if (diffusion && is_fluid(kind[j])) {
-        Real d_rho = rhoj - rhoi;
-        if (fourtakas) d_rho += hx * dx + hy * dy + hz * dz;
-        drho -= diff_coef * d_rho * r2 * f * inv_r2e * inv_rho[j];
+    // The sums over the threads' accumulators, gravity, and the largest acceleration.
+#pragma omp for schedule(static)
+    for (std::int64_t ii = 0; ii < count; ++ii) {
+      const auto i = static_cast<std::size_t>(ii);
+      Real d = 0.0, ax = 0.0, ay = 0.0, az = 0.0;
+      for (const auto& other : accumulators_) {
+        d += other[i];
+        ax += other[n + i];
+        ay += other[2 * n + i];
+        az += other[3 * n + i];
       }
-      // Momentum: -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2 + Pi_ij) grad_i W_ij.
-      Real pij = pti + pt[j];
-      if (vdotr < 0.0) {
-        const Real mu = h * vdotr * inv_r2e;
-        pij -= alpha_c0 * mu * 2.0 / (rhoi + rhoj);  // Monaghan 1992: Pi = -alpha c mu / rho_bar
-        mu_max = std::max(mu_max, -mu);
+      drho_[i] = d;
+      if (!is_fluid(kind[i])) {  // boundary particles do not move
+        ax_[i] = ay_[i] = az_[i] = 0.0;
+        continue;
       }
-      Real scale = -m * pij * f;
-      axi += scale * dx;
-      ayi += scale * dy;
-      azi += scale * dz;
-      if (laminar) {  // Lo & Shao 2002: sum_j m_j 4 nu (r_ij . grad W) / ((rho_i + rho_j)(r^2 + eta^2)) v_ij
-        scale = lam_coef * r2 * f * inv_r2e / (rhoi + rhoj);
-        axi += scale * dvx;
-        ayi += scale * dvy;
-        azi += scale * dvz;
-      }
+      ax += gx;
+      ay += gy;
+      az += gz;
+      ax_[i] = ax;
+      ay_[i] = ay;
+      az_[i] = az;
+      a_max2 = std::max(a_max2, ax * ax + ay * ay + az * az);
     }
-    axi += gx;
-    ayi += gy;
-    azi += gz;
-    drho_[i] = drho;
-    ax_[i] = axi;
-    ay_[i] = ayi;
-    az_[i] = azi;
-    a_max2 = std::max(a_max2, axi * axi + ayi * ayi + azi * azi);
   }
   a_max_ = std::sqrt(a_max2);
   mu_max_ = mu_max;
@@ -335,29 +373,40 @@ void SphSolver::step_verlet(Real dt) {
   // solutions from drifting apart.
   const bool first_order = step_count_ % s_.verlet_steps == 0;
   const Real half_dt2 = 0.5 * dt * dt;
-#pragma omp parallel for schedule(static)
+  const Real rho_dt = first_order ? dt : 2.0 * dt, v_dt = first_order ? dt : 2.0 * dt;
+  Real* x = ps_.x.data();
+  Real* y = ps_.y.data();
+  Real* z = ps_.z.data();
+  Real* vx = ps_.vx.data();
+  Real* vy = ps_.vy.data();
+  Real* vz = ps_.vz.data();
+  Real* vx_prev = ps_.vx_prev.data();
+  Real* vy_prev = ps_.vy_prev.data();
+  Real* vz_prev = ps_.vz_prev.data();
+  Real* rho = ps_.rho.data();
+  Real* rho_prev = ps_.rho_prev.data();
+  const Real* drho = drho_.data();
+  const Real* ax = ax_.data();
+  const Real* ay = ay_.data();
+  const Real* az = az_.data();
+  const std::uint8_t* kind = ps_.kind.data();
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
-    const Real rho_old = first_order ? ps_.rho[i] : ps_.rho_prev[i];
-    const Real rho_dt = first_order ? dt : 2.0 * dt;
-    ps_.rho_prev[i] = ps_.rho[i];
-    ps_.rho[i] = rho_old + rho_dt * drho_[i];
-    if (!is_fluid(ps_.kind[i])) continue;
-    const Real vx = ps_.vx[i], vy = ps_.vy[i], vz = ps_.vz[i];
-    ps_.x[i] += dt * vx + half_dt2 * ax_[i];
-    ps_.y[i] += dt * vy + half_dt2 * ay_[i];
-    ps_.z[i] += dt * vz + half_dt2 * az_[i];
-    if (first_order) {
-      ps_.vx[i] = vx + dt * ax_[i];
-      ps_.vy[i] = vy + dt * ay_[i];
-      ps_.vz[i] = vz + dt * az_[i];
-    } else {
-      ps_.vx[i] = ps_.vx_prev[i] + 2.0 * dt * ax_[i];
-      ps_.vy[i] = ps_.vy_prev[i] + 2.0 * dt * ay_[i];
-      ps_.vz[i] = ps_.vz_prev[i] + 2.0 * dt * az_[i];
-    }
-    ps_.vx_prev[i] = vx;
-    ps_.vy_prev[i] = vy;
-    ps_.vz_prev[i] = vz;
+    const Real rho_now = rho[i];
+    rho[i] = (first_order ? rho_now : rho_prev[i]) + rho_dt * drho[i];
+    rho_prev[i] = rho_now;
+    if (!is_fluid(kind[i])) continue;
+    const Real ux = vx[i], uy = vy[i], uz = vz[i];
+    x[i] += dt * ux + half_dt2 * ax[i];
+    y[i] += dt * uy + half_dt2 * ay[i];
+    z[i] += dt * uz + half_dt2 * az[i];
+    // first order: from v^n; otherwise the leapfrog from v^{n-1}
+    vx[i] = (first_order ? ux : vx_prev[i]) + v_dt * ax[i];
+    vy[i] = (first_order ? uy : vy_prev[i]) + v_dt * ay[i];
+    vz[i] = (first_order ? uz : vz_prev[i]) + v_dt * az[i];
+    vx_prev[i] = ux;
+    vy_prev[i] = uy;
+    vz_prev[i] = uz;
   }
   update_pressure();
   timing_.integration += seconds_since(t0);
@@ -372,7 +421,7 @@ void SphSolver::step_symplectic(Real dt) {
   auto t0 = Clock::now();
   const std::size_t n = ps_.size();
   const Real half = 0.5 * dt;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
     rho0_[i] = ps_.rho[i];
     ps_.rho[i] += half * drho_[i];
@@ -396,7 +445,7 @@ void SphSolver::step_symplectic(Real dt) {
   ensure_neighbors(false);
   interaction_pass();
   t0 = Clock::now();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
     const Real eps = -drho_[i] / ps_.rho[i] * dt;
     ps_.rho[i] = rho0_[i] * (2.0 - eps) / (2.0 + eps);

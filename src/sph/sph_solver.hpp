@@ -75,7 +75,7 @@ class SphSolver {
  private:
   void ensure_neighbors(bool may_reorder);
   void build_neighbors(bool reorder);
-  void keep_fluid_neighbours_of_boundaries();
+  void build_pair_list();
   void update_pressure();
   void step_symplectic(Real dt);
   void step_verlet(Real dt);
@@ -87,7 +87,8 @@ class SphSolver {
   ParticleSet& ps_;
   CellList cells_;
   NeighborList full_list_;   // every pair within support + skin
-  NeighborList neighbors_;   // the same, boundary rows reduced to their fluid neighbours
+  NeighborList neighbors_;   // each pair with a fluid end once, in the row of its lower index
+  std::vector<std::vector<Real>> accumulators_;  // per thread: density rate, acceleration x, y, z
   std::vector<std::uint32_t> row_count_;
   std::vector<std::uint8_t> query_;
   std::vector<Real> bx_, by_, bz_;  // positions at the last list build
