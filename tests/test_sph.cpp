@@ -2,7 +2,10 @@
 // interaction terms one by one on particle pairs, and coarse runs of every option of [sph].
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <random>
 #include <string>
 
 #include "case_run.hpp"
@@ -276,4 +279,34 @@ TEST(Sph, SummaryHasTheSphTimingAndNoPressureSolver) {
   EXPECT_NE(summary.find("\"kernel\": \"wendland-c2\""), std::string::npos);
   EXPECT_NE(summary.find("\"interaction_s\""), std::string::npos);
   EXPECT_EQ(summary.find("\"pressure_solver\""), std::string::npos);
+}
+
+TEST(Sph, ResultsDoNotDependOnTheParticleOrder) {
+  // The solver reorders the particles by cell at its first list build and every tenth one after;
+  // everything indexed by particle must follow. Two copies of a coarse dam break, one shuffled
+  // first, must end in the same state, particle by particle (up to the order of summation).
+  const Scene scene = parse_scene_text(coarse_sph_dam_break(0.1), "order.toml");
+  auto run = [&](bool shuffle) {
+    BuiltScene built = build_scene(scene);
+    ParticleSet& ps = built.particles;
+    if (shuffle) {
+      std::vector<std::uint32_t> order(ps.size());
+      for (std::uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+      std::mt19937 rng(7);
+      std::shuffle(order.begin(), order.end(), rng);
+      ps.permute(order);
+    }
+    sph::SphSolver solver(sph::SphSettings::from_scene(scene, built.expected_max_speed), ps);
+    solver.prepare();
+    for (int k = 0; k < 300; ++k) solver.step(1e-4);
+    EXPECT_GE(solver.list_builds(), 3);
+    std::vector<std::array<double, 3>> by_id(ps.size());
+    for (std::size_t i = 0; i < ps.size(); ++i) by_id[ps.id[i]] = {ps.x[i], ps.y[i], ps.rho[i]};
+    return by_id;
+  };
+  const auto a = run(false), b = run(true);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(a[i][c] - b[i][c]) / (c == 2 ? 1000.0 : 0.02));
+  EXPECT_LT(worst, 1e-9);
 }

@@ -118,6 +118,7 @@ void SphSolver::build_neighbors(bool reorder) {
   if (reorder) {  // memory follows space: neighbours sit close in the arrays
     ps_.permute(cells_.sorted_indices());
     cells_.build(ps_.x.data(), ps_.y.data(), ps_.z.data(), n, radius, s_.dimension);
+    update_pressure();  // p / rho^2 and 1 / rho are indexed by particle: recompute them in the new order
   }
   cells_.neighbor_list(ps_.x.data(), ps_.y.data(), ps_.z.data(), radius, query_.data(), full_list_);
   build_pair_list();
