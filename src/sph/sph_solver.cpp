@@ -15,9 +15,6 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 constexpr Real kSkinFraction = 0.1;  // neighbour-list skin, a fraction of the kernel support
 constexpr long kReorderBuilds = 10;  // list builds between locality reorderings
-// The per-particle updates are a few flops each: below this many particles a second thread's
-// fork and join cost more than it saves.
-constexpr std::size_t kParallelMin = 20000;
 }  // namespace
 
 SphSettings SphSettings::from_scene(const Scene& scene, Real expected_max_speed) {
@@ -122,7 +119,7 @@ void SphSolver::build_neighbors(bool reorder) {
   }
   cells_.neighbor_list(ps_.x.data(), ps_.y.data(), ps_.z.data(), radius, query_.data(), full_list_);
   build_pair_list();
-#pragma omp parallel for schedule(static) if (n > kParallelMin)
+#pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     bx_[i] = ps_.x[i];
     by_[i] = ps_.y[i];
@@ -139,7 +136,7 @@ void SphSolver::build_pair_list() {
   const std::size_t n = ps_.size();
   const auto& full = full_list_;
   row_count_.resize(n);
-#pragma omp parallel for schedule(static) if (n > kParallelMin)
+#pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     const bool fluid = is_fluid(ps_.kind[i]);
     std::uint32_t k = 0;
@@ -154,7 +151,7 @@ void SphSolver::build_pair_list() {
   for (std::size_t i = 0; i < n; ++i) neighbors_.offsets[i + 1] = neighbors_.offsets[i] + row_count_[i];
   neighbors_.indices.resize(neighbors_.offsets[n]);
   neighbors_.radius = full.radius;
-#pragma omp parallel for schedule(static) if (n > kParallelMin)
+#pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     std::uint32_t out = neighbors_.offsets[i];
     const bool fluid = is_fluid(ps_.kind[i]);
@@ -172,7 +169,7 @@ void SphSolver::ensure_neighbors(bool may_reorder) {
     const auto t0 = Clock::now();
     const std::size_t n = ps_.size();
     Real worst = 0.0;
-#pragma omp parallel for reduction(max : worst) schedule(static) if (n > kParallelMin)
+#pragma omp parallel for reduction(max : worst) schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       const Real dx = ps_.x[i] - bx_[i], dy = ps_.y[i] - by_[i], dz = ps_.z[i] - bz_[i];
       worst = std::max(worst, dx * dx + dy * dy + dz * dz);
@@ -194,7 +191,7 @@ void SphSolver::update_pressure() {
   Real* inv_rho = inv_rho_.data();
   Real* pt = pressure_term_.data();
   const std::uint8_t* kind = ps_.kind.data();
-#pragma omp parallel for schedule(static) if (n > kParallelMin)
+#pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     if (!is_fluid(kind[i]) && rho[i] < rho0) rho[i] = rho0;
     const Real r = rho[i] * inv_rho0;
@@ -391,7 +388,7 @@ void SphSolver::step_verlet(Real dt) {
   const Real* ay = ay_.data();
   const Real* az = az_.data();
   const std::uint8_t* kind = ps_.kind.data();
-#pragma omp parallel for schedule(static) if (n > kParallelMin)
+#pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     const Real rho_now = rho[i];
     rho[i] = (first_order ? rho_now : rho_prev[i]) + rho_dt * drho[i];
@@ -422,7 +419,7 @@ void SphSolver::step_symplectic(Real dt) {
   auto t0 = Clock::now();
   const std::size_t n = ps_.size();
   const Real half = 0.5 * dt;
-#pragma omp parallel for schedule(static) if (n > kParallelMin)
+#pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     rho0_[i] = ps_.rho[i];
     ps_.rho[i] += half * drho_[i];
@@ -446,7 +443,7 @@ void SphSolver::step_symplectic(Real dt) {
   ensure_neighbors(false);
   interaction_pass();
   t0 = Clock::now();
-#pragma omp parallel for schedule(static) if (n > kParallelMin)
+#pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     const Real eps = -drho_[i] / ps_.rho[i] * dt;
     ps_.rho[i] = rho0_[i] * (2.0 - eps) / (2.0 + eps);
