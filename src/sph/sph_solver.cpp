@@ -103,7 +103,6 @@ void SphSolver::particles_changed() {
   const std::size_t n = ps_.size();
   for (auto* v : {&bx_, &by_, &bz_, &ax_, &ay_, &az_, &drho_, &x0_, &y0_, &z0_, &vx0_, &vy0_, &vz0_, &rho0_, &pressure_term_, &inv_rho_})
     v->resize(n);
-  query_.assign(n, 1);
   list_valid_ = false;
 }
 
@@ -117,6 +116,9 @@ void SphSolver::build_neighbors(bool reorder) {
     cells_.build(ps_.x.data(), ps_.y.data(), ps_.z.data(), n, radius, s_.dimension);
     update_pressure();  // p / rho^2 and 1 / rho are indexed by particle: recompute them in the new order
   }
+  // Only fluid particles get a row: every pair with a fluid end is found from its fluid side.
+  query_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) query_[i] = is_fluid(ps_.kind[i]);
   cells_.neighbor_list(ps_.x.data(), ps_.y.data(), ps_.z.data(), radius, query_.data(), full_list_);
   build_pair_list();
 #pragma omp parallel for schedule(static)
@@ -131,20 +133,20 @@ void SphSolver::build_neighbors(bool reorder) {
 }
 
 void SphSolver::build_pair_list() {
-  // Each pair once (j > i), and only pairs with a fluid end: boundary pairs do not move relative
-  // to each other, so a wall far from the fluid costs nothing.
+  // Each pair once, and only pairs with a fluid end (boundary pairs do not move relative to each
+  // other, so a wall far from the fluid costs nothing): a fluid pair in the row of its lower
+  // index, a fluid-boundary pair in the fluid particle's row. Boundary rows stay empty.
   const std::size_t n = ps_.size();
   const auto& full = full_list_;
   row_count_.resize(n);
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
-    const bool fluid = is_fluid(ps_.kind[i]);
     std::uint32_t k = 0;
     for (std::uint32_t s = full.offsets[i]; s < full.offsets[i + 1]; ++s) {
       const std::uint32_t j = full.indices[s];
-      k += j > i && (fluid || is_fluid(ps_.kind[j]));
+      k += j > i || !is_fluid(ps_.kind[j]);
     }
-    row_count_[i] = k;
+    row_count_[i] = k;  // 0 for a boundary particle: its row in the full list is empty
   }
   neighbors_.offsets.resize(n + 1);
   neighbors_.offsets[0] = 0;
@@ -154,10 +156,9 @@ void SphSolver::build_pair_list() {
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     std::uint32_t out = neighbors_.offsets[i];
-    const bool fluid = is_fluid(ps_.kind[i]);
     for (std::uint32_t s = full.offsets[i]; s < full.offsets[i + 1]; ++s) {
       const std::uint32_t j = full.indices[s];
-      if (j > i && (fluid || is_fluid(ps_.kind[j]))) neighbors_.indices[out++] = j;
+      if (j > i || !is_fluid(ps_.kind[j])) neighbors_.indices[out++] = j;
     }
   }
 }
@@ -266,10 +267,9 @@ void SphSolver::interact_with(const K& kernel) {
       const Real xi = x[i], yi = y[i], zi = z[i];
       const Real vxi = vx[i], vyi = vy[i], vzi = vz[i];
       const Real rhoi = rho[i], pti = pt[i], inv_rhoi = inv_rho[i];
-      const bool fluid_i = is_fluid(kind[i]);
       Real drho = 0.0, axi = 0.0, ayi = 0.0, azi = 0.0;
       for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
-        const std::uint32_t j = nl.indices[s];  // j > i, and i or j is fluid
+        const std::uint32_t j = nl.indices[s];  // i is fluid; j a fluid particle after it or a boundary one
         const Real dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
         const Real r2 = dx * dx + dy * dy + dz * dz;
         if (r2 >= support2 || r2 <= 0.0) continue;
@@ -282,14 +282,13 @@ void SphSolver::interact_with(const K& kernel) {
         a_rho[j] += continuity;
         const bool fluid_j = is_fluid(kind[j]);
         const Real inv_r2e = 1.0 / (r2 + eta2);
-        if (diffusion && fluid_i && fluid_j) {
+        if (diffusion && fluid_j) {
           Real d_rho = rho[j] - rhoi;
           if (fourtakas) d_rho += hx * dx + hy * dy + hz * dz;
           const Real w = -diff_coef * r2 * f * inv_r2e;  // > 0
           drho += w * d_rho * inv_rho[j];
           a_rho[j] -= w * d_rho * inv_rhoi;
         }
-        if (!fluid_i && !fluid_j) continue;
         // Momentum: -sum_j m (p_i/rho_i^2 + p_j/rho_j^2 + Pi_ij) grad_i W_ij; j gets the opposite.
         Real pij = pti + pt[j];
         if (vdotr < 0.0) {
