@@ -30,11 +30,12 @@ OUT = os.path.join(ROOT, "out", "study_sph")
 DOC = os.path.join(ROOT, "docs", "validation", "sph.md")
 FINDINGS = os.path.join(ROOT, "docs", "validation", "sph-findings.md")
 KERNELS = ["gaussian", "cubic-spline", "quintic-spline", "wendland-c2", "hyperbolic"]
-# (label, overrides) run with the case's Wendland kernel
-VARIANTS = [("symplectic", ["sph.integrator=symplectic"]),
-            ("alpha = 0.3 (the paper)", ["sph.artificial_viscosity=0.3"]),
-            ("Molteni diffusion", ["sph.density_diffusion_term=molteni"]),
-            ("no density diffusion", ["sph.density_diffusion=0"])]
+# (kernel, label, overrides): the case with one thing changed
+VARIANTS = [("wendland-c2", "symplectic", ["sph.integrator=symplectic"]),
+            ("wendland-c2", "alpha = 0.3 (the paper)", ["sph.artificial_viscosity=0.3"]),
+            ("wendland-c2", "Molteni diffusion", ["sph.density_diffusion_term=molteni"]),
+            ("wendland-c2", "no density diffusion", ["sph.density_diffusion=0"]),
+            ("hyperbolic", "symplectic", ["sph.kernel=hyperbolic", "sph.integrator=symplectic"])]
 DUALSPHYSICS = ["sph.sound_speed=39.6"]  # the case as shipped already has the other settings
 
 
@@ -77,11 +78,11 @@ def main(argv):
         s = run("dam_break_2d_sph.toml", out, [f"sph.kernel={kernel}"] + short, report_only)
         rows.append((kernel, "case as shipped", out, s))
         print(f"{kernel:16s} {status_text(s)}", flush=True)
-    for label, overrides in VARIANTS:
-        out = os.path.join(OUT, "dam_wendland_" + label.split()[0].lower())
+    for kernel, label, overrides in VARIANTS:
+        out = os.path.join(OUT, f"dam_{kernel.split('-')[0]}_" + label.split()[0].lower())
         s = run("dam_break_2d_sph.toml", out, overrides + short, report_only)
-        rows.append(("wendland-c2", label, out, s))
-        print(f"wendland-c2 {label:24s} {status_text(s)}", flush=True)
+        rows.append((kernel, label, out, s))
+        print(f"{kernel} {label:24s} {status_text(s)}", flush=True)
 
     speed = []
     for k in range(1 if quick else 3):
