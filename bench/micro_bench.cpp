@@ -4,6 +4,7 @@
 #include "io/scene.hpp"
 #include "mps/mps_solver.hpp"
 #include "sim/scene_builder.hpp"
+#include "sph/sph_solver.hpp"
 
 using namespace ringflow;
 
@@ -54,6 +55,20 @@ static void BM_MpsStep(benchmark::State& state) {
 BENCHMARK(BM_MpsStep)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);  // 0 Jacobi, 1 incomplete Cholesky
 
 
+
+// One SPH interaction pass (density rate + acceleration, each pair once) on the SPH dam break at
+// t = 0.1 s, the neighbour list built: the hot path of cases/dam_break_2d_sph.toml.
+static void BM_SphInteraction(benchmark::State& state) {
+  const Scene scene = load_scene(RINGFLOW_SOURCE_DIR "/cases/dam_break_2d_sph.toml");
+  auto built = build_scene(scene);
+  sph::SphSolver solver(sph::SphSettings::from_scene(scene, built.expected_max_speed), built.particles);
+  solver.prepare();
+  for (int k = 0; k < 1500; ++k) solver.step(7e-5);
+  for (auto _ : state) solver.interact();
+  const auto& ps = built.particles;
+  state.counters["fluid"] = static_cast<double>(ps.count(ParticleKind::Fluid));
+}
+BENCHMARK(BM_SphInteraction)->Unit(benchmark::kMicrosecond);
 
 static void BM_CellBuild(benchmark::State& state) {
   auto built = build_scene(dam_break_scene());
