@@ -214,8 +214,9 @@ TEST_P(SphDamBreak, CoarseFrontFollowsMartinMoyceAndWallsHold) {
   CaseRun run("sph_" + kernel + "_" + integrator,
               coarse_sph_dam_break(0.3, "kernel = \"" + kernel + "\"\nintegrator = \"" + integrator + "\"\n"));
   ASSERT_EQ(run.code, 0) << run.summary();
-  EXPECT_GE(run.summary_number("martin_moyce_points"), 8.0);
-  EXPECT_LT(run.summary_number("martin_moyce_rms"), 0.2) << run.summary();
+  // Measured: 3.9 % (quintic) to 7.1 % (Wendland) RMS over 12 points, the same for both integrators.
+  EXPECT_GE(run.summary_number("martin_moyce_points"), 12.0);
+  EXPECT_LT(run.summary_number("martin_moyce_rms"), 0.1) << run.summary();
   EXPECT_EQ(run.summary_number("wall_penetrations"), 0.0);
   EXPECT_EQ(run.summary_number("lost_particles"), 0.0);
   const auto s = run.series();
@@ -243,7 +244,8 @@ TEST(Sph, RestingColumnStaysAtRestWithHydrostaticPressure) {
     CaseRun run(std::string("sph_rest_") + term, replace_once(text, "position = [0.1, 0.03]", "position = [0.05, 0.03]"));
     ASSERT_EQ(run.code, 0) << run.summary();
     const auto s = run.series();
-    EXPECT_NEAR(s.mean("pressure:bottom", 0.25, 0.5), 1000 * 9.8 * (0.2 - 0.03), 0.1 * 1000 * 9.8 * 0.2) << term;
+    // Measured: +0.021 (Fourtakas) and +0.018 (Molteni) rho g H; largest speed 0.034 m/s.
+    EXPECT_NEAR(s.mean("pressure:bottom", 0.25, 0.5), 1000 * 9.8 * (0.2 - 0.03), 0.05 * 1000 * 9.8 * 0.2) << term;
     EXPECT_LT(s.mean("max_speed", 0.25, 0.5), 0.05 * std::sqrt(9.8 * 0.2)) << term;
   }
 }
