@@ -31,6 +31,7 @@ find_package(tomlplusplus REQUIRED)
 # It must never link Bullet, assimp or FCL (a dam break does not pay for them).
 add_library(ringflow_core
   src/core/particles.cpp
+  src/core/bodies.cpp
   src/neighbor/cell_list.cpp
   src/kernels/registry.cpp
   src/mps/lattice.cpp

@@ -17,6 +17,19 @@ namespace ringflow {
 
 Real SphParams::support_radius() const { return kernels::sph_support_ratio(kernel) * smoothing_ratio; }
 
+bool BodySpec::moves() const {
+  const MotionSpec& m = motion;
+  if (m.type == "rotation") return m.omega != 0.0;
+  if (m.type == "translation") return m.velocity[0] != 0.0 || m.velocity[1] != 0.0 || m.velocity[2] != 0.0;
+  if (m.type == "oscillation") return m.amplitude != 0.0 && m.frequency != 0.0;
+  if (m.type == "table") {
+    for (const Vec3& v : m.table_value)
+      if (v != m.table_value.front()) return true;
+    return false;
+  }
+  return true;  // free_rotation: the fluid may spin it
+}
+
 Real Scene::operator_radius() const { return simulation.method == "sph" ? sph.support_radius() : mps.largest_radius(); }
 
 Real MpsParams::largest_radius() const {

@@ -108,7 +108,7 @@ struct FluidRegion {
 };
 
 struct WallSpec {
-  std::string shape = "tank";     // "tank" | "box" | "cylinder" | "mesh"
+  std::string shape = "tank";     // "tank" | "box" | "cylinder" | "annulus" | "mesh"
   Vec3 min{}, max{};              // tank, box: the faces
   std::optional<MeshShape> mesh;  // shape = "mesh"
   std::string role = "solid";     // box, cylinder: "solid" | "container"
@@ -116,10 +116,47 @@ struct WallSpec {
   Real radius = 0.0;
   Vec3 axis{0.0, 0.0, 1.0};       // 3D (unit); 2D: z
   Real length = 0.0;              // 3D
+  // annulus: the fluid lies between inner_radius and outer_radius; layers inside the inner
+  // surface and outside the outer one (a solid core in a container).
+  Real inner_radius = 0.0, outer_radius = 0.0;
+  // cylinder, annulus: "lattice" (the global lattice, as the fluid) | "rings" (2D: concentric
+  // rings at spacing l0 behind each round surface, no staircase).
+  std::string placement = "lattice";
+};
+
+// A body's motion (interfaces: Motions). Angles are stored in radians, speeds in rad/s.
+struct MotionSpec {
+  std::string type;               // "rotation" | "translation" | "oscillation" | "table" | "free_rotation"
+  Vec3 center{0.0, 0.0, 0.0};     // rotation centre (the body frame's origin of rotation) [m]
+  Vec3 axis{0.0, 0.0, 1.0};       // rotation / oscillation axis (unit); 2D rotations: z
+  Real omega = 0.0;               // rotation: final rate; free_rotation: initial rate [rad/s]
+  Real ramp_time = 0.0;           // rotation: omega (1 - cos(pi t / ramp)) / 2 until ramp [s]
+  Real angle = 0.0;               // initial angle [rad]
+  Vec3 velocity{0.0, 0.0, 0.0};   // translation [m/s]
+  Real amplitude = 0.0;           // oscillation [m]
+  Real frequency = 0.0;           // oscillation [Hz]
+  Real phase = 0.0;               // oscillation [rad]: x = c + A sin(2 pi f t + phase) axis
+  // table: the CSV (time, angle [deg]) about center/axis, or (time, x, y[, z]) displacements [m]
+  std::string file;
+  std::filesystem::path path;
+  bool table_is_angle = true;
+  std::vector<Real> table_time;
+  std::vector<Vec3> table_value;  // angle (radians) in [0], or the displacement
+  Real inertia = 0.0;             // free_rotation [kg m^2] (per metre of depth in 2D)
+  Real torque = 0.0;              // free_rotation: motor (+) or brake (-) torque about axis [N m]
+};
+
+struct BodySpec {
+  std::string name;
+  WallSpec geometry;              // shape, its keys and role (default "solid")
+  MotionSpec motion;
+  // A body that can move (anything but a rotation or translation at zero speed).
+  bool moves() const;
 };
 
 struct ProbeSpec {
-  std::string type;  // "surge_front" | "pressure"
+  std::string type;  // "surge_front" | "pressure" | "body_load"
+  std::string body;  // body_load: the body's name
   std::string name;
   // surge_front
   std::optional<Real> wall;       // x of the face the column stands against
@@ -143,6 +180,7 @@ struct Scene {
   SphParams sph;
   std::vector<FluidRegion> fluid_regions;
   std::vector<WallSpec> walls;
+  std::vector<BodySpec> bodies;
   std::vector<ProbeSpec> probes;
 
   std::string file_label() const { return file.string(); }
