@@ -58,9 +58,11 @@ target_compile_options(ringflow_core PRIVATE ${RINGFLOW_WARNINGS})
 # Geometry (assimp + FCL): mesh import, voxelisation, the pump generator. Only the executable
 # and the geometry tests link it.
 add_subdirectory(geometry)
+# Rigid bodies (Bullet): BodyDynamics for [[body]]. Only the executable and its tests link it.
+add_subdirectory(src/rigid)
 
 add_executable(ringflow src/app/main.cpp)
-target_link_libraries(ringflow PRIVATE ringflow_core ringflow_geometry)
+target_link_libraries(ringflow PRIVATE ringflow_core ringflow_geometry ringflow_rigid)
 target_compile_options(ringflow PRIVATE ${RINGFLOW_WARNINGS})
 
 if(RINGFLOW_BUILD_TESTS)

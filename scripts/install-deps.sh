@@ -6,7 +6,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake pkg-config
   libeigen3-dev libhdf5-dev libtomlplusplus-dev
-  libassimp-dev libfcl-dev
+  libassimp-dev libfcl-dev libbullet-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-numpy python3-h5py python3-matplotlib
   time

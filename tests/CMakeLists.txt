@@ -36,3 +36,11 @@ target_compile_definitions(ringflow_geometry_tests PRIVATE
   RINGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(ringflow_geometry_tests ringflow)
 gtest_discover_tests(ringflow_geometry_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 ENVIRONMENT "OMP_WAIT_POLICY=passive")
+
+# Rigid bodies (links Bullet through ringflow_rigid): motion laws, the Bullet world, BodyState.
+add_executable(ringflow_rigid_tests
+  test_rigid.cpp
+)
+target_link_libraries(ringflow_rigid_tests PRIVATE ringflow_rigid GTest::gtest GTest::gtest_main)
+target_compile_options(ringflow_rigid_tests PRIVATE ${RINGFLOW_WARNINGS})
+gtest_discover_tests(ringflow_rigid_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 ENVIRONMENT "OMP_WAIT_POLICY=passive")
