@@ -12,6 +12,7 @@ add_library(ringflow_geometry
   voxel_cache.cpp
   pump.cpp
   scene_meshes.cpp
+  body_guard.cpp
 )
 target_include_directories(ringflow_geometry PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ringflow_geometry PUBLIC ringflow_core PRIVATE assimp::assimp fcl)

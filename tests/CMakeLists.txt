@@ -28,6 +28,7 @@ add_executable(ringflow_geometry_tests
   test_geometry.cpp
   test_geometry_cli.cpp
   test_geometry_scene.cpp
+  test_body_guard.cpp
 )
 target_link_libraries(ringflow_geometry_tests PRIVATE ringflow_geometry GTest::gtest GTest::gtest_main)
 target_compile_options(ringflow_geometry_tests PRIVATE ${RINGFLOW_WARNINGS})
