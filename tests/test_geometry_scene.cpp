@@ -64,7 +64,9 @@ TEST(GeometryScene, MeshKeysAreValidated) {
   expect_error(base + wall + "rotate = { axis = [0.0, 0.0, 1.0] }\n", "wall[0].rotate.angle", "required key is missing");
   expect_error(base + wall + "rotate = { angle = 10.0, axis = [0.0, 0.0, 1.0], spin = 1 }\n", "wall[0].rotate.spin", "unknown key");
   expect_error(base + wall + "colour = \"red\"\n", "wall[0].colour", "unknown key");
-  expect_error(base + wall + "[[body]]\nname = \"x\"\nshape = \"mesh\"\n", "body", "planned");
+  expect_error(base + wall + "[[body]]\nname = \"x\"\nshape = \"mesh\"\n", "body[0].mesh", "required key is missing");
+  expect_error(base + wall + "[[body]]\nname = \"x\"\nshape = \"mesh\"\nmesh = \"" + kMeshes + "cylinder.stl\"\n", "body[0].motion",
+               "required key is missing");
   // The resolved scene keeps the mesh keys.
   const Scene s = parse_scene_text(base + wall + "units = \"mm\"\nscale = 2.0\nrotate = { angle = 30.0, axis = [1.0, 0.0, 0.0] }\nrole = \"container\"\n",
                                    "case.toml");

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 
 #include "io/scene.hpp"
 #include "sim/scene_builder.hpp"
@@ -135,7 +137,103 @@ TEST(Scene, FluidRegionsMustSitInsideTheWalls) {
 TEST(Scene, PlannedFeaturesAreErrorsNotSilentlyIgnored) {
   EXPECT_EQ(parse(replace(kMinimal, "method = \"mps\"", "method = \"sph\"")).simulation.method, "sph");
   expect_error(std::string(kMinimal) + "\n[mps]\nkernel = \"gaussian\"\n", "mps.kernel", "is not one of");
-  expect_error(std::string(kMinimal) + "\n[[body]]\nname = \"x\"\n", "body", "planned");
+  expect_error(std::string(kMinimal) + "\n[pump]\nblades = 8\n", "pump", "planned");
+}
+
+TEST(Scene, BodiesAndMotions) {
+  const std::string rotor = std::string(kMinimal) + R"(
+[[body]]
+name = "rotor"
+shape = "cylinder"
+center = [0.5, 0.5]
+radius = 0.05
+placement = "rings"
+motion = { type = "rotation", center = [0.5, 0.52], rpm = 120.0, ramp_time = 0.1, angle = 90.0 }
+[[probe]]
+type = "body_load"
+body = "rotor"
+)";
+  const Scene s = parse(rotor);
+  ASSERT_EQ(s.bodies.size(), 1u);
+  const BodySpec& b = s.bodies[0];
+  EXPECT_EQ(b.name, "rotor");
+  EXPECT_EQ(b.geometry.shape, "cylinder");
+  EXPECT_EQ(b.geometry.placement, "rings");
+  EXPECT_EQ(b.geometry.role, "solid");
+  EXPECT_EQ(b.motion.type, "rotation");
+  EXPECT_NEAR(b.motion.omega, 120.0 * 2.0 * M_PI / 60.0, 1e-12);  // rpm -> rad/s
+  EXPECT_NEAR(b.motion.angle, 0.5 * M_PI, 1e-12);                  // degrees -> radians
+  EXPECT_DOUBLE_EQ(b.motion.center[1], 0.52);
+  EXPECT_TRUE(b.moves());
+  EXPECT_FALSE(parse(rotor, {"body[0].motion.rpm=0"}).bodies[0].moves());
+  EXPECT_EQ(s.probes.back().body, "rotor");
+  // The resolved scene reads back to the same body.
+  const Scene again = parse(resolved_scene_toml(s));
+  ASSERT_EQ(again.bodies.size(), 1u);
+  EXPECT_NEAR(again.bodies[0].motion.omega, b.motion.omega, 1e-12);
+  EXPECT_NEAR(again.bodies[0].motion.angle, b.motion.angle, 1e-12);
+  EXPECT_EQ(again.bodies[0].geometry.placement, "rings");
+
+  expect_error(rotor, "body[0].motion.omega", "not both", {"body[0].motion.omega=3.0"});
+  expect_error(rotor, "body[0].motion.type", "is not one of", {"body[0].motion.type=\"spin\""});
+  expect_error(rotor, "body[0].shape", "static wall", {"body[0].shape=\"tank\""});
+  expect_error(rotor, "probe[0].body", "no [[body]] is named", {"probe[0].body=\"stator\""});
+  expect_error(rotor, "body[0].motion.ramp_time", "must be >= 0", {"body[0].motion.ramp_time=-1"});
+  expect_error(std::string(kMinimal) + "[[body]]\nname = \"a\"\nshape = \"box\"\nmin = [0.3, 0.3]\nmax = [0.4, 0.4]\n",
+               "body[0].motion", "required key is missing");
+  const std::string free = std::string(kMinimal) + R"(
+[[body]]
+name = "free"
+shape = "annulus"
+center = [0.5, 0.5]
+inner_radius = 0.05
+outer_radius = 0.1
+motion = { type = "free_rotation", center = [0.5, 0.5], inertia = 0.01, torque = -0.5 }
+)";
+  const Scene f = parse(free);
+  EXPECT_EQ(f.bodies[0].geometry.role, "container");  // an annulus holds the fluid between its surfaces
+  EXPECT_DOUBLE_EQ(f.bodies[0].motion.inertia, 0.01);
+  EXPECT_DOUBLE_EQ(f.bodies[0].motion.torque, -0.5);
+  expect_error(free, "body[0].motion.inertia", "must be positive", {"body[0].motion.inertia=0"});
+  expect_error(free, "body[0].outer_radius", "must exceed", {"body[0].outer_radius=0.01"});
+}
+
+TEST(Scene, MotionTables) {
+  const auto dir = std::filesystem::temp_directory_path() / "ringflow_motion_table";
+  std::filesystem::create_directories(dir);
+  auto write = [&](const char* name, const char* text) {
+    std::ofstream(dir / name) << text;
+  };
+  write("angle.csv", "time,angle\n0,0\n1,90\n");
+  write("shift.csv", "# a comment\ntime,x,y\n0,0,0\n0.5,0.01,0\n1,0.02,0.01\n");
+  write("header.csv", "t,theta\n0,0\n1,1\n");
+  write("order.csv", "time,angle\n0,0\n0,1\n");
+  write("short.csv", "time,angle\n0,0\n");
+  write("word.csv", "time,angle\n0,zero\n1,1\n");
+  const std::string body = std::string(kMinimal) + R"(
+[[body]]
+name = "b"
+shape = "box"
+min = [0.4, 0.4]
+max = [0.5, 0.5]
+motion = { type = "table", file = "angle.csv", center = [0.45, 0.45] }
+)";
+  auto parse_in = [&](const std::vector<std::string>& o) { return parse_scene_text(body, dir / "scene.toml", o); };
+  const Scene a = parse_in({});
+  ASSERT_EQ(a.bodies[0].motion.table_time.size(), 2u);
+  EXPECT_TRUE(a.bodies[0].motion.table_is_angle);
+  EXPECT_NEAR(a.bodies[0].motion.table_value[1][0], 0.5 * M_PI, 1e-12);
+  const Scene b = parse_in({"body[0].motion.file=\"shift.csv\""});
+  EXPECT_FALSE(b.bodies[0].motion.table_is_angle);
+  EXPECT_DOUBLE_EQ(b.bodies[0].motion.table_value[2][1], 0.01);
+  for (const char* bad : {"header.csv", "order.csv", "short.csv", "word.csv", "missing.csv"}) {
+    try {
+      parse_in({std::string("body[0].motion.file=\"") + bad + "\""});
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.key(), "body[0].motion.file") << e.what();
+    }
+  }
 }
 
 TEST(Scene, StabilisedMpsChoices) {

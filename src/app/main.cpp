@@ -16,12 +16,15 @@
 #include <vector>
 
 #include "core/types.hpp"
+#include "core/bodies.hpp"
+#include "geometry/body_guard.hpp"
 #include "geometry/mesh.hpp"
 #include "geometry/pump.hpp"
 #include "geometry/scene_meshes.hpp"
 #include "geometry/voxel_cache.hpp"
 #include "geometry/voxelise.hpp"
 #include "io/hdf5_writer.hpp"
+#include "rigid/rigid_world.hpp"
 #include "sim/runner.hpp"
 
 namespace {
@@ -78,6 +81,8 @@ int command_run(const std::vector<std::string>& args) {
   }
   if (options.scene.empty()) return usage_error("run: missing the scene file");
   ringflow::geometry::install_scene_mesh_builder();  // [[wall]] / [[fluid_region]] shape = "mesh"
+  // [[body]]: Bullet (src/rigid) moves the bodies, FCL (geometry/) guards against penetration.
+  ringflow::set_body_modules({ringflow::make_rigid_world, ringflow::geometry::make_penetration_guard});
   return ringflow::run_case(options);
 }
 

@@ -17,6 +17,9 @@ void ParticleSet::add(const Vec3& position, ParticleKind k, std::int32_t body_in
   y.push_back(position[1]);
   z.push_back(position[2]);
   for (auto* v : {&vx, &vy, &vz, &p, &n, &n_prev, &n_prev2, &rho, &rho_prev, &vx_prev, &vy_prev, &vz_prev}) v->push_back(0.0);
+  qx.push_back(position[0]);
+  qy.push_back(position[1]);
+  qz.push_back(position[2]);
   kind.push_back(static_cast<std::uint8_t>(k));
   free_surface.push_back(0);
   id.push_back(next_id_++);

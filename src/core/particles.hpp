@@ -20,6 +20,7 @@ class ParticleSet {
   std::vector<Real> rho;          // density (SPH) [kg/m^3]
   std::vector<Real> rho_prev;     // SPH Verlet integrator: density and velocity of the step before
   std::vector<Real> vx_prev, vy_prev, vz_prev;
+  std::vector<Real> qx, qy, qz;   // body particles: coordinates in the body's reference frame [m]
   std::vector<std::uint8_t> kind; // ParticleKind
   std::vector<std::uint8_t> free_surface;  // 1 where the particle is on the free surface
   std::vector<std::uint32_t> id;  // stable id, assigned at creation
@@ -27,13 +28,14 @@ class ParticleSet {
 
   std::size_t size() const { return x.size(); }
   // Every Real column, for the operations that treat them alike.
-  std::array<std::vector<Real>*, 15> real_columns() {
-    return {&x, &y, &z, &vx, &vy, &vz, &p, &n, &n_prev, &n_prev2, &rho, &rho_prev, &vx_prev, &vy_prev, &vz_prev};
+  std::array<std::vector<Real>*, 18> real_columns() {
+    return {&x, &y, &z, &vx, &vy, &vz, &p, &n, &n_prev, &n_prev2, &rho, &rho_prev, &vx_prev, &vy_prev, &vz_prev, &qx, &qy, &qz};
   }
-  std::array<const std::vector<Real>*, 15> real_columns() const {
-    return {&x, &y, &z, &vx, &vy, &vz, &p, &n, &n_prev, &n_prev2, &rho, &rho_prev, &vx_prev, &vy_prev, &vz_prev};
+  std::array<const std::vector<Real>*, 18> real_columns() const {
+    return {&x, &y, &z, &vx, &vy, &vz, &p, &n, &n_prev, &n_prev2, &rho, &rho_prev, &vx_prev, &vy_prev, &vz_prev, &qx, &qy, &qz};
   }
   void reserve(std::size_t count);
+  // A body particle's reference coordinates start as its position.
   void add(const Vec3& position, ParticleKind k, std::int32_t body_index = -1);
   std::size_t count(ParticleKind k) const;
 

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <set>
 #include <sstream>
 #include <toml++/toml.h>
@@ -325,6 +327,149 @@ MeshShape parse_mesh_shape(Reader& r, int d, const std::filesystem::path& file_p
   return m;
 }
 
+Vec3 unit_axis(Reader& r, const std::string& k, std::optional<Vec3> fallback) {
+  Vec3 a = r.vec(k, 3, fallback);
+  const Real n = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+  if (!(n > 0.0)) r.fail(k, "must not be zero");
+  for (auto& c : a) c /= n;
+  return a;
+}
+
+// The shape keys of a [[wall]] or a [[body]] (interfaces.md: Shapes).
+void parse_solid_shape(Reader& r, int d, const std::filesystem::path& file_path, WallSpec& w, bool body) {
+  w.shape = body ? r.string("shape") : r.string("shape", "tank");
+  const std::vector<std::string> shapes = body ? std::vector<std::string>{"box", "cylinder", "annulus", "mesh"}
+                                               : std::vector<std::string>{"tank", "box", "cylinder", "annulus", "mesh"};
+  if (std::find(shapes.begin(), shapes.end(), w.shape) == shapes.end())
+    r.fail("shape", "\"" + w.shape + "\" is not one of " + join(shapes) + (body && w.shape == "tank" ? " (a tank is a static wall)" : ""));
+  if (w.shape == "mesh") {
+    w.mesh = parse_mesh_shape(r, d, file_path, true);
+    w.role = w.mesh->role;
+  } else if (w.shape == "cylinder" || w.shape == "annulus") {
+    if (w.shape == "cylinder") {
+      w.role = r.choice("role", {"solid", "container"}, w.role);
+      w.radius = r.real("radius");
+      if (!(w.radius > 0.0)) r.fail("radius", "must be positive");
+    } else {
+      w.role = "container";  // the annulus is the fluid's region; its material lies outside it
+      w.inner_radius = r.real("inner_radius");
+      w.outer_radius = r.real("outer_radius");
+      if (!(w.inner_radius > 0.0)) r.fail("inner_radius", "must be positive (a cylinder container has no inner surface)");
+      if (!(w.outer_radius > w.inner_radius)) r.fail("outer_radius", "must exceed inner_radius");
+    }
+    w.center = r.vec("center", d);
+    w.placement = r.choice("placement", {"lattice", "rings"}, w.placement);
+    if (d == 3) {
+      if (w.placement == "rings") r.fail("placement", "\"rings\" is available in 2D only");
+      w.axis = unit_axis(r, "axis", w.axis);
+      w.length = r.real("length");
+      if (!(w.length > 0.0)) r.fail("length", "must be positive");
+    }
+  } else {
+    if (w.shape == "box") w.role = r.choice("role", {"solid", "container"}, w.role);
+    parse_box(r, d, w.min, w.max);
+  }
+}
+
+// A motion table: a header `time,angle` (degrees) or `time,x,y[,z]` (metres), then rows with
+// strictly increasing times.
+void read_motion_table(Reader& r, int d, MotionSpec& m) {
+  std::ifstream in(m.path);
+  if (!in) r.fail("file", "cannot open the motion table " + m.path.string());
+  std::string line;
+  std::vector<std::string> header;
+  std::size_t line_no = 0;
+  auto split = [](const std::string& text) {
+    std::vector<std::string> cells;
+    std::string cell;
+    std::istringstream is(text);
+    while (std::getline(is, cell, ',')) {
+      const auto b = cell.find_first_not_of(" \t\r"), e = cell.find_last_not_of(" \t\r");
+      cells.push_back(b == std::string::npos ? "" : cell.substr(b, e - b + 1));
+    }
+    return cells;
+  };
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.find_first_not_of(" \t\r") == std::string::npos || line[line.find_first_not_of(" \t\r")] == '#') continue;
+    const auto cells = split(line);
+    const std::string where = m.path.string() + " line " + std::to_string(line_no);
+    if (header.empty()) {
+      header = cells;
+      const bool angle = header == std::vector<std::string>{"time", "angle"};
+      const bool displacement = header.size() == static_cast<std::size_t>(d) + 1 && header[0] == "time" && header[1] == "x" &&
+                                header[2] == "y" && (d == 2 || header[3] == "z");
+      if (!angle && !displacement)
+        r.fail("file", where + ": the header must be \"time,angle\" or \"time,x,y" + std::string(d == 3 ? ",z" : "") + "\"");
+      m.table_is_angle = angle;
+      continue;
+    }
+    if (cells.size() != header.size()) r.fail("file", where + ": expected " + std::to_string(header.size()) + " values");
+    Real values[4] = {0, 0, 0, 0};
+    for (std::size_t c = 0; c < cells.size(); ++c) {
+      char* end = nullptr;
+      values[c] = std::strtod(cells[c].c_str(), &end);
+      if (cells[c].empty() || *end != '\0' || !std::isfinite(values[c]))
+        r.fail("file", where + ": \"" + cells[c] + "\" is not a number");
+    }
+    if (!m.table_time.empty() && !(values[0] > m.table_time.back()))
+      r.fail("file", where + ": times must increase strictly");
+    m.table_time.push_back(values[0]);
+    m.table_value.push_back(m.table_is_angle ? Vec3{values[1] * std::numbers::pi / 180.0, 0.0, 0.0}
+                                             : Vec3{values[1], values[2], d == 3 ? values[3] : 0.0});
+  }
+  if (m.table_time.size() < 2) r.fail("file", m.path.string() + ": a motion table needs at least two rows");
+}
+
+// motion = { type = ..., ... } (interfaces.md: Motions). Angles in degrees, rates in rpm or rad/s;
+// stored in radians and rad/s.
+MotionSpec parse_motion(Reader& r, int d, const std::filesystem::path& file_path) {
+  MotionSpec m;
+  m.type = r.choice("type", {"rotation", "translation", "oscillation", "table", "free_rotation"});
+  const Real deg = std::numbers::pi / 180.0;
+  auto rate = [&](bool required) {
+    const auto rpm = r.optional_real("rpm");
+    const auto omega = r.optional_real("omega");
+    if (rpm && omega) r.fail("omega", "give rpm or omega, not both");
+    if (!rpm && !omega && required) r.fail("rpm", "required key is missing (or omega [rad/s])");
+    return rpm ? *rpm * 2.0 * std::numbers::pi / 60.0 : omega.value_or(0.0);
+  };
+  const bool rotates = m.type == "rotation" || m.type == "free_rotation" || m.type == "table";
+  m.center = r.vec("center", d, rotates && m.type != "table" ? std::nullopt : std::optional<Vec3>(Vec3{0.0, 0.0, 0.0}));
+  if (rotates && d == 3) m.axis = unit_axis(r, "axis", m.axis);
+  if (m.type == "rotation") {
+    m.omega = rate(true);
+    m.ramp_time = r.real("ramp_time", 0.0);
+    require(m.ramp_time >= 0.0, r, "ramp_time", "must be >= 0 [s]");
+    m.angle = r.real("angle", 0.0) * deg;
+  } else if (m.type == "free_rotation") {
+    m.omega = rate(false);
+    m.inertia = r.real("inertia");
+    require(m.inertia > 0.0, r, "inertia", d == 2 ? "must be positive [kg m^2 per metre of depth]" : "must be positive [kg m^2]");
+    m.torque = r.real("torque", 0.0);
+    m.angle = r.real("angle", 0.0) * deg;
+  } else if (m.type == "translation") {
+    m.velocity = r.vec("velocity", d);
+  } else if (m.type == "oscillation") {
+    Vec3 axis = r.vec("axis", d);
+    const Real n = std::sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
+    if (!(n > 0.0)) r.fail("axis", "must not be zero");
+    for (auto& c : axis) c /= n;
+    m.axis = axis;
+    m.amplitude = r.real("amplitude");
+    require(m.amplitude >= 0.0, r, "amplitude", "must be >= 0 [m]");
+    m.frequency = r.real("frequency");
+    require(m.frequency > 0.0, r, "frequency", "must be positive [Hz]");
+    m.phase = r.real("phase", 0.0) * deg;
+  } else {  // table
+    m.file = r.string("file");
+    m.path = file_path.parent_path() / m.file;
+    if (!std::filesystem::is_regular_file(m.path)) r.fail("file", "motion table not found: " + m.path.string());
+    read_motion_table(r, d, m);
+  }
+  return m;
+}
+
 }  // namespace
 
 Scene parse_scene_text(const std::string& text, const std::filesystem::path& file_path,
@@ -367,7 +512,6 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
   parse_sph(sph_r, s);
   sph_r.finish();
 
-  if (top.has("body")) top.fail("body", "rigid bodies are planned (rigid-body issue) and not available yet");
   if (top.has("pump")) top.fail("pump", "the parametric pump is planned and not available yet");
 
   const Real l0 = s.simulation.spacing;
@@ -393,6 +537,8 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
           if (!(fr.inner_radius >= 0.0)) r.fail("inner_radius", "must not be negative");
           if (!(fr.outer_radius > fr.inner_radius)) r.fail("outer_radius", "must exceed inner_radius");
         }
+        fr.placement = r.choice("placement", {"lattice", "rings"}, fr.placement);
+        if (d == 3 && fr.placement == "rings") r.fail("placement", "\"rings\" is available in 2D only");
         if (d == 3) {
           fr.axis = r.vec("axis", 3, fr.axis);
           const Real n = std::sqrt(fr.axis[0] * fr.axis[0] + fr.axis[1] * fr.axis[1] + fr.axis[2] * fr.axis[2]);
@@ -425,30 +571,29 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
     for (std::size_t i = 0; i < walls->size(); ++i) {
       Reader r(*walls->get(i)->as_table(), "wall[" + std::to_string(i) + "]", file);
       WallSpec w;
-      w.shape = r.string("shape", "tank");
-      if (w.shape != "tank" && w.shape != "box" && w.shape != "cylinder" && w.shape != "mesh")
-        r.fail("shape", "\"" + w.shape + "\" is not one of \"tank\", \"box\", \"cylinder\", \"mesh\"");
-      if (w.shape == "mesh") {
-        w.mesh = parse_mesh_shape(r, d, file_path, true);
-      } else if (w.shape == "cylinder") {
-        w.role = r.choice("role", {"solid", "container"}, w.role);
-        w.center = r.vec("center", d);
-        w.radius = r.real("radius");
-        if (!(w.radius > 0.0)) r.fail("radius", "must be positive");
-        if (d == 3) {
-          w.axis = r.vec("axis", 3, w.axis);
-          const Real n = std::sqrt(w.axis[0] * w.axis[0] + w.axis[1] * w.axis[1] + w.axis[2] * w.axis[2]);
-          if (!(n > 0.0)) r.fail("axis", "must not be zero");
-          for (auto& c : w.axis) c /= n;
-          w.length = r.real("length");
-          if (!(w.length > 0.0)) r.fail("length", "must be positive");
-        }
-      } else {
-        if (w.shape == "box") w.role = r.choice("role", {"solid", "container"}, w.role);
-        parse_box(r, d, w.min, w.max);
-      }
+      parse_solid_shape(r, d, file_path, w, false);
       r.finish();
       s.walls.push_back(w);
+    }
+  }
+
+  if (const toml::array* bodies = array_of_tables(top, root, "body")) {
+    std::set<std::string> names;
+    for (std::size_t i = 0; i < bodies->size(); ++i) {
+      Reader r(*bodies->get(i)->as_table(), "body[" + std::to_string(i) + "]", file);
+      BodySpec b;
+      b.name = r.string("name");
+      require(!b.name.empty() && b.name.find_first_of(",: \t") == std::string::npos, r, "name",
+              "must be non-empty, without commas, colons or blanks (it names timeseries columns)");
+      if (!names.insert(b.name).second) r.fail("name", "duplicate body name \"" + b.name + "\"");
+      parse_solid_shape(r, d, file_path, b.geometry, true);
+      const toml::table* motion = r.subtable("motion");
+      if (!motion) r.fail("motion", "required key is missing (e.g. motion = { type = \"rotation\", center = [0, 0], rpm = 60 })");
+      Reader mr(*motion, r.key("motion"), file);
+      b.motion = parse_motion(mr, d, file_path);
+      mr.finish();
+      r.finish();
+      s.bodies.push_back(std::move(b));
     }
   }
 
@@ -486,16 +631,20 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
       Reader r(*probes->get(i)->as_table(), "probe[" + std::to_string(i) + "]", file);
       ProbeSpec p;
       p.type = r.string("type");
-      if (p.type == "body_load") r.fail("type", "\"body_load\" needs rigid bodies, which are planned and not available yet");
       if (p.type == "water_level" || p.type == "water_ring")
         r.fail("type", "\"" + p.type + "\" probes are planned and not available yet");
-      if (p.type != "surge_front" && p.type != "pressure")
-        r.fail("type", "\"" + p.type + "\" is not one of \"surge_front\", \"pressure\"");
+      if (p.type != "surge_front" && p.type != "pressure" && p.type != "body_load")
+        r.fail("type", "\"" + p.type + "\" is not one of \"surge_front\", \"pressure\", \"body_load\"");
       const int k = per_type[p.type]++;
       p.name = r.string("name", p.type + std::to_string(k));
       require(!p.name.empty() && p.name.find(',') == std::string::npos, r, "name", "must be non-empty without commas");
       if (!names.insert(p.type + ":" + p.name).second) r.fail("name", "duplicate probe name \"" + p.name + "\"");
-      if (p.type == "surge_front") {
+      if (p.type == "body_load") {
+        p.body = r.string("body");
+        const bool known = std::any_of(s.bodies.begin(), s.bodies.end(), [&](const BodySpec& b) { return b.name == p.body; });
+        if (!known) r.fail("body", "no [[body]] is named \"" + p.body + "\"");
+        if (!r.has("name")) p.name = p.body;
+      } else if (p.type == "surge_front") {
         p.wall = r.optional_real("wall");
         p.direction = r.integer("direction", 1);
         require(p.direction == 1 || p.direction == -1, r, "direction", "must be +1 or -1");
@@ -610,7 +759,7 @@ std::string resolved_scene_toml(const Scene& s) {
     if (fr.mesh) {
       regions.push_back(mesh_table(*fr.mesh, false));
     } else if (fr.shape == "cylinder" || fr.shape == "annulus") {
-      toml::table t{{"shape", fr.shape}, {"center", vec(fr.center)}};
+      toml::table t{{"shape", fr.shape}, {"center", vec(fr.center)}, {"placement", fr.placement}};
       if (fr.shape == "cylinder") t.insert("radius", fr.outer_radius);
       else {
         t.insert("inner_radius", fr.inner_radius);
@@ -627,32 +776,76 @@ std::string resolved_scene_toml(const Scene& s) {
       regions.push_back(toml::table{{"shape", fr.shape}, {"min", vec(fr.min)}, {"max", vec(fr.max)}});
     }
   root.insert("fluid_region", regions);
+  auto axis_array = [](const Vec3& a) {
+    toml::array t;
+    for (Real c : a) t.push_back(c);
+    return t;
+  };
+  auto solid_table = [&](const WallSpec& w) {
+    if (w.mesh) return mesh_table(*w.mesh, true);
+    if (w.shape == "cylinder" || w.shape == "annulus") {
+      toml::table t{{"shape", w.shape}, {"center", vec(w.center)}, {"placement", w.placement}};
+      if (w.shape == "cylinder") {
+        t.insert("role", w.role);
+        t.insert("radius", w.radius);
+      } else {
+        t.insert("inner_radius", w.inner_radius);
+        t.insert("outer_radius", w.outer_radius);
+      }
+      if (d == 3) {
+        t.insert("axis", axis_array(w.axis));
+        t.insert("length", w.length);
+      }
+      return t;
+    }
+    if (w.shape == "box") return toml::table{{"shape", w.shape}, {"role", w.role}, {"min", vec(w.min)}, {"max", vec(w.max)}};
+    return toml::table{{"shape", w.shape}, {"min", vec(w.min)}, {"max", vec(w.max)}};
+  };
   if (!s.walls.empty()) {
     toml::array walls;
-    for (const auto& w : s.walls)
-      if (w.mesh) {
-        walls.push_back(mesh_table(*w.mesh, true));
-      } else if (w.shape == "cylinder") {
-        toml::table t{{"shape", w.shape}, {"role", w.role}, {"center", vec(w.center)}, {"radius", w.radius}};
-        if (d == 3) {
-          toml::array axis;
-          for (Real c : w.axis) axis.push_back(c);
-          t.insert("axis", axis);
-          t.insert("length", w.length);
-        }
-        walls.push_back(t);
-      } else if (w.shape == "box") {
-        walls.push_back(toml::table{{"shape", w.shape}, {"role", w.role}, {"min", vec(w.min)}, {"max", vec(w.max)}});
-      } else {
-        walls.push_back(toml::table{{"shape", w.shape}, {"min", vec(w.min)}, {"max", vec(w.max)}});
-      }
+    for (const auto& w : s.walls) walls.push_back(solid_table(w));
     root.insert("wall", walls);
+  }
+  if (!s.bodies.empty()) {
+    toml::array bodies;
+    const Real deg = 180.0 / std::numbers::pi;
+    for (const auto& b : s.bodies) {
+      toml::table t = solid_table(b.geometry);
+      t.insert("name", b.name);
+      const MotionSpec& mo = b.motion;
+      toml::table mt{{"type", mo.type}, {"center", vec(mo.center)}};
+      if (d == 3 && mo.type != "translation") mt.insert("axis", axis_array(mo.axis));
+      if (mo.type == "oscillation") mt.insert_or_assign("axis", vec(mo.axis));
+      if (mo.type == "rotation") {
+        mt.insert("omega", mo.omega);
+        mt.insert("ramp_time", mo.ramp_time);
+        mt.insert("angle", mo.angle * deg);
+      } else if (mo.type == "free_rotation") {
+        mt.insert("omega", mo.omega);
+        mt.insert("inertia", mo.inertia);
+        mt.insert("torque", mo.torque);
+        mt.insert("angle", mo.angle * deg);
+      } else if (mo.type == "translation") {
+        mt.insert("velocity", vec(mo.velocity));
+      } else if (mo.type == "oscillation") {
+        mt.insert("amplitude", mo.amplitude);
+        mt.insert("frequency", mo.frequency);
+        mt.insert("phase", mo.phase * deg);
+      } else {
+        mt.insert("file", mo.path.string());
+      }
+      t.insert("motion", mt);
+      bodies.push_back(t);
+    }
+    root.insert("body", bodies);
   }
   if (!s.probes.empty()) {
     toml::array probes;
     for (const auto& p : s.probes) {
       toml::table t{{"type", p.type}, {"name", p.name}};
-      if (p.type == "surge_front") {
+      if (p.type == "body_load") {
+        t.insert("body", p.body);
+      } else if (p.type == "surge_front") {
         if (p.wall) t.insert("wall", *p.wall);
         t.insert("direction", p.direction);
         if (p.floor) t.insert("floor", *p.floor);

@@ -105,6 +105,9 @@ struct FluidRegion {
   Real inner_radius = 0.0, outer_radius = 0.0;
   Vec3 axis{0.0, 0.0, 1.0};
   Real length = 0.0;
+  // cylinder, annulus: "lattice" (the global lattice) | "rings" (2D: concentric rings at spacing
+  // l0 from the outer surface inwards, as ring-placed walls: no gap or overlap at a round wall).
+  std::string placement = "lattice";
 };
 
 struct WallSpec {

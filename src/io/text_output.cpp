@@ -89,6 +89,13 @@ void Json::dump_to(std::string& out, int indent, int depth) const {
     }
   } else if (const std::string* s = std::get_if<std::string>(&value_)) {
     escape(out, *s);
+  } else if (const Array* a = std::get_if<Array>(&value_)) {
+    out += "[";
+    for (std::size_t k = 0; k < a->items.size(); ++k) {
+      if (k) out += ", ";
+      a->items[k].dump_to(out, indent, depth + 1);
+    }
+    out += "]";
   } else {
     const auto& obj = std::get<Object>(value_);
     if (obj.empty()) {
@@ -105,6 +112,11 @@ void Json::dump_to(std::string& out, int indent, int depth) const {
     }
     out += pad_end + "}";
   }
+}
+
+Json& Json::push(Json v) {
+  std::get<Array>(value_).items.push_back(std::move(v));
+  return *this;
 }
 
 std::string Json::dump(int indent) const {

@@ -28,6 +28,9 @@ class CsvWriter {
 class Json {
  public:
   using Object = std::vector<std::pair<std::string, Json>>;
+  struct Array {
+    std::vector<Json> items;
+  };
   Json() : value_(nullptr) {}
   Json(std::nullptr_t) : value_(nullptr) {}
   Json(bool v) : value_(v) {}
@@ -38,13 +41,16 @@ class Json {
   Json(const char* v) : value_(std::string(v)) {}
   Json(std::string v) : value_(std::move(v)) {}
   Json(Object v) : value_(std::move(v)) {}
+  Json(Array v) : value_(std::move(v)) {}
   static Json object() { return Json(Object{}); }
+  static Json array() { return Json(Array{}); }
+  Json& push(Json v);  // on an array
   Json& set(const std::string& key, Json v);  // on an object; keeps insertion order
   std::string dump(int indent = 2) const;
 
  private:
   void dump_to(std::string& out, int indent, int depth) const;
-  std::variant<std::nullptr_t, bool, double, std::string, Object> value_;
+  std::variant<std::nullptr_t, bool, double, std::string, Object, Array> value_;
 };
 
 // Writes text to final_path via final_path + ".partial" and a rename.

@@ -172,6 +172,7 @@ void MpsSolver::explicit_step(Real dt) {
       laplacian_vector(ps_, neighbors_, w, lap.re, lap.n0, lap.lambda, s_.dimension, ps_.vx.data(), ps_.vy.data(),
                        ps_.vz.data(), ax_.data(), ay_.data(), az_.data(), fluid, any);
     }, s_.weight);
+    if (!loads_.empty()) add_viscous_body_loads();
   }
   const Real nu = s_.viscosity;
   const Vec3 g = s_.gravity;
@@ -349,6 +350,7 @@ void MpsSolver::correct(Real dt) {
     gradient(ps_, neighbors_, w, g.re, g.n0, s_.dimension, ps_.p.data(), true, ax_.data(), ay_.data(), az_.data(), fluid,
              not_dummy, true);
   }, s_.weight);
+  if (!loads_.empty()) add_pressure_body_loads();
   const Real f = -dt / s_.density;
   const std::size_t n = ps_.size();
 #pragma omp parallel for schedule(static)
@@ -375,7 +377,11 @@ void MpsSolver::collide(Real dt) {
   const Real d2_wall = s_.wall_collision_distance * s_.wall_collision_distance;
   const Real e1 = 1.0 + s_.restitution;
   const auto& nl = neighbors_;
-#pragma omp parallel for schedule(static)
+  const bool loads = !loads_.empty();
+  const Real impulse_to_force = -particle_mass() / dt;  // the body gets -m dv / dt
+  Real* sum = load_sum_.data();
+  const int sum_len = static_cast<int>(load_sum_.size());
+#pragma omp parallel for schedule(static) reduction(+ : sum[:sum_len])
   for (std::size_t i = 0; i < n; ++i) {
     ax_[i] = ay_[i] = az_[i] = 0.0;
     if (!is_fluid(ps_.kind[i])) continue;
@@ -394,6 +400,9 @@ void MpsSolver::collide(Real dt) {
       ax_[i] += dv * ex;
       ay_[i] += dv * ey;
       az_[i] += dv * ez;
+      if (loads && ps_.body[j] >= 0)
+        add_load(sum, ps_.body[j], {ps_.x[j], ps_.y[j], ps_.z[j]},
+                 {impulse_to_force * dv * ex, impulse_to_force * dv * ey, impulse_to_force * dv * ez});
     }
   }
 #pragma omp parallel for schedule(static)
@@ -409,8 +418,95 @@ void MpsSolver::collide(Real dt) {
   timing_.collision += seconds_since(t0);
 }
 
+void MpsSolver::reset_body_loads() {
+  const std::size_t bodies = body_states_ ? body_states_->size() : 0;
+  loads_.assign(bodies, BodyLoad{});
+  load_sum_.assign(std::max<std::size_t>(6 * bodies, 1), 0.0);  // never empty: the reductions take its address
+}
+
+// Adds force f acting at `at` to body b's entries of `sum` (force, torque about its centre).
+void MpsSolver::add_load(const Real* sum, int b, const Vec3& at, const Vec3& f) const {
+  Real* s = const_cast<Real*>(sum) + 6 * b;
+  const Vec3& c = (*body_states_)[static_cast<std::size_t>(b)].center;
+  const Real rx = at[0] - c[0], ry = at[1] - c[1], rz = at[2] - c[2];
+  s[0] += f[0];
+  s[1] += f[1];
+  s[2] += f[2];
+  s[3] += ry * f[2] - rz * f[1];
+  s[4] += rz * f[0] - rx * f[2];
+  s[5] += rx * f[1] - ry * f[0];
+}
+
+// The viscous pair term of Eq. (9) between fluid particle i and body particle j,
+// m nu (2d/(lambda n0)) (u_j - u_i) w_ij on i, acts on the body with the opposite sign (at j).
+void MpsSolver::add_viscous_body_loads() {
+  const auto& lap = s_.laplacian_lattice;
+  const Real coef = -particle_mass() * s_.viscosity * 2.0 * s_.dimension / (lap.lambda * lap.n0);
+  const Real re2 = lap.re * lap.re;
+  const std::size_t n = ps_.size();
+  const auto& nl = neighbors_;
+  Real* sum = load_sum_.data();
+  const int sum_len = static_cast<int>(load_sum_.size());
+  std::visit([&](const auto& w) {
+#pragma omp parallel for schedule(static) reduction(+ : sum[:sum_len])
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!is_fluid(ps_.kind[i])) continue;
+      for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+        const std::uint32_t j = nl.indices[s];
+        if (ps_.body[j] < 0) continue;
+        const Real dx = ps_.x[j] - ps_.x[i], dy = ps_.y[j] - ps_.y[i], dz = ps_.z[j] - ps_.z[i];
+        const Real r2 = dx * dx + dy * dy + dz * dz;
+        if (r2 >= re2) continue;
+        const Real a = coef * w(std::sqrt(r2), lap.re);
+        add_load(sum, ps_.body[j], {ps_.x[j], ps_.y[j], ps_.z[j]},
+                 {a * (ps_.vx[j] - ps_.vx[i]), a * (ps_.vy[j] - ps_.vy[i]), a * (ps_.vz[j] - ps_.vz[i])});
+      }
+    }
+  }, s_.weight);
+}
+
+// The pressure-gradient pair term of Eq. (8) (with the minimum pressure p_hat_i, as the fluid
+// feels it): -(m/rho)(d/n0)(p_j - p_hat_i) r_ij/|r_ij|^2 w_ij on i, the opposite on the body.
+void MpsSolver::add_pressure_body_loads() {
+  const auto& g = s_.gradient_lattice;
+  const Real coef = particle_mass() / s_.density * s_.dimension / g.n0;
+  const Real re2 = g.re * g.re;
+  const std::size_t n = ps_.size();
+  const auto& nl = neighbors_;
+  const Real* p = ps_.p.data();
+  Real* sum = load_sum_.data();
+  const int sum_len = static_cast<int>(load_sum_.size());
+  std::visit([&](const auto& w) {
+#pragma omp parallel for schedule(static) reduction(+ : sum[:sum_len])
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!is_fluid(ps_.kind[i])) continue;
+      bool near_body = false;
+      Real p_hat = p[i];
+      for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+        const std::uint32_t j = nl.indices[s];
+        if (is_dummy(ps_.kind[j])) continue;
+        const Real dx = ps_.x[j] - ps_.x[i], dy = ps_.y[j] - ps_.y[i], dz = ps_.z[j] - ps_.z[i];
+        if (dx * dx + dy * dy + dz * dz >= re2) continue;
+        p_hat = std::min(p_hat, p[j]);
+        near_body = near_body || ps_.body[j] >= 0;
+      }
+      if (!near_body) continue;
+      for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+        const std::uint32_t j = nl.indices[s];
+        if (ps_.body[j] < 0 || is_dummy(ps_.kind[j])) continue;
+        const Real dx = ps_.x[j] - ps_.x[i], dy = ps_.y[j] - ps_.y[i], dz = ps_.z[j] - ps_.z[i];
+        const Real r2 = dx * dx + dy * dy + dz * dz;
+        if (r2 >= re2 || r2 <= 0.0) continue;
+        const Real a = coef * (p[j] - p_hat) / r2 * w(std::sqrt(r2), g.re);
+        add_load(sum, ps_.body[j], {ps_.x[j], ps_.y[j], ps_.z[j]}, {a * dx, a * dy, a * dz});
+      }
+    }
+  }, s_.weight);
+}
+
 StepReport MpsSolver::step(Real dt) {
   StepReport report;
+  reset_body_loads();
   explicit_step(dt);
   ++step_count_;
   build_neighbors(s_.reorder_interval > 0 && step_count_ % s_.reorder_interval == 0);
@@ -422,6 +518,11 @@ StepReport MpsSolver::step(Real dt) {
   if (s_.source == Source::KondoKoshizuka) update_density_history();
   report.surface_particles = 0;
   for (std::size_t i = 0; i < ps_.size(); ++i) report.surface_particles += ps_.free_surface[i];
+  for (std::size_t b = 0; b < loads_.size(); ++b)
+    for (int a = 0; a < 3; ++a) {
+      loads_[b].force[a] = load_sum_[6 * b + a];
+      loads_[b].torque[a] = load_sum_[6 * b + 3 + a];
+    }
   return report;
 }
 

@@ -3,9 +3,11 @@
 //   explicit (gravity [+ viscosity, Eq. 9]) -> neighbours -> number density n* (Eq. 6) and free
 //   surface -> pressure Poisson equation (source Eq. 10) -> pressure gradient (Eq. 8)
 //   correction [-> collision model].
+#include <cmath>
 #include <string>
 #include <vector>
 
+#include "core/bodies.hpp"
 #include "core/particles.hpp"
 #include "io/scene.hpp"
 #include "kernels/registry.hpp"
@@ -70,9 +72,17 @@ class MpsSolver {
   const MpsSettings& settings() const { return s_; }
   std::vector<std::string> pipeline() const;
   const StageTiming& timing() const { return timing_; }
+
+  // Rigid bodies: the states of the step about to run (their centres are the torque's origin),
+  // one per body; an empty list turns the load pass off. After step(), body_loads() holds the
+  // fluid's load on each body: the reactions of the viscous (Eq. 9), pressure-gradient (Eq. 8)
+  // and collision pair terms between fluid particles and the body's particles.
+  void set_body_states(const std::vector<BodyState>& states) { body_states_ = &states; }
+  const std::vector<BodyLoad>& body_loads() const { return loads_; }
   const CellList& cells() const { return cells_; }
   const NeighborList& neighbors() const { return neighbors_; }
   Real list_radius() const { return list_radius_; }
+  Real particle_mass() const { return s_.density * std::pow(s_.spacing, s_.dimension); }
 
  private:
   void resize_work_arrays();
@@ -84,6 +94,10 @@ class MpsSolver {
   void solve_pressure(StepReport& report);
   void correct(Real dt);
   void collide(Real dt);
+  void reset_body_loads();
+  void add_viscous_body_loads();
+  void add_pressure_body_loads();
+  void add_load(const Real* sum, int b, const Vec3& at, const Vec3& force) const;
 
   MpsSettings s_;
   ParticleSet& ps_;
@@ -102,6 +116,9 @@ class MpsSolver {
   std::vector<Real> rhs_, solution_;
   PcgSolver pcg_;
   StageTiming timing_;
+  const std::vector<BodyState>* body_states_ = nullptr;
+  std::vector<BodyLoad> loads_;
+  std::vector<Real> load_sum_;  // 6 per body: force, torque (the OpenMP reduction's array)
 };
 
 }  // namespace ringflow::mps

@@ -95,7 +95,7 @@ ProbeSet make_probes(const Scene& scene, const Vec3& fluid_min, const Vec3& flui
       s.column_width = p.column_width.value_or(fluid_max[0] - fluid_min[0]);
       s.reference = p.reference;
       set.surge_fronts.push_back(s);
-    } else {
+    } else if (p.type == "pressure") {  // body_load probes are the runner's (they read the loads)
       PressureProbe q;
       q.name = p.name;
       q.column = "pressure:" + p.name;

@@ -12,6 +12,7 @@
 #include <memory>
 #include <sstream>
 
+#include "core/bodies.hpp"
 #include "io/hdf5_writer.hpp"
 #include "io/reference_data.hpp"
 #include "io/scene.hpp"
@@ -46,6 +47,8 @@ class MethodSolver {
   virtual void particles_changed() = 0;
   virtual std::vector<std::string> pipeline() const = 0;
   virtual void add_timing(Json& timing) const = 0;  // seconds per stage
+  virtual void set_body_states(const std::vector<BodyState>& states) = 0;
+  virtual const std::vector<BodyLoad>& body_loads() const = 0;
 };
 
 class MpsMethod final : public MethodSolver {
@@ -56,6 +59,8 @@ class MpsMethod final : public MethodSolver {
   Real stable_dt(Real u_max, Real cfl, Real dt_max) const override { return solver_.stable_dt(u_max, cfl, dt_max); }
   void particles_changed() override { solver_.particles_changed(); }
   std::vector<std::string> pipeline() const override { return solver_.pipeline(); }
+  void set_body_states(const std::vector<BodyState>& states) override { solver_.set_body_states(states); }
+  const std::vector<BodyLoad>& body_loads() const override { return solver_.body_loads(); }
   void add_timing(Json& t) const override {
     const auto& tm = solver_.timing();
     t.set("neighbour_search_s", tm.neighbours)
@@ -82,6 +87,8 @@ class SphMethod final : public MethodSolver {
   Real stable_dt(Real u_max, Real cfl, Real dt_max) const override { return solver_.stable_dt(u_max, cfl, dt_max); }
   void particles_changed() override { solver_.particles_changed(); }
   std::vector<std::string> pipeline() const override { return solver_.pipeline(); }
+  void set_body_states(const std::vector<BodyState>& states) override { solver_.set_body_states(states); }
+  const std::vector<BodyLoad>& body_loads() const override { return solver_.body_loads(); }
   void add_timing(Json& t) const override {
     const auto& tm = solver_.timing();
     t.set("neighbour_search_s", tm.neighbours).set("interaction_s", tm.interaction).set("integration_s", tm.integration);
@@ -99,6 +106,27 @@ void advance(MethodSolver& solver, Real dt, StepOutcome& report, std::string& fa
   } catch (const NumericalError& e) {
     report = StepOutcome{};
     failure = e.what();
+  }
+}
+
+// Body particles sit where their body's pose puts their reference coordinates, exactly (never
+// integrated: no drift over many revolutions), and move with the body: v + omega x (x - c).
+// Bodies at rest are left alone.
+void place_body_particles(ParticleSet& ps, const std::vector<BodyState>& states, const std::vector<std::uint8_t>& moves) {
+  const std::size_t n = ps.size();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int32_t b = ps.body[i];
+    if (b < 0 || !moves[static_cast<std::size_t>(b)]) continue;
+    const BodyState& st = states[static_cast<std::size_t>(b)];
+    const Vec3 x = st.place({ps.qx[i], ps.qy[i], ps.qz[i]});
+    const Vec3 v = st.velocity_at(x);
+    ps.x[i] = x[0];
+    ps.y[i] = x[1];
+    ps.z[i] = x[2];
+    ps.vx[i] = v[0];
+    ps.vy[i] = v[1];
+    ps.vz[i] = v[2];
   }
 }
 
@@ -150,7 +178,26 @@ int run_case(const RunOptions& options) {
   const int d = sim.dimension;
   const Real l0 = sim.spacing;
 
-  BuiltScene built = build_scene(scene);
+  // --- Bodies: the rigid-body module (Bullet) and the penetration guard (FCL), only when the
+  // scene has bodies; they are installed by the executable (core/bodies.hpp).
+  std::unique_ptr<BodyDynamics> dynamics;
+  std::unique_ptr<PenetrationGuard> guard;
+  std::vector<BodyState> body_states;
+  std::vector<std::uint8_t> body_moves;
+  const bool any_moving = std::any_of(scene.bodies.begin(), scene.bodies.end(), [](const BodySpec& b) { return b.moves(); });
+  if (!scene.bodies.empty()) {
+    const BodyModules& modules = body_modules();
+    if (!modules.dynamics) throw InputError(file, "body", "rigid bodies need the rigid-body module (the ringflow executable has it)");
+    dynamics = modules.dynamics(scene);
+    if (any_moving) {
+      if (!modules.guard) throw InputError(file, "body", "moving bodies need the penetration guard (the ringflow executable has it)");
+      guard = modules.guard(scene);
+    }
+    body_states = dynamics->states();
+    for (const auto& b : scene.bodies) body_moves.push_back(b.moves());
+  }
+
+  BuiltScene built = build_scene(scene, body_states);
   ParticleSet& ps = built.particles;
   const std::size_t fluid0 = ps.count(ParticleKind::Fluid);
   const std::size_t wall0 = ps.count(ParticleKind::Wall);
@@ -172,6 +219,7 @@ int run_case(const RunOptions& options) {
     throw InputError(file, sph_method ? "sph" : "mps", e.what());
   }
   MethodSolver& solver = *method;
+  solver.set_body_states(body_states);
   ProbeSet probes = make_probes(scene, built.fluid_min, built.fluid_max);
   std::vector<ReferenceSeries> references(probes.surge_fronts.size());
   for (std::size_t k = 0; k < probes.surge_fronts.size(); ++k)
@@ -188,7 +236,16 @@ int run_case(const RunOptions& options) {
   if (options.print_pipeline || !options.quiet) {
     std::printf("pipeline:\n");
     int k = 1;
+    if (dynamics) {
+      std::printf("  %d. bodies: poses at t + dt, body particles placed exactly, velocities v + w x r\n", k++);
+      for (const auto& line : dynamics->describe()) std::printf("       %s\n", line.c_str());
+    }
     for (const auto& stage : solver.pipeline()) std::printf("  %d. %s\n", k++, stage.c_str());
+    if (dynamics) std::printf("  %d. loads: the fluid's force and torque on each body (the pair terms' reactions)\n", k++);
+    if (guard) {
+      std::printf("  %d. penetration guard: fluid particles inside a moving body put back on its surface\n", k++);
+      for (const auto& line : guard->describe()) std::printf("       %s\n", line.c_str());
+    }
   }
   if (options.print_pipeline) return 0;  // a dry run: the scene is valid, nothing is written
 
@@ -204,6 +261,18 @@ int run_case(const RunOptions& options) {
   std::vector<std::string> columns = {"step", "time", "dt", "fluid_particles", "max_speed", "kinetic_energy",
                                       "pressure_iterations", "pressure_residual"};
   for (const auto& c : probes.columns()) columns.push_back(c);
+  // body_load probes: force, torque about the rotation centre, and shaft power per body.
+  std::vector<std::size_t> load_probe_body;
+  for (const auto& p : scene.probes) {
+    if (p.type != "body_load") continue;
+    std::size_t b = 0;
+    while (scene.bodies[b].name != p.body) ++b;
+    load_probe_body.push_back(b);
+    const std::string& nm = p.body;
+    columns.insert(columns.end(), {"force_x:" + nm, "force_y:" + nm});
+    if (d == 3) columns.insert(columns.end(), {"force_z:" + nm, "torque_x:" + nm, "torque_y:" + nm});
+    columns.insert(columns.end(), {"torque_z:" + nm, "power:" + nm, "omega:" + nm, "angle:" + nm});
+  }
   CsvWriter csv;
   csv.open(out_dir / "timeseries.csv", columns);
 
@@ -227,6 +296,10 @@ int run_case(const RunOptions& options) {
   long unconverged = 0;
   std::size_t lost = 0;
   std::size_t wall_penetrations = 0;  // particle-steps with a fluid particle in a wall's dummy layers
+  std::size_t penetration_corrections = 0, most_corrections = 0;  // the guard: in all, and in one step
+  long most_corrections_step = 0;
+  std::vector<Vec3> torque_sum(scene.bodies.size(), Vec3{0.0, 0.0, 0.0});  // time integrals over the run
+  std::vector<Real> work_sum(scene.bodies.size(), 0.0);
   double particle_steps = 0.0;
   double output_seconds = 0.0;
   Real next_output = sim.output_interval;
@@ -266,9 +339,23 @@ int run_case(const RunOptions& options) {
   std::vector<std::vector<Real>> pressure_value(probes.pressures.size());
   sample_time.reserve(expected_steps);
   for (auto& v : pressure_value) v.reserve(expected_steps);
+  std::vector<BodyLoad> loads(scene.bodies.size());
+  const Real mu = scene.fluid.density * scene.fluid.kinematic_viscosity;
   auto record_probes = [&]() {
     probe_values.clear();
     probes.evaluate(ps, probe_values);
+    for (std::size_t b : load_probe_body) {
+      const BodyLoad& l = loads[b];
+      const BodyState& st = body_states[b];
+      probe_values.insert(probe_values.end(), {l.force[0], l.force[1]});
+      if (d == 3) probe_values.insert(probe_values.end(), {l.force[2], l.torque[0], l.torque[1]});
+      const Real power = -(l.torque[0] * st.angular_velocity[0] + l.torque[1] * st.angular_velocity[1] +
+                           l.torque[2] * st.angular_velocity[2]);
+      const Vec3& w = st.angular_velocity;
+      const Real omega_along = scene.bodies[b].motion.axis[0] * w[0] + scene.bodies[b].motion.axis[1] * w[1] +
+                               scene.bodies[b].motion.axis[2] * w[2];
+      probe_values.insert(probe_values.end(), {l.torque[2], power, omega_along, st.angle});
+    }
     for (std::size_t k = 0; k < probes.surge_fronts.size(); ++k) {
       front_time[k].push_back(t);
       front_value[k].push_back(probe_values[k]);
@@ -307,9 +394,39 @@ int run_case(const RunOptions& options) {
     if (t_end - (t + dt) < 1e-3 * dt) dt = t_end - t;  // no sliver of a last step
 
     last_good.assign_state(ps);
+    if (dynamics) {  // the poses at t + dt (driven by the fluid's load of the last step)
+      dynamics->advance(t, dt, loads);
+      body_states = dynamics->states();
+      place_body_particles(ps, body_states, body_moves);
+    }
     StepOutcome report;
     std::string step_failure;
     advance(solver, dt, report, step_failure);
+    if (dynamics && step_failure.empty()) {
+      loads = solver.body_loads();
+      // The viscous pair terms (MPS Eq. 9, SPH laminar) carry the mu grad(u) part of the
+      // traction only; on a rigid body the missing mu grad(u)^T part integrates to the torque
+      // -2 mu V omega (V: the volume inside the fluid-facing surfaces, signed; docs/bodies.md).
+      if (mu > 0.0)
+        for (std::size_t b = 0; b < loads.size(); ++b) {
+          const Real v = built.bodies[b].signed_volume;
+          if (!std::isfinite(v)) continue;
+          for (int a = 0; a < 3; ++a) loads[b].torque[a] -= 2.0 * mu * v * body_states[b].angular_velocity[a];
+        }
+      for (std::size_t b = 0; b < loads.size(); ++b) {
+        const Vec3& w = body_states[b].angular_velocity;
+        for (int a = 0; a < 3; ++a) torque_sum[b][a] += dt * loads[b].torque[a];
+        work_sum[b] -= dt * (loads[b].torque[0] * w[0] + loads[b].torque[1] * w[1] + loads[b].torque[2] * w[2]);
+      }
+    }
+    if (guard && step_failure.empty()) {
+      const std::size_t corrected = guard->correct(ps, body_states);
+      penetration_corrections += corrected;
+      if (corrected > most_corrections) {
+        most_corrections = corrected;
+        most_corrections_step = step + 1;
+      }
+    }
     t += dt;
     ++step;
     particle_steps += static_cast<double>(ps.size());
@@ -409,6 +526,38 @@ int run_case(const RunOptions& options) {
       .set("preconditioner", scene.mps.preconditioner)
       .set("tolerance", scene.mps.solver_tolerance);
   if (!sph_method) summary.set("pressure_solver", pressure);
+  if (dynamics) {
+    summary.set("penetration_corrections", static_cast<unsigned long>(penetration_corrections));
+    // More than 0.1 % of the fluid (at least 10 particles) put back in one step: the bodies move
+    // too far per step for the fluid to follow (a smaller cfl or dt_max helps).
+    const std::size_t threshold = std::max<std::size_t>(10, fluid0 / 1000);
+    if (most_corrections > threshold) {
+      const std::string warning = "penetration guard: " + std::to_string(most_corrections) +
+                                  " fluid particles put back out of moving bodies in step " +
+                                  std::to_string(most_corrections_step) + " (threshold " + std::to_string(threshold) +
+                                  "): a smaller time step is advised";
+      summary.set("warnings", Json::array().push(warning));
+      std::fprintf(stderr, "%s: warning: %s\n", file.c_str(), warning.c_str());
+    }
+    Json bodies = Json::array();
+    for (std::size_t b = 0; b < scene.bodies.size(); ++b) {
+      const BodyState& st = body_states[b];
+      const Real span = t > 0.0 ? t : 1.0;
+      Json block = Json::object();
+      block.set("name", scene.bodies[b].name)
+          .set("motion", scene.bodies[b].motion.type)
+          .set("particles", static_cast<unsigned long>(built.bodies[b].count))
+          .set("wall_particles", static_cast<unsigned long>(built.bodies[b].walls))
+          .set("angle_rad", st.angle)
+          .set("angular_velocity", Json::array().push(st.angular_velocity[0]).push(st.angular_velocity[1]).push(st.angular_velocity[2]))
+          .set("center", Json::array().push(st.center[0]).push(st.center[1]).push(st.center[2]))
+          .set("mean_torque", Json::array().push(torque_sum[b][0] / span).push(torque_sum[b][1] / span).push(torque_sum[b][2] / span))
+          .set("shaft_work", work_sum[b])
+          .set("mean_power", work_sum[b] / span);
+      bodies.push(block);
+    }
+    summary.set("bodies", bodies);
+  }
 
   Json validation = Json::object();
   bool any_validation = false;

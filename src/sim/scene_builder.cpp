@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <numbers>
 #include <unordered_map>
 #include <vector>
 
@@ -107,7 +108,46 @@ void add_fluid_round(ParticleSet& ps, const FluidRegion& fr, Real l0, int d) {
       }
 }
 
-// Signed distance (negative inside) of a box or cylinder wall (interfaces: Shapes), exact.
+// The volume inside the fluid-facing surfaces of a primitive, + for a solid, - for a container
+// (an annulus: its core minus the hole of its outer surface); per metre of depth in 2D.
+Real enclosed_signed_volume(const WallSpec& w, int d) {
+  const Real pi = std::numbers::pi;
+  const Real depth = d == 3 ? w.length : 1.0;
+  Real v = 0.0;
+  if (w.shape == "box") {
+    v = 1.0;
+    for (int a = 0; a < d; ++a) v *= w.max[a] - w.min[a];
+  } else if (w.shape == "cylinder") {
+    v = pi * w.radius * w.radius * depth;
+  } else if (w.shape == "annulus") {
+    return pi * (w.inner_radius * w.inner_radius - w.outer_radius * w.outer_radius) * depth;
+  } else {
+    return NAN;  // a mesh
+  }
+  return w.role == "solid" ? v : -v;
+}
+
+// 2D fluid on concentric rings (placement = "rings"): radii outer - (k + 1/2) l0 down to the
+// inner radius, round(2 pi r / l0) particles on each (a centre particle when r < l0/4 is left).
+// Ring walls sit at the same radial spacing, so no fluid particle is closer to them than l0.
+void add_fluid_rings(ParticleSet& ps, const FluidRegion& fr, Real l0) {
+  for (int k = 0;; ++k) {
+    const Real r = fr.outer_radius - (k + 0.5) * l0;
+    if (r <= fr.inner_radius) break;
+    if (r < 0.25 * l0) {
+      ps.add({fr.center[0], fr.center[1], 0.0}, ParticleKind::Fluid);
+      break;
+    }
+    const int count = std::max(1, static_cast<int>(std::lround(2.0 * std::numbers::pi * r / l0)));
+    const Real offset = 0.5 * (k % 2);  // stagger neighbouring rings
+    for (int m = 0; m < count; ++m) {
+      const Real phi = 2.0 * std::numbers::pi * (m + offset) / count;
+      ps.add({fr.center[0] + r * std::cos(phi), fr.center[1] + r * std::sin(phi), 0.0}, ParticleKind::Fluid);
+    }
+  }
+}
+
+// Signed distance (negative inside) of a box, cylinder or annulus (interfaces: Shapes), exact.
 Real primitive_sdf(const WallSpec& w, int d, const Vec3& p) {
   Real q[2];
   if (w.shape == "box") {
@@ -122,7 +162,9 @@ Real primitive_sdf(const WallSpec& w, int d, const Vec3& p) {
   Vec3 v{p[0] - w.center[0], p[1] - w.center[1], d == 3 ? p[2] - w.center[2] : 0.0};
   const Real along = d == 3 ? v[0] * w.axis[0] + v[1] * w.axis[1] + v[2] * w.axis[2] : 0.0;
   for (int a = 0; a < 3; ++a) v[a] -= d == 3 ? along * w.axis[a] : 0.0;
-  q[0] = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) - w.radius;
+  const Real r = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  // An annulus is the fluid's region (its material lies outside it, as a container's).
+  q[0] = w.shape == "annulus" ? std::max(w.inner_radius - r, r - w.outer_radius) : r - w.radius;
   if (d == 2) return q[0];
   q[1] = std::abs(along) - 0.5 * w.length;
   const Real ox = std::max(q[0], 0.0), oy = std::max(q[1], 0.0);
@@ -136,10 +178,11 @@ void primitive_bounds(const WallSpec& w, int d, Vec3& mn, Vec3& mx) {
     mx = w.max;
     return;
   }
+  const Real radius = w.shape == "annulus" ? w.outer_radius : w.radius;
   for (int a = 0; a < 3; ++a) {
     const Real half = a >= d ? 0.0
-                      : d == 2 ? w.radius
-                               : w.radius * std::sqrt(std::max(0.0, 1.0 - w.axis[a] * w.axis[a])) + 0.5 * w.length * std::abs(w.axis[a]);
+                      : d == 2 ? radius
+                               : radius * std::sqrt(std::max(0.0, 1.0 - w.axis[a] * w.axis[a])) + 0.5 * w.length * std::abs(w.axis[a]);
     mn[a] = w.center[a] - half;
     mx[a] = w.center[a] + half;
   }
@@ -147,7 +190,7 @@ void primitive_bounds(const WallSpec& w, int d, Vec3& mn, Vec3& mx) {
 
 // A box or cylinder wall on the global lattice, as a mesh wall: a solid gets the wall layer
 // (depth < l0) and dummies (depth < depth_max) inside, a container outside.
-void add_primitive_wall(ParticleSet& ps, const WallSpec& w, Real l0, int d, Real depth_max) {
+void add_primitive_wall(ParticleSet& ps, const WallSpec& w, Real l0, int d, Real depth_max, std::int32_t body) {
   Vec3 mn, mx;
   primitive_bounds(w, d, mn, mx);
   const bool solid = w.role == "solid";
@@ -165,8 +208,38 @@ void add_primitive_wall(ParticleSet& ps, const WallSpec& w, Real l0, int d, Real
         const Real s = primitive_sdf(w, d, p);
         const Real depth = solid ? -s : s;
         if (!(depth > 0.0) || depth >= depth_max) continue;
-        ps.add(p, depth < l0 ? ParticleKind::Wall : ParticleKind::Dummy);
+        ps.add(p, depth < l0 ? ParticleKind::Wall : ParticleKind::Dummy, body);
       }
+}
+
+// 2D round walls on concentric rings (placement = "rings"): behind each round surface of radius
+// R, layers at R -+ (k + 1/2) l0 on the material side (the wall layer k = 0, dummies deeper, down
+// to depth_max), each with round(2 pi r / l0) evenly spaced particles: no staircase, so a
+// rotating wall presents the same surface at every angle.
+void add_ring_wall(ParticleSet& ps, const WallSpec& w, Real l0, Real depth_max, std::int32_t body) {
+  struct Surface {
+    Real radius;
+    int side;  // +1: material outside (a container's wall), -1: inside (a solid)
+  };
+  std::vector<Surface> surfaces;
+  if (w.shape == "annulus") surfaces = {{w.inner_radius, -1}, {w.outer_radius, +1}};
+  else surfaces = {{w.radius, w.role == "solid" ? -1 : +1}};
+  for (const Surface& sf : surfaces)
+    for (int k = 0;; ++k) {
+      const Real depth = (k + 0.5) * l0;
+      if (depth >= depth_max) break;
+      const Real r = sf.radius + sf.side * depth;
+      if (r < 0.25 * l0) {  // the centre of a thin solid
+        if (r > -0.5 * l0) ps.add({w.center[0], w.center[1], 0.0}, k == 0 ? ParticleKind::Wall : ParticleKind::Dummy, body);
+        break;
+      }
+      const int count = std::max(3, static_cast<int>(std::lround(2.0 * std::numbers::pi * r / l0)));
+      for (int m = 0; m < count; ++m) {
+        const Real phi = 2.0 * std::numbers::pi * m / count;
+        ps.add({w.center[0] + r * std::cos(phi), w.center[1] + r * std::sin(phi), 0.0},
+               k == 0 ? ParticleKind::Wall : ParticleKind::Dummy, body);
+      }
+    }
 }
 
 // An open box: floor and side walls. Along each axis the points are the interior lattice
@@ -203,7 +276,7 @@ void add_tank(ParticleSet& ps, const WallSpec& w, Real l0, int d, int layers) {
 }
 }  // namespace
 
-BuiltScene build_scene(const Scene& scene) {
+BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_states) {
   BuiltScene out;
   const Real l0 = scene.simulation.spacing;
   const int d = scene.simulation.dimension;
@@ -230,6 +303,9 @@ BuiltScene build_scene(const Scene& scene) {
       for (std::size_t i = 0; i < mp.position.size(); ++i)
         if (mp.kind[i] == static_cast<std::uint8_t>(ParticleKind::Fluid)) out.particles.add(mp.position[i], ParticleKind::Fluid);
       meshes = true;
+    } else if ((fr.shape == "cylinder" || fr.shape == "annulus") && fr.placement == "rings") {
+      add_fluid_rings(out.particles, fr, l0);
+      meshes = true;
     } else if (fr.shape == "cylinder" || fr.shape == "annulus") {
       add_fluid_round(out.particles, fr, l0, d);
       meshes = true;  // on the global lattice: drop points that coincide with other regions
@@ -237,39 +313,82 @@ BuiltScene build_scene(const Scene& scene) {
       add_fluid_box(out.particles, fr, l0, d);
     }
   }
-  // Fluid in mesh walls: region points inside a solid or outside a container are no fluid.
-  for (std::size_t k = 0; k < scene.walls.size(); ++k) {
-    const auto& w = scene.walls[k];
-    if (w.shape == "box" || w.shape == "cylinder") {
-      std::vector<std::uint8_t> outside(out.particles.size(), 0);
-      for (std::size_t i = 0; i < out.particles.size(); ++i) {
-        const Real s = primitive_sdf(w, d, {out.particles.x[i], out.particles.y[i], out.particles.z[i]});
-        outside[i] = w.role == "solid" ? s < 0.0 : s > 0.0;
-      }
-      out.particles.remove_flagged(outside);
-      continue;
-    }
-    if (!w.mesh) continue;
-    const std::string key = "wall[" + std::to_string(k) + "]";
-    std::vector<Vec3> points;
-    for (std::size_t i = 0; i < out.particles.size(); ++i) points.push_back({out.particles.x[i], out.particles.y[i], out.particles.z[i]});
-    const auto flags = require_mesh_builder(scene, key).excluded(request(*w.mesh, key, false), points);
-    out.particles.remove_flagged(flags);
-  }
-  for (std::size_t k = 0; k < scene.walls.size(); ++k) {
-    const auto& w = scene.walls[k];
+  // Fluid in walls and bodies: region points inside a solid or outside a container are no fluid.
+  // Bodies are tested in their reference frame, at their initial pose.
+  auto remove_fluid_in = [&](const WallSpec& w, const std::string& key, const BodyState* pose) {
+    if (w.shape == "tank") return;
+    const ParticleSet& ps = out.particles;
+    auto reference_point = [&](std::size_t i) {
+      const Vec3 p{ps.x[i], ps.y[i], ps.z[i]};
+      return pose ? pose->to_reference(p) : p;
+    };
     if (w.mesh) {
-      const std::string key = "wall[" + std::to_string(k) + "]";
+      std::vector<Vec3> points;
+      points.reserve(ps.size());
+      for (std::size_t i = 0; i < ps.size(); ++i) points.push_back(reference_point(i));
+      const auto flags = require_mesh_builder(scene, key).excluded(request(*w.mesh, key, false), points);
+      out.particles.remove_flagged(flags);
+      return;
+    }
+    std::vector<std::uint8_t> excluded(ps.size(), 0);
+    for (std::size_t i = 0; i < ps.size(); ++i) {
+      const Real sd = primitive_sdf(w, d, reference_point(i));
+      excluded[i] = w.role == "solid" ? sd < 0.0 : sd > 0.0;
+    }
+    out.particles.remove_flagged(excluded);
+  };
+  std::vector<BodyState> poses = body_states;
+  if (poses.size() != scene.bodies.size()) {  // no dynamics given: the bodies as written
+    poses.assign(scene.bodies.size(), BodyState{});
+    for (std::size_t b = 0; b < scene.bodies.size(); ++b) poses[b].reference_center = poses[b].center = scene.bodies[b].motion.center;
+  }
+  for (std::size_t k = 0; k < scene.walls.size(); ++k) remove_fluid_in(scene.walls[k], "wall[" + std::to_string(k) + "]", nullptr);
+  for (std::size_t b = 0; b < scene.bodies.size(); ++b)
+    remove_fluid_in(scene.bodies[b].geometry, "body[" + std::to_string(b) + "]", &poses[b]);
+
+  // Walls and bodies: a wall layer and dummy layers down to the operator radius.
+  auto add_solid = [&](const WallSpec& w, const std::string& key, std::int32_t body) {
+    if (w.mesh) {
       const MeshParticles mp = require_mesh_builder(scene, key).particles(request(*w.mesh, key, false));
-      for (std::size_t i = 0; i < mp.position.size(); ++i) out.particles.add(mp.position[i], static_cast<ParticleKind>(mp.kind[i]));
+      for (std::size_t i = 0; i < mp.position.size(); ++i)
+        out.particles.add(mp.position[i], static_cast<ParticleKind>(mp.kind[i]), body);
       meshes = true;
-    } else if (w.shape == "box" || w.shape == "cylinder") {
-      add_primitive_wall(out.particles, w, l0, d, (1.0 + operator_radius) * l0);
+    } else if (w.shape == "box" || w.shape == "cylinder" || w.shape == "annulus") {
+      if (w.placement == "rings" && w.shape != "box") add_ring_wall(out.particles, w, l0, (1.0 + operator_radius) * l0, body);
+      else add_primitive_wall(out.particles, w, l0, d, (1.0 + operator_radius) * l0, body);
       meshes = true;
     } else {
       add_tank(out.particles, w, l0, d, layers);
       out.tanks.push_back({w.min, w.max, layers * l0});
     }
+  };
+  for (std::size_t k = 0; k < scene.walls.size(); ++k) add_solid(scene.walls[k], "wall[" + std::to_string(k) + "]", -1);
+  for (std::size_t b = 0; b < scene.bodies.size(); ++b) {
+    const std::size_t first = out.particles.size();
+    add_solid(scene.bodies[b].geometry, "body[" + std::to_string(b) + "]", static_cast<std::int32_t>(b));
+    BodyParticles info;
+    info.first = first;
+    info.count = out.particles.size() - first;
+    ParticleSet& ps = out.particles;
+    const Vec3& c = scene.bodies[b].motion.center;
+    for (std::size_t i = first; i < ps.size(); ++i) {
+      // Reference coordinates as generated; the position at the initial pose.
+      const Vec3 x = poses[b].place({ps.qx[i], ps.qy[i], ps.qz[i]});
+      ps.x[i] = x[0];
+      ps.y[i] = x[1];
+      ps.z[i] = x[2];
+      const Vec3 v = poses[b].velocity_at(x);
+      ps.vx[i] = v[0];
+      ps.vy[i] = v[1];
+      ps.vz[i] = v[2];
+      const Real ex = ps.qx[i] - c[0], ey = ps.qy[i] - c[1], ez = ps.qz[i] - c[2];
+      info.max_radius = std::max(info.max_radius, std::sqrt(ex * ex + ey * ey + ez * ez));
+      info.walls += is_wall(ps.kind[i]);
+    }
+    if (info.count == 0)
+      throw InputError(scene.file_label(), "body[" + std::to_string(b) + "]", "the body holds no particle at this spacing");
+    info.signed_volume = enclosed_signed_volume(scene.bodies[b].geometry, d);
+    out.bodies.push_back(info);
   }
   if (meshes) drop_close_fluid(out.particles, l0);
   if (out.particles.count(ParticleKind::Fluid) == 0)
@@ -308,6 +427,23 @@ BuiltScene build_scene(const Scene& scene) {
     // The fluid's top surface is half a spacing above its highest particle.
     const Real height = std::isfinite(lo) ? hi - lo + 0.5 * l0 : 0.0;
     out.expected_max_speed = std::sqrt(2.0 * g_norm * height);
+  }
+  // ... or the fastest body surface (interfaces: the expected maximum speed).
+  for (std::size_t b = 0; b < scene.bodies.size(); ++b) {
+    const MotionSpec& m = scene.bodies[b].motion;
+    const Real r = out.bodies[b].max_radius;
+    Real speed = 0.0;
+    if (m.type == "rotation" || m.type == "free_rotation") speed = std::abs(m.omega) * r;
+    else if (m.type == "translation") speed = std::sqrt(m.velocity[0] * m.velocity[0] + m.velocity[1] * m.velocity[1] + m.velocity[2] * m.velocity[2]);
+    else if (m.type == "oscillation") speed = 2.0 * std::numbers::pi * m.frequency * m.amplitude;
+    else if (m.type == "table")
+      for (std::size_t k = 1; k < m.table_time.size(); ++k) {
+        const Vec3& a = m.table_value[k - 1];
+        const Vec3& e = m.table_value[k];
+        const Real dv = std::sqrt((e[0] - a[0]) * (e[0] - a[0]) + (e[1] - a[1]) * (e[1] - a[1]) + (e[2] - a[2]) * (e[2] - a[2]));
+        speed = std::max(speed, dv / (m.table_time[k] - m.table_time[k - 1]) * (m.table_is_angle ? r : 1.0));
+      }
+    out.expected_max_speed = std::max(out.expected_max_speed, speed);
   }
   return out;
 }

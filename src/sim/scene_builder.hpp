@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "core/bodies.hpp"
 #include "core/particles.hpp"
 #include "io/scene.hpp"
 
@@ -18,8 +19,19 @@ struct TankRegion {
   Real wall_depth = 0.0;  // thickness of wall + dummy layers [m]
 };
 
+// The particles of one [[body]] as built (before any reordering).
+struct BodyParticles {
+  std::size_t first = 0, count = 0, walls = 0;
+  Real max_radius = 0.0;  // largest distance of a body particle from the motion's centre [m]
+  // The volume enclosed by the surfaces the fluid touches, + for a solid, - for a container's
+  // hole (m^3; m^2 per metre of depth in 2D); NaN for a mesh (not computed). The viscous
+  // traction's (grad u)^T part on a rigid body (docs/bodies.md: Loads).
+  Real signed_volume = 0.0;
+};
+
 struct BuiltScene {
   ParticleSet particles;
+  std::vector<BodyParticles> bodies;  // one per [[body]]
   std::vector<TankRegion> tanks;
   Real expected_max_speed = 0.0;  // sqrt(2 g H), H the fluid height above its lowest particle
   Vec3 fluid_min{}, fluid_max{};  // bounding box of the fluid regions
@@ -51,6 +63,8 @@ struct MeshBuilder {
 };
 void set_mesh_builder(MeshBuilder builder);
 
-BuiltScene build_scene(const Scene& scene);
+// Bodies are built in their reference frame and placed at `body_states` (their pose at t = 0,
+// one per [[body]]); without them, at the pose as written (no initial angle).
+BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_states = {});
 
 }  // namespace ringflow

@@ -248,6 +248,12 @@ void SphSolver::interact_with(const K& kernel) {
   const Real gx = s_.gravity[0], gy = s_.gravity[1], gz = s_.gravity[2];
   Real a_max2 = 0.0, mu_max = 0.0;
   const auto count = static_cast<std::int64_t>(n);
+  const std::size_t body_count = body_states_ ? body_states_->size() : 0;
+  const bool bodies = body_count > 0;
+  const std::int32_t* body = ps_.body.data();
+  load_sum_.assign(std::max<std::size_t>(6 * body_count, 1), 0.0);  // never empty: the reduction takes its address
+  Real* load = load_sum_.data();
+  const int load_len = static_cast<int>(load_sum_.size());
   // Each pair (i < j) is computed once; both particles' sums go to the thread's own accumulators
   // (density rate, acceleration), which are added up afterwards: no races, no atomics.
 #pragma omp parallel reduction(max : a_max2, mu_max)
@@ -315,8 +321,9 @@ void SphSolver::interact_with(const K& kernel) {
       a_y[i] += ayi;
       a_z[i] += azi;
     }
-    // The sums over the threads' accumulators, gravity, and the largest acceleration.
-#pragma omp for schedule(static)
+    // The sums over the threads' accumulators, gravity, and the largest acceleration. A body
+    // particle's sum is the fluid's force on it per unit mass: m times it is its load.
+#pragma omp for schedule(static) reduction(+ : load[:load_len])
     for (std::int64_t ii = 0; ii < count; ++ii) {
       const auto i = static_cast<std::size_t>(ii);
       Real d = 0.0, ax = 0.0, ay = 0.0, az = 0.0;
@@ -329,6 +336,18 @@ void SphSolver::interact_with(const K& kernel) {
       drho_[i] = d;
       if (!is_fluid(kind[i])) {  // boundary particles do not move
         ax_[i] = ay_[i] = az_[i] = 0.0;
+        if (bodies && body[i] >= 0) {
+          const Vec3& c = (*body_states_)[static_cast<std::size_t>(body[i])].center;
+          Real* l = load + 6 * body[i];
+          const Real fx = m * ax, fy = m * ay, fz = m * az;
+          const Real rx = x[i] - c[0], ry = y[i] - c[1], rz = z[i] - c[2];
+          l[0] += fx;
+          l[1] += fy;
+          l[2] += fz;
+          l[3] += ry * fz - rz * fy;
+          l[4] += rz * fx - rx * fz;
+          l[5] += rx * fy - ry * fx;
+        }
         continue;
       }
       ax += gx;
@@ -342,6 +361,12 @@ void SphSolver::interact_with(const K& kernel) {
   }
   a_max_ = std::sqrt(a_max2);
   mu_max_ = mu_max;
+  loads_.resize(body_count);
+  for (std::size_t b = 0; b < body_count; ++b)
+    for (int a = 0; a < 3; ++a) {
+      loads_[b].force[a] = load_sum_[6 * b + a];
+      loads_[b].torque[a] = load_sum_[6 * b + 3 + a];
+    }
 }
 
 Real SphSolver::stable_dt(Real u_max, Real cfl, Real dt_max) const {

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/bodies.hpp"
 #include "core/particles.hpp"
 #include "io/scene.hpp"
 #include "kernels/sph_kernels.hpp"
@@ -64,6 +65,14 @@ class SphSolver {
   long list_builds() const { return list_builds_; }
   Real max_acceleration() const { return a_max_; }
 
+  // Rigid bodies: the states of the step about to run (torques about their centres), one per
+  // body; an empty list turns the load sums off. After step() (or interact()), body_loads()
+  // holds the fluid's load on each body from the last interaction pass: the sum over its
+  // particles of the pair forces (pressure, artificial and laminar viscosity) that the fluid
+  // particles exert on them.
+  void set_body_states(const std::vector<BodyState>& states) { body_states_ = &states; }
+  const std::vector<BodyLoad>& body_loads() const { return loads_; }
+
   // One interaction pass at the current state (for the tests; prepare() first): the pressure from
   // the current densities, the acceleration of fluid particles and the density rate of all.
   void interact();
@@ -97,6 +106,9 @@ class SphSolver {
   std::vector<Real> pressure_term_;  // p / rho^2
   std::vector<Real> inv_rho_;
   Real a_max_ = 0.0, mu_max_ = 0.0;
+  const std::vector<BodyState>* body_states_ = nullptr;
+  std::vector<BodyLoad> loads_;
+  std::vector<Real> load_sum_;  // 6 per body: force, torque (the OpenMP reduction's array)
   long step_count_ = 0;
   long list_builds_ = 0;
   bool list_valid_ = false;
