@@ -45,3 +45,14 @@ add_executable(ringflow_rigid_tests
 target_link_libraries(ringflow_rigid_tests PRIVATE ringflow_rigid GTest::gtest GTest::gtest_main)
 target_compile_options(ringflow_rigid_tests PRIVATE ${RINGFLOW_WARNINGS})
 gtest_discover_tests(ringflow_rigid_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 ENVIRONMENT "OMP_WAIT_POLICY=passive")
+
+# Bodies coupled to the fluid: runs with the executable's modules (Bullet + FCL) installed.
+add_executable(ringflow_body_tests
+  test_bodies.cpp
+)
+target_link_libraries(ringflow_body_tests PRIVATE ringflow_core ringflow_rigid ringflow_geometry GTest::gtest GTest::gtest_main)
+target_compile_options(ringflow_body_tests PRIVATE ${RINGFLOW_WARNINGS})
+target_compile_definitions(ringflow_body_tests PRIVATE
+  RINGFLOW_BINARY="$<TARGET_FILE:ringflow>"
+  RINGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(ringflow_body_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=passive")

@@ -172,7 +172,10 @@ void MpsSolver::explicit_step(Real dt) {
       laplacian_vector(ps_, neighbors_, w, lap.re, lap.n0, lap.lambda, s_.dimension, ps_.vx.data(), ps_.vy.data(),
                        ps_.vz.data(), ax_.data(), ay_.data(), az_.data(), fluid, any);
     }, s_.weight);
-    if (!loads_.empty()) add_viscous_body_loads();
+    if (!loads_.empty()) {
+      add_viscous_body_loads();
+      measure_dissipation();
+    }
   }
   const Real nu = s_.viscosity;
   const Vec3 g = s_.gravity;
@@ -353,10 +356,13 @@ void MpsSolver::correct(Real dt) {
   if (!loads_.empty()) add_pressure_body_loads();
   const Real f = -dt / s_.density;
   const std::size_t n = ps_.size();
-#pragma omp parallel for schedule(static)
+  const bool energy = !loads_.empty();
+  Real ke_change = 0.0;  // sum |u + du|^2 - |u|^2 over the fluid (bodies only: the power diagnostics)
+#pragma omp parallel for schedule(static) reduction(+ : ke_change)
   for (std::size_t i = 0; i < n; ++i) {
     if (!is_fluid(ps_.kind[i])) continue;
     const Real dvx = f * ax_[i], dvy = f * ay_[i], dvz = s_.dimension == 3 ? f * az_[i] : 0.0;
+    if (energy) ke_change += dvx * (2.0 * ps_.vx[i] + dvx) + dvy * (2.0 * ps_.vy[i] + dvy) + dvz * (2.0 * ps_.vz[i] + dvz);
     ps_.vx[i] += dvx;
     ps_.vy[i] += dvy;
     ps_.vz[i] += dvz;
@@ -364,6 +370,7 @@ void MpsSolver::correct(Real dt) {
     ps_.y[i] += dt * dvy;
     ps_.z[i] += dt * dvz;
   }
+  pressure_power_ = 0.5 * particle_mass() * ke_change / dt;
   timing_.correction += seconds_since(t0);
 }
 
@@ -405,9 +412,11 @@ void MpsSolver::collide(Real dt) {
                  {impulse_to_force * dv * ex, impulse_to_force * dv * ey, impulse_to_force * dv * ez});
     }
   }
-#pragma omp parallel for schedule(static)
+  Real ke_change = 0.0;
+#pragma omp parallel for schedule(static) reduction(+ : ke_change)
   for (std::size_t i = 0; i < n; ++i) {
     if (!is_fluid(ps_.kind[i])) continue;
+    if (loads) ke_change += ax_[i] * (2.0 * ps_.vx[i] + ax_[i]) + ay_[i] * (2.0 * ps_.vy[i] + ay_[i]) + az_[i] * (2.0 * ps_.vz[i] + az_[i]);
     ps_.vx[i] += ax_[i];
     ps_.vy[i] += ay_[i];
     ps_.vz[i] += az_[i];
@@ -415,6 +424,7 @@ void MpsSolver::collide(Real dt) {
     ps_.y[i] += dt * ay_[i];
     ps_.z[i] += dt * az_[i];
   }
+  collision_power_ = 0.5 * particle_mass() * ke_change / dt;
   timing_.collision += seconds_since(t0);
 }
 
@@ -465,6 +475,30 @@ void MpsSolver::add_viscous_body_loads() {
   }, s_.weight);
 }
 
+void MpsSolver::measure_dissipation() {
+  const auto& lap = s_.laplacian_lattice;
+  const Real coef = particle_mass() * s_.viscosity * 2.0 * s_.dimension / (lap.lambda * lap.n0);
+  const Real re2 = lap.re * lap.re;
+  const std::size_t n = ps_.size();
+  const auto& nl = neighbors_;
+  Real sum = 0.0;
+  std::visit([&](const auto& w) {
+#pragma omp parallel for schedule(static) reduction(+ : sum)
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!is_fluid(ps_.kind[i])) continue;
+      for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+        const std::uint32_t j = nl.indices[s];
+        const Real dx = ps_.x[j] - ps_.x[i], dy = ps_.y[j] - ps_.y[i], dz = ps_.z[j] - ps_.z[i];
+        const Real r2 = dx * dx + dy * dy + dz * dz;
+        if (r2 >= re2) continue;
+        const Real ux = ps_.vx[j] - ps_.vx[i], uy = ps_.vy[j] - ps_.vy[i], uz = ps_.vz[j] - ps_.vz[i];
+        sum += (is_fluid(ps_.kind[j]) ? 0.5 : 1.0) * w(std::sqrt(r2), lap.re) * (ux * ux + uy * uy + uz * uz);
+      }
+    }
+  }, s_.weight);
+  dissipation_ = coef * sum;
+}
+
 // The pressure-gradient pair term of Eq. (8) (with the minimum pressure p_hat_i, as the fluid
 // feels it): -(m/rho)(d/n0)(p_j - p_hat_i) r_ij/|r_ij|^2 w_ij on i, the opposite on the body.
 void MpsSolver::add_pressure_body_loads() {
@@ -507,6 +541,7 @@ void MpsSolver::add_pressure_body_loads() {
 StepReport MpsSolver::step(Real dt) {
   StepReport report;
   reset_body_loads();
+  pressure_power_ = collision_power_ = 0.0;
   explicit_step(dt);
   ++step_count_;
   build_neighbors(s_.reorder_interval > 0 && step_count_ % s_.reorder_interval == 0);

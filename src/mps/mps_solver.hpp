@@ -79,6 +79,15 @@ class MpsSolver {
   // and collision pair terms between fluid particles and the body's particles.
   void set_body_states(const std::vector<BodyState>& states) { body_states_ = &states; }
   const std::vector<BodyLoad>& body_loads() const { return loads_; }
+  // With bodies and viscosity: the power the viscous pair terms of the last step took out of the
+  // flow [W] (W/m in 2D), sum over pairs with a fluid end of m nu (2d/(lambda n0)) w_ij |u_j - u_i|^2
+  // (fluid pairs once). With dKE/dt it balances the power the pairs put in (docs/bodies.md).
+  Real viscous_dissipation() const { return dissipation_; }
+  // ... and the rate at which the pressure correction and the collision model changed the fluid's
+  // kinetic energy in the last step [W] (W/m in 2D): the work of the body's pressure and
+  // collision loads plus the schemes' own (non-conservative) work.
+  Real pressure_power() const { return pressure_power_; }
+  Real collision_power() const { return collision_power_; }
   const CellList& cells() const { return cells_; }
   const NeighborList& neighbors() const { return neighbors_; }
   Real list_radius() const { return list_radius_; }
@@ -96,6 +105,7 @@ class MpsSolver {
   void collide(Real dt);
   void reset_body_loads();
   void add_viscous_body_loads();
+  void measure_dissipation();
   void add_pressure_body_loads();
   void add_load(const Real* sum, int b, const Vec3& at, const Vec3& force) const;
 
@@ -119,6 +129,7 @@ class MpsSolver {
   const std::vector<BodyState>* body_states_ = nullptr;
   std::vector<BodyLoad> loads_;
   std::vector<Real> load_sum_;  // 6 per body: force, torque (the OpenMP reduction's array)
+  Real dissipation_ = 0.0, pressure_power_ = 0.0, collision_power_ = 0.0;
 };
 
 }  // namespace ringflow::mps

@@ -49,6 +49,10 @@ class MethodSolver {
   virtual void add_timing(Json& timing) const = 0;  // seconds per stage
   virtual void set_body_states(const std::vector<BodyState>& states) = 0;
   virtual const std::vector<BodyLoad>& body_loads() const = 0;
+  virtual bool measures_dissipation() const { return false; }
+  virtual Real viscous_dissipation() const { return 0.0; }
+  virtual Real pressure_power() const { return 0.0; }
+  virtual Real collision_power() const { return 0.0; }
 };
 
 class MpsMethod final : public MethodSolver {
@@ -61,6 +65,10 @@ class MpsMethod final : public MethodSolver {
   std::vector<std::string> pipeline() const override { return solver_.pipeline(); }
   void set_body_states(const std::vector<BodyState>& states) override { solver_.set_body_states(states); }
   const std::vector<BodyLoad>& body_loads() const override { return solver_.body_loads(); }
+  bool measures_dissipation() const override { return solver_.settings().viscosity > 0.0; }
+  Real viscous_dissipation() const override { return solver_.viscous_dissipation(); }
+  Real pressure_power() const override { return solver_.pressure_power(); }
+  Real collision_power() const override { return solver_.collision_power(); }
   void add_timing(Json& t) const override {
     const auto& tm = solver_.timing();
     t.set("neighbour_search_s", tm.neighbours)
@@ -273,6 +281,9 @@ int run_case(const RunOptions& options) {
     if (d == 3) columns.insert(columns.end(), {"force_z:" + nm, "torque_x:" + nm, "torque_y:" + nm});
     columns.insert(columns.end(), {"torque_z:" + nm, "power:" + nm, "omega:" + nm, "angle:" + nm});
   }
+  // With bodies (MPS, viscous): the viscous dissipation, for the power balance.
+  const bool dissipation_column = dynamics && solver.measures_dissipation();
+  if (dissipation_column) columns.insert(columns.end(), {"viscous_dissipation", "pressure_power", "collision_power"});
   CsvWriter csv;
   csv.open(out_dir / "timeseries.csv", columns);
 
@@ -356,6 +367,18 @@ int run_case(const RunOptions& options) {
                                scene.bodies[b].motion.axis[2] * w[2];
       probe_values.insert(probe_values.end(), {l.torque[2], power, omega_along, st.angle});
     }
+    if (dissipation_column) {
+      // The pairs' dissipation (mu |grad u|^2) plus the rigid bodies' boundary term 2 mu V |omega|^2:
+      // together the flow's 2 mu e:e (docs/bodies.md: Loads).
+      Real d_total = step > 0 ? solver.viscous_dissipation() : 0.0;
+      for (std::size_t b = 0; b < body_states.size(); ++b) {
+        const Vec3& w = body_states[b].angular_velocity;
+        const Real v = built.bodies[b].signed_volume;
+        if (std::isfinite(v)) d_total += 2.0 * mu * v * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+      }
+      probe_values.insert(probe_values.end(), {d_total, step > 0 ? solver.pressure_power() : 0.0,
+                                               step > 0 ? solver.collision_power() : 0.0});
+    }
     for (std::size_t k = 0; k < probes.surge_fronts.size(); ++k) {
       front_time[k].push_back(t);
       front_value[k].push_back(probe_values[k]);
@@ -389,6 +412,15 @@ int run_case(const RunOptions& options) {
   while (t < t_end * (1.0 - 1e-12)) {
     Real vmax = 0.0, ke = 0.0;
     fluid_stats(vmax, ke);
+    // The CFL condition also holds for the fastest body surface (an impeller spins up fluid at rest).
+    for (std::size_t b = 0; b < body_states.size(); ++b) {
+      if (!body_moves[b]) continue;
+      const BodyState& st = body_states[b];
+      const Real w = std::sqrt(st.angular_velocity[0] * st.angular_velocity[0] + st.angular_velocity[1] * st.angular_velocity[1] +
+                               st.angular_velocity[2] * st.angular_velocity[2]);
+      const Real v = std::sqrt(st.velocity[0] * st.velocity[0] + st.velocity[1] * st.velocity[1] + st.velocity[2] * st.velocity[2]);
+      vmax = std::max(vmax, v + w * built.bodies[b].max_radius);
+    }
     dt = solver.stable_dt(vmax, sim.cfl, sim.dt_max);
     if (t + dt > t_end) dt = t_end - t;
     if (t_end - (t + dt) < 1e-3 * dt) dt = t_end - t;  // no sliver of a last step

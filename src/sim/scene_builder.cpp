@@ -31,8 +31,9 @@ const MeshBuilder& require_mesh_builder(const Scene& scene, const std::string& k
   return b;
 }
 
-// Removes the fluid particles within l0/2 of a wall or dummy particle, or of an earlier fluid
-// particle (overlapping regions), through a hash grid of cell l0.
+// Removes the fluid particles within 0.8 l0 of a wall or dummy particle (where a ring-placed or
+// moved wall meets lattice fluid; on a shared lattice they are l0 apart), or within l0/2 of an
+// earlier fluid particle (overlapping regions), through a hash grid of cell l0.
 void drop_close_fluid(ParticleSet& ps, Real l0) {
   struct KeyHash {
     std::size_t operator()(const std::array<long, 3>& k) const {
@@ -54,7 +55,8 @@ void drop_close_fluid(ParticleSet& ps, Real l0) {
           if (it == grid.end()) continue;
           for (auto j : it->second) {
             const Real ex = ps.x[i] - ps.x[j], ey = ps.y[i] - ps.y[j], ez = ps.z[i] - ps.z[j];
-            if (ex * ex + ey * ey + ez * ez < 0.25 * l0 * l0) return true;
+            const Real limit2 = is_fluid(ps.kind[j]) ? 0.25 * l0 * l0 : 0.64 * l0 * l0;
+            if (ex * ex + ey * ey + ez * ez < limit2) return true;
           }
         }
     return false;

@@ -1,0 +1,406 @@
+// Rigid bodies coupled to the fluid (coarse versions of the verification cases in cases/ and
+// docs/bodies.md): solid-body rotation, Taylor-Couette, a body at rest against a static wall,
+// a free rotor driven by the fluid, the eccentric rotor's power balance, exact placement of body
+// particles for every prescribed motion, and the penetration guard in a run.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "case_run.hpp"
+#include "core/bodies.hpp"
+#include "geometry/body_guard.hpp"
+#include "geometry/scene_meshes.hpp"
+#include "io/hdf5_writer.hpp"
+#include "rigid/motion.hpp"
+#include "rigid/rigid_world.hpp"
+
+using namespace ringflow;
+using namespace ringflow::test;
+
+namespace {
+
+// The executable's modules, for the runs of this binary.
+class InstallBodyModules : public ::testing::Environment {
+ public:
+  void SetUp() override {
+    geometry::install_scene_mesh_builder();
+    set_body_modules({make_rigid_world, geometry::make_penetration_guard});
+  }
+};
+const auto* const kEnvironment = ::testing::AddGlobalTestEnvironment(new InstallBodyModules);
+
+constexpr Real kPi = std::numbers::pi;
+
+// A closed 2D domain for MPS (docs/bodies.md: Closed domains).
+std::string closed_header(Real l0, Real end, Real nu, Real dt_max, const std::string& extra = "") {
+  std::ostringstream os;
+  os << "[simulation]\nmethod = \"mps\"\ndimension = 2\nspacing = " << l0 << "\nend_time = " << end
+     << "\ndt_max = " << dt_max << "\noutput_interval = 0.0\ntimeseries_interval = 0.0\n" << extra
+     << "[fluid]\nkinematic_viscosity = " << nu << "\ngravity = [0.0, 0.0]\n"
+     << "[mps]\ncompressibility = 1.0e-7\nsource = \"kondo-koshizuka\"\nclamp_negative_pressure = false\n"
+     << "surface_threshold = 0.9\n";
+  return os.str();
+}
+
+struct Profile {
+  Real velocity_rms = 0.0;  // RMS of u_theta - expected over the fluid
+  Real pressure_rms = 0.0;  // RMS of (p - expected) - mean, over the fluid
+};
+
+// Tangential velocity and pressure of the fluid in the last frame against u(r) and p(r).
+template <class U, class P>
+Profile profile_error(const std::filesystem::path& h5, U expected_u, P expected_p) {
+  const auto file = read_particle_file(h5);
+  const FrameData& f = file.frames.back();
+  double su = 0.0, sp = 0.0, sp2 = 0.0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    if (f.kind[i] != 0) continue;
+    const Real x = f.position[3 * i], y = f.position[3 * i + 1];
+    const Real r = std::hypot(x, y);
+    const Real ut = r > 0 ? (-y * f.velocity[3 * i] + x * f.velocity[3 * i + 1]) / r : 0.0;
+    su += (ut - expected_u(r)) * (ut - expected_u(r));
+    const Real dp = f.pressure[i] - expected_p(r);
+    sp += dp;
+    sp2 += dp * dp;
+    ++n;
+  }
+  Profile pr;
+  const double count = static_cast<double>(n);
+  pr.velocity_rms = std::sqrt(su / count);
+  pr.pressure_rms = std::sqrt(std::max(0.0, sp2 / count - (sp / count) * (sp / count)));
+  return pr;
+}
+
+// Time average of a column over (t0, t1], weighted by the step lengths.
+double time_mean(const Series& s, const std::string& column, double t0, double t1) {
+  const auto c = s.column(column), t = s.column("time"), dt = s.column("dt");
+  double sum = 0.0, span = 0.0;
+  for (const auto& r : s.rows)
+    if (r[t] > t0 && r[t] <= t1) {
+      sum += r[c] * r[dt];
+      span += r[dt];
+    }
+  return sum / span;
+}
+double value_at(const Series& s, const std::string& column, double time) {
+  const auto c = s.column(column), t = s.column("time");
+  for (const auto& r : s.rows)
+    if (r[t] >= time - 1e-12) return r[c];
+  return s.rows.back()[c];
+}
+
+const char* kDrum = R"(
+[[fluid_region]]
+shape = "cylinder"
+center = [0.0, 0.0]
+radius = 0.05
+placement = "rings"
+[[body]]
+name = "drum"
+shape = "cylinder"
+role = "container"
+center = [0.0, 0.0]
+radius = 0.05
+placement = "rings"
+motion = { type = "rotation", center = [0.0, 0.0], rpm = 60.0, ramp_time = 0.05 }
+[[probe]]
+type = "body_load"
+body = "drum"
+)";
+
+}  // namespace
+
+TEST(Bodies, SolidBodyRotationSpinsTheWaterUpToOmegaR) {
+  // nu = 2e-3: the spin-up takes about R^2 / (15 nu) = 0.08 s; 0.6 s is seven of it.
+  const Real omega = 2.0 * kPi, radius = 0.05, rho = 1000.0;
+  CaseRun run("solid_body", closed_header(0.004, 0.6, 2.0e-3, 1.0e-3) + kDrum);
+  ASSERT_EQ(run.code, 0) << run.summary();
+  const Profile e = profile_error(
+      run.out / "particles.h5", [&](Real r) { return omega * r; }, [&](Real r) { return 0.5 * rho * omega * omega * r * r; });
+  const Real u_scale = omega * radius, p_scale = 0.5 * rho * omega * omega * radius * radius;
+  EXPECT_LT(e.velocity_rms / u_scale, 0.02);  // measured 0.5 %
+  EXPECT_LT(e.pressure_rms / p_scale, 0.05);  // measured 2.6 %
+  // Rigid rotation has no shear: the drum's torque (with the rigid-body correction) is ~0 against
+  // the spin-up's peak torque.
+  const Series s = run.series();
+  const double late = std::abs(time_mean(s, "torque_z:drum", 0.5, 0.6));
+  const double peak = std::abs(time_mean(s, "torque_z:drum", 0.02, 0.06));
+  EXPECT_LT(late, 0.05 * peak);
+  EXPECT_EQ(run.summary_number("penetration_corrections"), 0.0);
+}
+
+namespace {
+std::string couette_scene(Real l0, Real end, const std::string& placement) {
+  return closed_header(l0, end, 1.0e-3, 1.0e-3) + R"(
+[[fluid_region]]
+shape = "annulus"
+center = [0.0, 0.0]
+inner_radius = 0.02
+outer_radius = 0.05
+placement = "rings"
+[[wall]]
+shape = "cylinder"
+role = "container"
+center = [0.0, 0.0]
+radius = 0.05
+placement = ")" + placement + R"("
+[[body]]
+name = "rotor"
+shape = "cylinder"
+center = [0.0, 0.0]
+radius = 0.02
+placement = ")" + placement + R"("
+motion = { type = "rotation", center = [0.0, 0.0], omega = 10.0, ramp_time = 0.05 }
+[[probe]]
+type = "body_load"
+body = "rotor"
+)";
+}
+}  // namespace
+
+TEST(Bodies, TaylorCouetteProfileAndTorque) {
+  const Real r1 = 0.02, r2 = 0.05, w1 = 10.0, mu = 1.0;
+  const Real a = -w1 * r1 * r1 / (r2 * r2 - r1 * r1), b = w1 * r1 * r1 * r2 * r2 / (r2 * r2 - r1 * r1);
+  CaseRun run("couette", couette_scene(0.0025, 1.2, "rings"));
+  ASSERT_EQ(run.code, 0) << run.summary();
+  const Profile e = profile_error(
+      run.out / "particles.h5", [&](Real r) { return a * r + b / r; }, [](Real) { return 0.0; });
+  EXPECT_LT(e.velocity_rms / (w1 * r1), 0.10);  // measured 6.9 %
+  const double torque = time_mean(run.series(), "torque_z:rotor", 0.9, 1.2);
+  const double exact = -4.0 * kPi * mu * b;  // the fluid's torque on the inner cylinder
+  EXPECT_NEAR(torque / exact, 1.0, 0.2);     // measured -12 %
+}
+
+TEST(Bodies, ABodyAtRestIsAStaticWall) {
+  // A column falls around a cylinder: as a [[wall]] and as a [[body]] that does not move, the
+  // particles are built in the same order and the runs must agree bit for bit.
+  const std::string head = R"(
+[simulation]
+method = "mps"
+dimension = 2
+spacing = 0.01
+end_time = 0.15
+output_interval = 0.0
+[[fluid_region]]
+min = [0.0, 0.0]
+max = [0.2, 0.3]
+[[wall]]
+shape = "tank"
+min = [0.0, 0.0]
+max = [0.6, 0.5]
+)";
+  const std::string obstacle = "shape = \"cylinder\"\ncenter = [0.35, 0.06]\nradius = 0.05\n";
+  CaseRun wall("at_rest_wall", head + "[[wall]]\n" + obstacle);
+  CaseRun body("at_rest_body", head + "[[body]]\nname = \"post\"\n" + obstacle +
+                                   "motion = { type = \"rotation\", center = [0.35, 0.06], rpm = 0.0 }\n");
+  ASSERT_EQ(wall.code, 0);
+  ASSERT_EQ(body.code, 0);
+  const auto fw = read_particle_file(wall.out / "particles.h5").frames.back();
+  const auto fb = read_particle_file(body.out / "particles.h5").frames.back();
+  ASSERT_EQ(fw.size(), fb.size());
+  for (std::size_t k = 0; k < fw.position.size(); ++k) ASSERT_EQ(fw.position[k], fb.position[k]) << k;
+  for (std::size_t k = 0; k < fw.velocity.size(); ++k) ASSERT_EQ(fw.velocity[k], fb.velocity[k]) << k;
+  EXPECT_EQ(wall.summary_number("steps"), body.summary_number("steps"));
+}
+
+TEST(Bodies, AFreeRotorIsSpunUpByTheFluid) {
+  const Real inertia = 1.0e-3;
+  CaseRun run("free_rotor", closed_header(0.0025, 1.5, 1.0e-3, 1.0e-3) + R"(
+[[fluid_region]]
+shape = "annulus"
+center = [0.0, 0.0]
+inner_radius = 0.02
+outer_radius = 0.05
+placement = "rings"
+[[body]]
+name = "drum"
+shape = "cylinder"
+role = "container"
+center = [0.0, 0.0]
+radius = 0.05
+placement = "rings"
+motion = { type = "rotation", center = [0.0, 0.0], omega = 10.0, ramp_time = 0.1 }
+[[body]]
+name = "rotor"
+shape = "cylinder"
+center = [0.0, 0.0]
+radius = 0.02
+placement = "rings"
+motion = { type = "free_rotation", center = [0.0, 0.0], inertia = 1.0e-3 }
+[[probe]]
+type = "body_load"
+body = "rotor"
+)");
+  ASSERT_EQ(run.code, 0) << run.summary();
+  const Series s = run.series();
+  // I d(omega)/dt = torque: the rotor's rate is the time integral of the fluid's torque over I
+  // (each step applies the torque of the step before).
+  const auto t = s.column("time"), w = s.column("omega:rotor"), tq = s.column("torque_z:rotor");
+  double integral = 0.0;
+  for (std::size_t k = 1; k < s.rows.size(); ++k) {
+    integral += (s.rows[k][t] - s.rows[k - 1][t]) * s.rows[k - 1][tq];
+    ASSERT_NEAR(inertia * s.rows[k][w], integral, 1e-9 + 1e-6 * std::abs(integral)) << "row " << k;
+  }
+  // ... and the fluid drives it towards the drum's 10 rad/s.
+  const double final_rate = s.rows.back()[w];
+  EXPECT_GT(final_rate, 6.0);  // measured 8.0 rad/s at 1.5 s
+  EXPECT_LT(final_rate, 10.5);
+}
+
+TEST(Bodies, EccentricRotorPowerBalance) {
+  CaseRun run("eccentric", closed_header(0.0025, 0.8, 1.0e-3, 4.0e-4) + R"(
+[[fluid_region]]
+shape = "cylinder"
+center = [0.0, 0.0]
+radius = 0.05
+placement = "rings"
+[[wall]]
+shape = "cylinder"
+role = "container"
+center = [0.0, 0.0]
+radius = 0.05
+placement = "rings"
+[[body]]
+name = "rotor"
+shape = "cylinder"
+center = [0.01, 0.0]
+radius = 0.015
+placement = "rings"
+motion = { type = "rotation", center = [0.0, 0.0], omega = 10.0, ramp_time = 0.1 }
+[[probe]]
+type = "body_load"
+body = "rotor"
+)");
+  ASSERT_EQ(run.code, 0) << run.summary();
+  const Series s = run.series();
+  const double t0 = 0.3, t1 = 0.8;
+  const double shaft = time_mean(s, "power:rotor", t0, t1);
+  const double dissipation = time_mean(s, "viscous_dissipation", t0, t1);
+  const double pressure = time_mean(s, "pressure_power", t0, t1), collision = time_mean(s, "collision_power", t0, t1);
+  const double dke = (value_at(s, "kinetic_energy", t1) - value_at(s, "kinetic_energy", t0)) / (t1 - t0);
+  EXPECT_GT(shaft, 0.0);
+  // The discrete energy budget closes: what the shaft puts in plus the pressure step's and the
+  // collisions' work is dissipated or stored (measured 2 %) ...
+  EXPECT_NEAR((shaft + pressure + collision) / (dissipation + dke), 1.0, 0.08);
+  // ... and the pressure step's own work is what keeps shaft ~ dissipation + dKE/dt from holding
+  // exactly (measured: shaft 0.61 of dissipation + dKE/dt at l0 = 2 mm; docs/bodies.md).
+  EXPECT_GT(shaft / (dissipation + dke), 0.4);
+}
+
+TEST(Bodies, BodyParticlesFollowEveryPrescribedMotionExactly) {
+  const auto dir = temp_dir("motions");
+  write_file(dir / "turn.csv", "time,angle\n0,0\n0.05,30\n0.1,-10\n");
+  write_file(dir / "shift.csv", "time,x,y\n0,0,0\n0.1,0.01,0.005\n");
+  const std::string head = R"(
+[simulation]
+method = "mps"
+dimension = 2
+spacing = 0.01
+end_time = 0.08
+output_interval = 0.0
+speed_limit = 50.0
+[[fluid_region]]
+min = [0.0, 0.0]
+max = [0.2, 0.2]
+[[wall]]
+shape = "tank"
+min = [0.0, 0.0]
+max = [0.8, 0.6]
+[[body]]
+name = "b"
+shape = "box"
+min = [0.5, 0.3]
+max = [0.6, 0.36]
+)";
+  const std::vector<std::string> motions = {
+      "{ type = \"rotation\", center = [0.55, 0.33], rpm = 100.0, ramp_time = 0.02, angle = 15.0 }",
+      "{ type = \"translation\", velocity = [-0.3, 0.1] }",
+      "{ type = \"oscillation\", axis = [0.0, 1.0], amplitude = 0.02, frequency = 5.0, phase = 30.0 }",
+      "{ type = \"table\", file = \"turn.csv\", center = [0.5, 0.3] }",
+      "{ type = \"table\", file = \"shift.csv\" }"};
+  for (const auto& m : motions) {
+    write_file(dir / "case.toml", head + "motion = " + m + "\n");
+    RunOptions o;
+    o.scene = dir / "case.toml";
+    o.out_dir = dir / "out";
+    o.quiet = true;
+    ASSERT_EQ(run_case(o), 0) << m;
+    const Scene scene = load_scene(dir / "case.toml");
+    const auto file = read_particle_file(dir / "out" / "particles.h5");
+    const FrameData& first = file.frames.front();
+    const FrameData& last = file.frames.back();
+    const BodyState start = prescribed_state(scene.bodies[0].motion, 2, 0.0);
+    const BodyState end = prescribed_state(scene.bodies[0].motion, 2, last.time);
+    std::size_t checked = 0;
+    for (std::size_t i = 0; i < last.size(); ++i) {
+      if (last.body[i] != 0) continue;
+      ASSERT_EQ(first.id[i], last.id[i]);
+      const Vec3 x0{first.position[3 * i], first.position[3 * i + 1], 0.0};
+      const Vec3 q = start.to_reference(x0);
+      const Vec3 x = end.place(q);
+      const Vec3 v = end.velocity_at(x);
+      EXPECT_NEAR(last.position[3 * i], x[0], 1e-12) << m;
+      EXPECT_NEAR(last.position[3 * i + 1], x[1], 1e-12) << m;
+      EXPECT_NEAR(last.velocity[3 * i], v[0], 1e-12) << m;
+      EXPECT_NEAR(last.velocity[3 * i + 1], v[1], 1e-12) << m;
+      ++checked;
+    }
+    EXPECT_GT(checked, 50u) << m;
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Bodies, ThePenetrationGuardCountsAndWarns) {
+  // A paddle started at 600 rpm with no ramp and cfl = 1 (its tip moves a spacing a step): fluid
+  // particles end the first steps inside it and are put back; the count goes into the summary and
+  // past the threshold it is a warning. (The run then fails as unstable, which it should: the
+  // drum test above, at a sane time step, needs no correction.)
+  CaseRun run("guard", closed_header(0.004, 0.05, 1.0e-3, 2.0e-3, "cfl = 1.0\n") + R"(
+[[fluid_region]]
+shape = "cylinder"
+center = [0.0, 0.0]
+radius = 0.05
+placement = "rings"
+[[wall]]
+shape = "cylinder"
+role = "container"
+center = [0.0, 0.0]
+radius = 0.05
+placement = "rings"
+[[body]]
+name = "paddle"
+shape = "box"
+min = [-0.03, -0.006]
+max = [0.03, 0.006]
+motion = { type = "rotation", center = [0.0, 0.0], rpm = 600.0 }
+)");
+  ASSERT_TRUE(run.code == 0 || run.code == 3) << run.summary();
+  EXPECT_GT(run.summary_number("penetration_corrections"), 10.0);  // measured 19
+  EXPECT_NE(run.summary().find("penetration guard: "), std::string::npos);
+}
+
+TEST(Bodies, SphRunsAMovingBody) {
+  // The same drum with SPH: dynamic boundary particles that move with the body, their velocity
+  // in the continuity equation and the viscous terms.
+  const std::string scene = R"(
+[simulation]
+method = "sph"
+dimension = 2
+spacing = 0.004
+end_time = 0.4
+output_interval = 0.0
+timeseries_interval = 0.0
+[fluid]
+kinematic_viscosity = 2.0e-3
+gravity = [0.0, 0.0]
+[sph]
+artificial_viscosity = 0.0
+)" + std::string(kDrum);
+  CaseRun run("sph_drum", scene);
+  ASSERT_EQ(run.code, 0) << run.summary();
+  const Real omega = 2.0 * kPi, radius = 0.05;
+  const Profile e = profile_error(run.out / "particles.h5", [&](Real r) { return omega * r; }, [](Real) { return 0.0; });
+  EXPECT_LT(e.velocity_rms / (omega * radius), 0.05);  // measured 1.3 %
+}
