@@ -597,7 +597,8 @@ struct GuardedBody {
 
 class BodyGuard final : public PenetrationGuard {
  public:
-  BodyGuard(std::vector<GuardedBody> bodies, Real l0, int d) : bodies_(std::move(bodies)), offset_(0.5 * l0), d_(d) {}
+  BodyGuard(std::vector<GuardedBody> bodies, Real l0, Real tolerance, int d)
+      : bodies_(std::move(bodies)), offset_(0.5 * l0), tolerance2_(tolerance * tolerance), d_(d) {}
 
   std::size_t correct(ParticleSet& ps, const std::vector<BodyState>& states) override {
     for (const auto& b : bodies_)
@@ -618,6 +619,8 @@ class BodyGuard final : public PenetrationGuard {
         if (d_ == 2) q[2] = 0.0;
         Vec3 c, nr;
         if (!b.shape->penetration(q, c, nr)) continue;
+        const Vec3 depth = sub(q, c);
+        if (dot(depth, depth) <= tolerance2_) continue;  // not yet past the wall layer's mid-line
         x = st.place(add(c, mul(nr, offset_)));
         if (d_ == 2) x[2] = 0.0;
         const auto& r = st.rotation;
@@ -652,12 +655,17 @@ class BodyGuard final : public PenetrationGuard {
  private:
   std::vector<GuardedBody> bodies_;
   Real offset_;
+  Real tolerance2_;  // squared depth below the surface that counts as a penetration
   int d_;
 };
 
 }  // namespace
 
 std::unique_ptr<PenetrationGuard> make_penetration_guard(const Scene& scene) {
+  return make_penetration_guard(scene, kDefaultPenetrationTolerance);
+}
+
+std::unique_ptr<PenetrationGuard> make_penetration_guard(const Scene& scene, Real tolerance) {
   const int d = scene.simulation.dimension;
   const Real l0 = scene.simulation.spacing;
   std::vector<GuardedBody> bodies;
@@ -682,7 +690,7 @@ std::unique_ptr<PenetrationGuard> make_penetration_guard(const Scene& scene) {
     bodies.push_back(std::move(g));
   }
   if (bodies.empty()) return nullptr;
-  return std::make_unique<BodyGuard>(std::move(bodies), l0, d);
+  return std::make_unique<BodyGuard>(std::move(bodies), l0, tolerance * l0, d);
 }
 
 }  // namespace ringflow::geometry

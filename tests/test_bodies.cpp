@@ -25,7 +25,7 @@ class InstallBodyModules : public ::testing::Environment {
  public:
   void SetUp() override {
     geometry::install_scene_mesh_builder();
-    set_body_modules({make_rigid_world, geometry::make_penetration_guard});
+    set_body_modules({make_rigid_world, [](const Scene& s) { return geometry::make_penetration_guard(s); }});
   }
 };
 const auto* const kEnvironment = ::testing::AddGlobalTestEnvironment(new InstallBodyModules);
@@ -352,33 +352,34 @@ max = [0.6, 0.36]
   std::filesystem::remove_all(dir);
 }
 
-TEST(Bodies, ThePenetrationGuardCountsAndWarns) {
-  // A paddle started at 600 rpm with no ramp and cfl = 1 (its tip moves a spacing a step): fluid
-  // particles end the first steps inside it and are put back; the count goes into the summary and
-  // past the threshold it is a warning. (The run then fails as unstable, which it should: the
-  // drum test above, at a sane time step, needs no correction.)
-  CaseRun run("guard", closed_header(0.004, 0.05, 1.0e-3, 2.0e-3, "cfl = 1.0\n") + R"(
-[[fluid_region]]
-shape = "cylinder"
-center = [0.0, 0.0]
-radius = 0.05
-placement = "rings"
-[[wall]]
-shape = "cylinder"
-role = "container"
-center = [0.0, 0.0]
-radius = 0.05
-placement = "rings"
-[[body]]
-name = "paddle"
-shape = "box"
-min = [-0.03, -0.006]
-max = [0.03, 0.006]
-motion = { type = "rotation", center = [0.0, 0.0], rpm = 600.0 }
-)");
-  ASSERT_TRUE(run.code == 0 || run.code == 3) << run.summary();
-  EXPECT_GT(run.summary_number("penetration_corrections"), 10.0);  // measured 19
-  EXPECT_NE(run.summary().find("penetration guard: "), std::string::npos);
+namespace {
+// A guard that reports `burst` corrections in its third call and none otherwise (the guard's
+// geometry is tested in test_body_guard.cpp; this checks the run's accounting of it).
+class ScriptedGuard final : public PenetrationGuard {
+ public:
+  explicit ScriptedGuard(std::size_t burst) : burst_(burst) {}
+  std::size_t correct(ParticleSet&, const std::vector<BodyState>& states) override {
+    EXPECT_EQ(states.size(), 1u);
+    return ++calls_ == 3 ? burst_ : 0;
+  }
+  std::vector<std::string> describe() const override { return {"scripted"}; }
+
+ private:
+  std::size_t burst_, calls_ = 0;
+};
+}  // namespace
+
+TEST(Bodies, PenetrationCorrectionsAreCountedAndABurstIsAWarning) {
+  const std::string scene = closed_header(0.004, 0.01, 2.0e-3, 1.0e-3) + kDrum;
+  for (const std::size_t burst : {std::size_t{3}, std::size_t{40}}) {
+    set_body_modules({make_rigid_world, [burst](const Scene&) { return std::make_unique<ScriptedGuard>(burst); }});
+    CaseRun run("guard_" + std::to_string(burst), scene);
+    ASSERT_EQ(run.code, 0) << run.summary();
+    EXPECT_EQ(run.summary_number("penetration_corrections"), static_cast<double>(burst));
+    // The threshold is 0.1 % of the fluid particles, at least 10 (here 10): 3 passes, 40 warns.
+    EXPECT_EQ(run.summary().find("\"warnings\"") != std::string::npos, burst > 10) << run.summary();
+  }
+  set_body_modules({make_rigid_world, [](const Scene& s) { return geometry::make_penetration_guard(s); }});
 }
 
 TEST(Bodies, SphRunsAMovingBody) {

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <numbers>
 #include <cstdio>
 #include <cstdlib>
 #include <new>
@@ -211,11 +212,11 @@ TEST(BodyGuard, StaticBodiesGetNoGuard) {
   s.bodies.push_back(t);
   ASSERT_FALSE(s.bodies[0].moves());
   ASSERT_FALSE(s.bodies[1].moves());
-  EXPECT_EQ(make_penetration_guard(s), nullptr);
-  EXPECT_EQ(make_penetration_guard(scene_of(3, 0.002)), nullptr);
+  EXPECT_EQ(make_penetration_guard(s, 0.0), nullptr);
+  EXPECT_EQ(make_penetration_guard(scene_of(3, 0.002), 0.0), nullptr);
 
   s.bodies.push_back(rotating("rotor", cylinder({0, 0, 0}, 0.01, "solid")));
-  const auto guard = make_penetration_guard(s);
+  const auto guard = make_penetration_guard(s, 0.0);
   ASSERT_NE(guard, nullptr);
   ASSERT_EQ(guard->describe().size(), 1u);
   EXPECT_EQ(guard->describe()[0], "rotor: exact cylinder distance (solid)");
@@ -236,7 +237,7 @@ TEST(BodyGuard, RotatingCylinder2D) {
   const Vec3 c{0.012, -0.005, 0.0};
   const double R = 0.02;
   s.bodies.push_back(rotating("rotor", cylinder(c, R, "solid")));
-  auto guard = make_penetration_guard(s);
+  auto guard = make_penetration_guard(s, 0.0);
   ASSERT_NE(guard, nullptr);
   std::vector<Probe> probes;
   for (int k = 0; k < 6; ++k) {
@@ -251,7 +252,7 @@ TEST(BodyGuard, RotatingCylinder2D) {
   // Container: the material is outside the disc; a particle outside comes back in.
   Scene sc = scene_of(2, l0);
   sc.bodies.push_back(rotating("drum", cylinder(c, R, "container")));
-  auto g2 = make_penetration_guard(sc);
+  auto g2 = make_penetration_guard(sc, 0.0);
   ASSERT_NE(g2, nullptr);
   std::vector<Probe> pc;
   for (int k = 0; k < 5; ++k) {
@@ -273,7 +274,7 @@ TEST(BodyGuard, RotatingCylinder3DSideAndCaps) {
     Scene s = scene_of(3, l0);
     s.bodies.push_back(rotating("static", box({0, 0, 0}, {1, 1, 1}, "solid"), 0.0));
     s.bodies.push_back(rotating("rotor", cylinder(c, R, role, axis, L)));
-    auto guard = make_penetration_guard(s);
+    auto guard = make_penetration_guard(s, 0.0);
     ASSERT_NE(guard, nullptr);
     EXPECT_EQ(guard->describe()[0], "rotor: exact cylinder distance (" + role + ", with caps)");
     std::vector<Probe> probes;
@@ -311,7 +312,7 @@ TEST(BodyGuard, Box2DAnd3DSolidAndContainer) {
     {
       Scene s = scene_of(d, l0);
       s.bodies.push_back(rotating("lid", box(mn, mx, "solid")));
-      auto guard = make_penetration_guard(s);
+      auto guard = make_penetration_guard(s, 0.0);
       ASSERT_NE(guard, nullptr);
       std::vector<Probe> p;
       p.push_back({{0.0195, 0.006, zc}, true, {0.02, 0.006, zc}, {1, 0, 0}});
@@ -326,7 +327,7 @@ TEST(BodyGuard, Box2DAnd3DSolidAndContainer) {
     {
       Scene s = scene_of(d, l0);
       s.bodies.push_back(rotating("tray", box(mn, mx, "container")));
-      auto guard = make_penetration_guard(s);
+      auto guard = make_penetration_guard(s, 0.0);
       ASSERT_NE(guard, nullptr);
       std::vector<Probe> p;
       p.push_back({{0.021, 0.006, zc}, true, {0.02, 0.006, zc}, {-1, 0, 0}});
@@ -349,7 +350,7 @@ TEST(BodyGuard, AnnulusBothSurfaces2DAnd3D) {
     const double L = 0.05;
     Scene s = scene_of(d, l0);
     s.bodies.push_back(rotating("ring", annulus(c, ri, ro, axis, L)));
-    auto guard = make_penetration_guard(s);
+    auto guard = make_penetration_guard(s, 0.0);
     ASSERT_NE(guard, nullptr);
     const Vec3 u = unit(sub({1, 0, 0}, mul(axis, dot({1, 0, 0}, axis))));
     const Vec3 w = unit(sub({0, 1, 0}, mul(axis, dot({0, 1, 0}, axis))));
@@ -382,7 +383,7 @@ TEST(BodyGuard, MeshBoxExactIn3DSolidAndContainer) {
   {
     Scene s = scene_of(3, l0);
     s.bodies.push_back(rotating("block", mesh_wall(dir / "box.stl", "solid")));
-    auto guard = make_penetration_guard(s);
+    auto guard = make_penetration_guard(s, 0.0);
     ASSERT_NE(guard, nullptr);
     EXPECT_NE(guard->describe()[0].find("block: FCL BVH of 12 triangles (solid), pseudo-normal sign"), std::string::npos)
         << guard->describe()[0];
@@ -401,7 +402,7 @@ TEST(BodyGuard, MeshBoxExactIn3DSolidAndContainer) {
   {
     Scene s = scene_of(3, l0);
     s.bodies.push_back(rotating("shell", mesh_wall(dir / "box.stl", "container")));
-    auto guard = make_penetration_guard(s);
+    auto guard = make_penetration_guard(s, 0.0);
     ASSERT_NE(guard, nullptr);
     std::vector<Probe> p;
     p.push_back({{mx[0] + 0.0004, 0.001, 0.002}, true, {mx[0], 0.001, 0.002}, {-1, 0, 0}});
@@ -426,7 +427,7 @@ TEST(BodyGuard, MeshIn2DIsTheDistanceToTheCut) {
   for (const std::string role : {"solid", "container"}) {
     Scene s = scene_of(2, l0);
     s.bodies.push_back(rotating("slab", mesh_wall(dir / "slab.stl", role)));
-    auto guard = make_penetration_guard(s);
+    auto guard = make_penetration_guard(s, 0.0);
     ASSERT_NE(guard, nullptr);
     EXPECT_NE(guard->describe()[0].find("slab: FCL BVH of the 2D cut ("), std::string::npos) << guard->describe()[0];
     const double sg = role == "solid" ? 1.0 : -1.0;
@@ -453,7 +454,7 @@ TEST(BodyGuard, MeshIn2DIsTheDistanceToTheCut) {
 void impeller_lattice(int d, double l0, double angle) {
   Scene s = scene_of(d, l0);
   s.bodies.push_back(rotating("impeller", mesh_wall(kImpeller, "solid")));
-  auto guard = make_penetration_guard(s);
+  auto guard = make_penetration_guard(s, 0.0);
   ASSERT_NE(guard, nullptr);
   std::printf("  %s\n", guard->describe()[0].c_str());
   const TriangleMesh mesh = load_scene_mesh(*s.bodies[0].geometry.mesh, d, "body[0]");
@@ -532,7 +533,7 @@ double time_per_call(PenetrationGuard& g, ParticleSet& ps, const std::vector<Bod
 
 void cost(const std::string& label, const Scene& s, double step_angle) {
   const auto c0_time = std::chrono::steady_clock::now();
-  auto guard = make_penetration_guard(s);
+  auto guard = make_penetration_guard(s, 0.0);
   const double build = std::chrono::duration<double>(std::chrono::steady_clock::now() - c0_time).count();
   ASSERT_NE(guard, nullptr);
   const int d = s.simulation.dimension;

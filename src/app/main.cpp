@@ -82,7 +82,7 @@ int command_run(const std::vector<std::string>& args) {
   if (options.scene.empty()) return usage_error("run: missing the scene file");
   ringflow::geometry::install_scene_mesh_builder();  // [[wall]] / [[fluid_region]] shape = "mesh"
   // [[body]]: Bullet (src/rigid) moves the bodies, FCL (geometry/) guards against penetration.
-  ringflow::set_body_modules({ringflow::make_rigid_world, ringflow::geometry::make_penetration_guard});
+  ringflow::set_body_modules({ringflow::make_rigid_world, [](const ringflow::Scene& s) { return ringflow::geometry::make_penetration_guard(s); }});
   return ringflow::run_case(options);
 }
 

@@ -447,32 +447,49 @@ void MpsSolver::add_load(const Real* sum, int b, const Vec3& at, const Vec3& f) 
   s[5] += rx * f[1] - ry * f[0];
 }
 
-// The viscous pair term of Eq. (9) between fluid particle i and body particle j,
-// m nu (2d/(lambda n0)) (u_j - u_i) w_ij on i, acts on the body with the opposite sign (at j).
+// The viscous load. The pair term of Eq. (9) between fluid particle i and body particle j,
+// m nu (2d/(lambda n0)) (u_j - u_i) w_ij on i, is the mu grad(u) part of the traction only; its
+// mu grad(u)^T part, which a Newtonian fluid also exerts on a rigid body, is missing, and a fluid
+// turning rigidly with the body would still pull on it (by 2 mu V omega in the continuum, V the
+// volume inside the wetted surface). The load therefore takes, per pair, the velocity the body's
+// rigid motion has at the fluid particle, u_b(x_i) = v + omega x (x_i - c), in place of u_j:
+//   f_body = m nu (2d/(lambda n0)) w_ij (u_i - u_b(x_i)),
+// zero for rigid co-rotation and, for Taylor-Couette, the exact -4 pi mu B (docs/bodies.md:
+// Loads). The difference to the fluid's own pair term is the power rigid_power_ (see the
+// dissipation diagnostic).
 void MpsSolver::add_viscous_body_loads() {
   const auto& lap = s_.laplacian_lattice;
-  const Real coef = -particle_mass() * s_.viscosity * 2.0 * s_.dimension / (lap.lambda * lap.n0);
+  const Real coef = particle_mass() * s_.viscosity * 2.0 * s_.dimension / (lap.lambda * lap.n0);
   const Real re2 = lap.re * lap.re;
   const std::size_t n = ps_.size();
   const auto& nl = neighbors_;
   Real* sum = load_sum_.data();
   const int sum_len = static_cast<int>(load_sum_.size());
+  const auto& states = *body_states_;
+  Real rigid_power = 0.0;
   std::visit([&](const auto& w) {
-#pragma omp parallel for schedule(static) reduction(+ : sum[:sum_len])
+#pragma omp parallel for schedule(static) reduction(+ : sum[:sum_len], rigid_power)
     for (std::size_t i = 0; i < n; ++i) {
       if (!is_fluid(ps_.kind[i])) continue;
+      const Vec3 xi{ps_.x[i], ps_.y[i], ps_.z[i]};
       for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
         const std::uint32_t j = nl.indices[s];
-        if (ps_.body[j] < 0) continue;
-        const Real dx = ps_.x[j] - ps_.x[i], dy = ps_.y[j] - ps_.y[i], dz = ps_.z[j] - ps_.z[i];
+        const std::int32_t b = ps_.body[j];
+        if (b < 0) continue;
+        const Real dx = ps_.x[j] - xi[0], dy = ps_.y[j] - xi[1], dz = ps_.z[j] - xi[2];
         const Real r2 = dx * dx + dy * dy + dz * dz;
         if (r2 >= re2) continue;
         const Real a = coef * w(std::sqrt(r2), lap.re);
-        add_load(sum, ps_.body[j], {ps_.x[j], ps_.y[j], ps_.z[j]},
-                 {a * (ps_.vx[j] - ps_.vx[i]), a * (ps_.vy[j] - ps_.vy[i]), a * (ps_.vz[j] - ps_.vz[i])});
+        const Vec3 ub = states[static_cast<std::size_t>(b)].velocity_at(xi);
+        const Vec3 f{a * (ps_.vx[i] - ub[0]), a * (ps_.vy[i] - ub[1]), a * (ps_.vz[i] - ub[2])};
+        add_load(sum, b, {ps_.x[j], ps_.y[j], ps_.z[j]}, f);
+        // The fluid pair term's power less the shaft's through this load.
+        const Real ex = ps_.vx[j] - ub[0], ey = ps_.vy[j] - ub[1], ez = ps_.vz[j] - ub[2];
+        rigid_power += a * (ex * ps_.vx[j] + ey * ps_.vy[j] + ez * ps_.vz[j]);
       }
     }
   }, s_.weight);
+  rigid_power_ = rigid_power;
 }
 
 void MpsSolver::measure_dissipation() {
@@ -496,7 +513,7 @@ void MpsSolver::measure_dissipation() {
       }
     }
   }, s_.weight);
-  dissipation_ = coef * sum;
+  dissipation_ = coef * sum - rigid_power_;
 }
 
 // The pressure-gradient pair term of Eq. (8) (with the minimum pressure p_hat_i, as the fluid

@@ -79,9 +79,10 @@ class MpsSolver {
   // and collision pair terms between fluid particles and the body's particles.
   void set_body_states(const std::vector<BodyState>& states) { body_states_ = &states; }
   const std::vector<BodyLoad>& body_loads() const { return loads_; }
-  // With bodies and viscosity: the power the viscous pair terms of the last step took out of the
-  // flow [W] (W/m in 2D), sum over pairs with a fluid end of m nu (2d/(lambda n0)) w_ij |u_j - u_i|^2
-  // (fluid pairs once). With dKE/dt it balances the power the pairs put in (docs/bodies.md).
+  // With bodies and viscosity: the viscous dissipation of the last step [W] (W/m in 2D): the
+  // pair terms' sum over pairs with a fluid end of m nu (2d/(lambda n0)) w_ij |u_j - u_i|^2 (fluid
+  // pairs once), plus the power of the traction part the pair terms lack on moving bodies (see
+  // add_viscous_body_loads). It balances the shaft power with dKE/dt (docs/bodies.md).
   Real viscous_dissipation() const { return dissipation_; }
   // ... and the rate at which the pressure correction and the collision model changed the fluid's
   // kinetic energy in the last step [W] (W/m in 2D): the work of the body's pressure and
@@ -129,7 +130,7 @@ class MpsSolver {
   const std::vector<BodyState>* body_states_ = nullptr;
   std::vector<BodyLoad> loads_;
   std::vector<Real> load_sum_;  // 6 per body: force, torque (the OpenMP reduction's array)
-  Real dissipation_ = 0.0, pressure_power_ = 0.0, collision_power_ = 0.0;
+  Real dissipation_ = 0.0, pressure_power_ = 0.0, collision_power_ = 0.0, rigid_power_ = 0.0;
 };
 
 }  // namespace ringflow::mps

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -351,7 +352,6 @@ int run_case(const RunOptions& options) {
   sample_time.reserve(expected_steps);
   for (auto& v : pressure_value) v.reserve(expected_steps);
   std::vector<BodyLoad> loads(scene.bodies.size());
-  const Real mu = scene.fluid.density * scene.fluid.kinematic_viscosity;
   auto record_probes = [&]() {
     probe_values.clear();
     probes.evaluate(ps, probe_values);
@@ -368,15 +368,8 @@ int run_case(const RunOptions& options) {
       probe_values.insert(probe_values.end(), {l.torque[2], power, omega_along, st.angle});
     }
     if (dissipation_column) {
-      // The pairs' dissipation (mu |grad u|^2) plus the rigid bodies' boundary term 2 mu V |omega|^2:
-      // together the flow's 2 mu e:e (docs/bodies.md: Loads).
-      Real d_total = step > 0 ? solver.viscous_dissipation() : 0.0;
-      for (std::size_t b = 0; b < body_states.size(); ++b) {
-        const Vec3& w = body_states[b].angular_velocity;
-        const Real v = built.bodies[b].signed_volume;
-        if (std::isfinite(v)) d_total += 2.0 * mu * v * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-      }
-      probe_values.insert(probe_values.end(), {d_total, step > 0 ? solver.pressure_power() : 0.0,
+      probe_values.insert(probe_values.end(), {step > 0 ? solver.viscous_dissipation() : 0.0,
+                                               step > 0 ? solver.pressure_power() : 0.0,
                                                step > 0 ? solver.collision_power() : 0.0});
     }
     for (std::size_t k = 0; k < probes.surge_fronts.size(); ++k) {
@@ -436,15 +429,6 @@ int run_case(const RunOptions& options) {
     advance(solver, dt, report, step_failure);
     if (dynamics && step_failure.empty()) {
       loads = solver.body_loads();
-      // The viscous pair terms (MPS Eq. 9, SPH laminar) carry the mu grad(u) part of the
-      // traction only; on a rigid body the missing mu grad(u)^T part integrates to the torque
-      // -2 mu V omega (V: the volume inside the fluid-facing surfaces, signed; docs/bodies.md).
-      if (mu > 0.0)
-        for (std::size_t b = 0; b < loads.size(); ++b) {
-          const Real v = built.bodies[b].signed_volume;
-          if (!std::isfinite(v)) continue;
-          for (int a = 0; a < 3; ++a) loads[b].torque[a] -= 2.0 * mu * v * body_states[b].angular_velocity[a];
-        }
       for (std::size_t b = 0; b < loads.size(); ++b) {
         const Vec3& w = body_states[b].angular_velocity;
         for (int a = 0; a < 3; ++a) torque_sum[b][a] += dt * loads[b].torque[a];

@@ -31,9 +31,10 @@ const MeshBuilder& require_mesh_builder(const Scene& scene, const std::string& k
   return b;
 }
 
-// Removes the fluid particles within 0.8 l0 of a wall or dummy particle (where a ring-placed or
-// moved wall meets lattice fluid; on a shared lattice they are l0 apart), or within l0/2 of an
-// earlier fluid particle (overlapping regions), through a hash grid of cell l0.
+// Removes the fluid particles within l0/2 of a wall or dummy particle or of an earlier fluid
+// particle (overlapping regions), and within 0.8 l0 of a body particle (a body on rings or off
+// the lattice meets the fluid's lattice there: on a shared lattice they are l0 apart), through a
+// hash grid of cell l0.
 void drop_close_fluid(ParticleSet& ps, Real l0) {
   struct KeyHash {
     std::size_t operator()(const std::array<long, 3>& k) const {
@@ -55,7 +56,7 @@ void drop_close_fluid(ParticleSet& ps, Real l0) {
           if (it == grid.end()) continue;
           for (auto j : it->second) {
             const Real ex = ps.x[i] - ps.x[j], ey = ps.y[i] - ps.y[j], ez = ps.z[i] - ps.z[j];
-            const Real limit2 = is_fluid(ps.kind[j]) ? 0.25 * l0 * l0 : 0.64 * l0 * l0;
+            const Real limit2 = ps.body[j] >= 0 ? 0.64 * l0 * l0 : 0.25 * l0 * l0;
             if (ex * ex + ey * ey + ez * ez < limit2) return true;
           }
         }
@@ -108,25 +109,6 @@ void add_fluid_round(ParticleSet& ps, const FluidRegion& fr, Real l0, int d) {
         const Real r = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
         if (r >= fr.inner_radius && r < fr.outer_radius) ps.add(p, ParticleKind::Fluid);
       }
-}
-
-// The volume inside the fluid-facing surfaces of a primitive, + for a solid, - for a container
-// (an annulus: its core minus the hole of its outer surface); per metre of depth in 2D.
-Real enclosed_signed_volume(const WallSpec& w, int d) {
-  const Real pi = std::numbers::pi;
-  const Real depth = d == 3 ? w.length : 1.0;
-  Real v = 0.0;
-  if (w.shape == "box") {
-    v = 1.0;
-    for (int a = 0; a < d; ++a) v *= w.max[a] - w.min[a];
-  } else if (w.shape == "cylinder") {
-    v = pi * w.radius * w.radius * depth;
-  } else if (w.shape == "annulus") {
-    return pi * (w.inner_radius * w.inner_radius - w.outer_radius * w.outer_radius) * depth;
-  } else {
-    return NAN;  // a mesh
-  }
-  return w.role == "solid" ? v : -v;
 }
 
 // 2D fluid on concentric rings (placement = "rings"): radii outer - (k + 1/2) l0 down to the
@@ -209,8 +191,11 @@ void add_primitive_wall(ParticleSet& ps, const WallSpec& w, Real l0, int d, Real
                      d == 3 ? (static_cast<Real>(k) + 0.5) * l0 : 0.0};
         const Real s = primitive_sdf(w, d, p);
         const Real depth = solid ? -s : s;
-        if (!(depth > 0.0) || depth >= depth_max) continue;
-        ps.add(p, depth < l0 ? ParticleKind::Wall : ParticleKind::Dummy, body);
+        // A point on the surface (a face on the lattice) is wall: without it that face would
+        // have only dummies, which carry no pressure, and the fluid would go through.
+        const Real tie = 1e-9 * l0;
+        if (depth < -tie || depth >= depth_max - tie) continue;
+        ps.add(p, depth < l0 - tie ? ParticleKind::Wall : ParticleKind::Dummy, body);
       }
 }
 
@@ -389,7 +374,6 @@ BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_st
     }
     if (info.count == 0)
       throw InputError(scene.file_label(), "body[" + std::to_string(b) + "]", "the body holds no particle at this spacing");
-    info.signed_volume = enclosed_signed_volume(scene.bodies[b].geometry, d);
     out.bodies.push_back(info);
   }
   if (meshes) drop_close_fluid(out.particles, l0);

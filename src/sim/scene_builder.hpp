@@ -23,10 +23,6 @@ struct TankRegion {
 struct BodyParticles {
   std::size_t first = 0, count = 0, walls = 0;
   Real max_radius = 0.0;  // largest distance of a body particle from the motion's centre [m]
-  // The volume enclosed by the surfaces the fluid touches, + for a solid, - for a container's
-  // hole (m^3; m^2 per metre of depth in 2D); NaN for a mesh (not computed). The viscous
-  // traction's (grad u)^T part on a rigid body (docs/bodies.md: Loads).
-  Real signed_volume = 0.0;
 };
 
 struct BuiltScene {

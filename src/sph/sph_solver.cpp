@@ -361,6 +361,37 @@ void SphSolver::interact_with(const K& kernel) {
   }
   a_max_ = std::sqrt(a_max2);
   mu_max_ = mu_max;
+  if (bodies && laminar) {
+    // The laminar term's load on a body, as in MPS (MpsSolver::add_viscous_body_loads): with the
+    // velocity of the body's rigid motion at the fluid particle, u_b(x_i), in place of v_j, so
+    // that the grad(u)^T part of the traction is there and a rigidly co-rotating fluid exerts none.
+    const auto& states = *body_states_;
+#pragma omp parallel for schedule(dynamic, 64) reduction(+ : load[:load_len])
+    for (std::int64_t ii = 0; ii < count; ++ii) {
+      const auto i = static_cast<std::size_t>(ii);
+      const Vec3 xi{x[i], y[i], z[i]};
+      for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+        const std::uint32_t j = nl.indices[s];
+        if (body[j] < 0) continue;
+        const Real dx = xi[0] - x[j], dy = xi[1] - y[j], dz = xi[2] - z[j];
+        const Real r2 = dx * dx + dy * dy + dz * dz;
+        if (r2 >= support2 || r2 <= 0.0) continue;
+        const Real scale = lam_coef * r2 * kernel.f(std::sqrt(r2)) / (r2 + eta2) / (rho[i] + rho[j]);
+        const BodyState& st = states[static_cast<std::size_t>(body[j])];
+        const Vec3 ub = st.velocity_at(xi);
+        // The body's load changes by -m scale (v_j - u_b(x_i)), at x_j.
+        const Real fx = -m * scale * (vx[j] - ub[0]), fy = -m * scale * (vy[j] - ub[1]), fz = -m * scale * (vz[j] - ub[2]);
+        const Real rx = x[j] - st.center[0], ry = y[j] - st.center[1], rz = z[j] - st.center[2];
+        Real* l = load + 6 * body[j];
+        l[0] += fx;
+        l[1] += fy;
+        l[2] += fz;
+        l[3] += ry * fz - rz * fy;
+        l[4] += rz * fx - rx * fz;
+        l[5] += rx * fy - ry * fx;
+      }
+    }
+  }
   loads_.resize(body_count);
   for (std::size_t b = 0; b < body_count; ++b)
     for (int a = 0; a < 3; ++a) {
