@@ -44,8 +44,9 @@ std::unique_ptr<PenetrationGuard> make_penetration_guard(const Scene& scene);
 // A fluid particle counts as inside a body once it is deeper than `tolerance` spacings below the
 // surface. The default, 0.5, is the wall layer's mid-line: a particle between the surface and
 // there (the fluid's particles fluctuate about l0/2 outside it) still meets the wall layer's
-// full repulsion, and moving it would only shake the flow (measured: the rotating pump slice blew
-// up at t = 5 ms with tolerance 0 and runs with 0.5). 0 puts back every particle past the surface.
+// full repulsion, and moving it would only shake the flow (measured on a rotating 2D pump slice at
+// l0 = 2 mm, dt = 0.1 ms: blew up at t = 5 ms with tolerance 0, at 12 ms with 0.5; docs/bodies.md).
+// 0 puts back every particle past the surface.
 constexpr Real kDefaultPenetrationTolerance = 0.5;
 std::unique_ptr<PenetrationGuard> make_penetration_guard(const Scene& scene, Real tolerance);
 

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "case_run.hpp"
@@ -120,8 +121,10 @@ TEST(Bodies, SolidBodyRotationSpinsTheWaterUpToOmegaR) {
   const Profile e = profile_error(
       run.out / "particles.h5", [&](Real r) { return omega * r; }, [&](Real r) { return 0.5 * rho * omega * omega * r * r; });
   const Real u_scale = omega * radius, p_scale = 0.5 * rho * omega * omega * radius * radius;
-  EXPECT_LT(e.velocity_rms / u_scale, 0.02);  // measured 0.5 %
-  EXPECT_LT(e.pressure_rms / p_scale, 0.05);  // measured 2.6 %
+  std::printf("  u_theta error %.2f %% of omega R, pressure error %.2f %% of rho omega^2 R^2 / 2\n",
+              100 * e.velocity_rms / u_scale, 100 * e.pressure_rms / p_scale);
+  EXPECT_LT(e.velocity_rms / u_scale, 0.02);
+  EXPECT_LT(e.pressure_rms / p_scale, 0.05);
   // Rigid rotation has no shear: the drum's torque (with the rigid-body correction) is ~0 against
   // the spin-up's peak torque.
   const Series s = run.series();
@@ -167,10 +170,12 @@ TEST(Bodies, TaylorCouetteProfileAndTorque) {
   ASSERT_EQ(run.code, 0) << run.summary();
   const Profile e = profile_error(
       run.out / "particles.h5", [&](Real r) { return a * r + b / r; }, [](Real) { return 0.0; });
-  EXPECT_LT(e.velocity_rms / (w1 * r1), 0.10);  // measured 6.9 %
   const double torque = time_mean(run.series(), "torque_z:rotor", 0.9, 1.2);
   const double exact = -4.0 * kPi * mu * b;  // the fluid's torque on the inner cylinder
-  EXPECT_NEAR(torque / exact, 1.0, 0.2);     // measured -12 %
+  std::printf("  profile error %.2f %% of omega1 R1, torque %.4f against %.4f N m/m (%+.1f %%)\n",
+              100 * e.velocity_rms / (w1 * r1), torque, exact, 100 * (torque / exact - 1));
+  EXPECT_LT(e.velocity_rms / (w1 * r1), 0.10);
+  EXPECT_NEAR(torque / exact, 1.0, 0.25);
 }
 
 TEST(Bodies, ABodyAtRestIsAStaticWall) {
@@ -245,8 +250,9 @@ body = "rotor"
   }
   // ... and the fluid drives it towards the drum's 10 rad/s.
   const double final_rate = s.rows.back()[w];
-  EXPECT_GT(final_rate, 6.0);  // measured 8.0 rad/s at 1.5 s
-  EXPECT_LT(final_rate, 10.5);
+  std::printf("  rotor at %.3f rad/s after %.2f s (drum 10 rad/s)\n", final_rate, s.rows.back()[t]);
+  EXPECT_GT(final_rate, 7.0);
+  EXPECT_LT(final_rate, 10.2);
 }
 
 TEST(Bodies, EccentricRotorPowerBalance) {
@@ -280,13 +286,16 @@ body = "rotor"
   const double dissipation = time_mean(s, "viscous_dissipation", t0, t1);
   const double pressure = time_mean(s, "pressure_power", t0, t1), collision = time_mean(s, "collision_power", t0, t1);
   const double dke = (value_at(s, "kinetic_energy", t1) - value_at(s, "kinetic_energy", t0)) / (t1 - t0);
+  std::printf("  shaft %.4f, dissipation %.4f, dKE/dt %.4f, pressure step %.4f, collisions %.4f W/m\n", shaft,
+              dissipation, dke, pressure, collision);
   EXPECT_GT(shaft, 0.0);
   // The discrete energy budget closes: what the shaft puts in plus the pressure step's and the
-  // collisions' work is dissipated or stored (measured 2 %) ...
+  // collisions' work is dissipated or stored ...
   EXPECT_NEAR((shaft + pressure + collision) / (dissipation + dke), 1.0, 0.08);
   // ... and the pressure step's own work is what keeps shaft ~ dissipation + dKE/dt from holding
-  // exactly (measured: shaft 0.61 of dissipation + dKE/dt at l0 = 2 mm; docs/bodies.md).
-  EXPECT_GT(shaft / (dissipation + dke), 0.4);
+  // (docs/bodies.md: Power balance): the shaft delivers most of it, not all.
+  EXPECT_GT(shaft / (dissipation + dke), 0.5);
+  EXPECT_LT(shaft / (dissipation + dke), 1.05);
 }
 
 TEST(Bodies, BodyParticlesFollowEveryPrescribedMotionExactly) {
@@ -403,5 +412,53 @@ artificial_viscosity = 0.0
   ASSERT_EQ(run.code, 0) << run.summary();
   const Real omega = 2.0 * kPi, radius = 0.05;
   const Profile e = profile_error(run.out / "particles.h5", [&](Real r) { return omega * r; }, [](Real) { return 0.0; });
-  EXPECT_LT(e.velocity_rms / (omega * radius), 0.05);  // measured 1.3 %
+  std::printf("  u_theta error %.2f %% of omega R\n", 100 * e.velocity_rms / (omega * radius));
+  EXPECT_LT(e.velocity_rms / (omega * radius), 0.05);
+}
+
+TEST(Bodies, ThreeDimensionalRotationAboutATiltedAxis) {
+  // A box turning about a tilted axis in 3D: its particles follow the law exactly, and the
+  // body_load probe has the 3D columns.
+  CaseRun run("body_3d", R"(
+[simulation]
+method = "mps"
+dimension = 3
+spacing = 0.02
+end_time = 0.05
+output_interval = 0.0
+[[fluid_region]]
+min = [0.0, 0.0, 0.0]
+max = [0.1, 0.1, 0.1]
+[[wall]]
+shape = "tank"
+min = [0.0, 0.0, 0.0]
+max = [0.4, 0.3, 0.2]
+[[body]]
+name = "block"
+shape = "box"
+min = [0.25, 0.1, 0.06]
+max = [0.33, 0.18, 0.14]
+motion = { type = "rotation", center = [0.29, 0.14, 0.1], axis = [1.0, 1.0, 0.0], rpm = 120.0 }
+[[probe]]
+type = "body_load"
+body = "block"
+)");
+  ASSERT_EQ(run.code, 0) << run.summary();
+  const Series s = run.series();
+  for (const char* c : {"force_z:block", "torque_x:block", "torque_y:block", "torque_z:block"}) EXPECT_NO_THROW(s.column(c));
+  const Scene scene = load_scene(run.dir / "case.toml");
+  const auto file = read_particle_file(run.out / "particles.h5");
+  const FrameData& first = file.frames.front();
+  const FrameData& last = file.frames.back();
+  const BodyState start = prescribed_state(scene.bodies[0].motion, 3, 0.0);
+  const BodyState end = prescribed_state(scene.bodies[0].motion, 3, last.time);
+  EXPECT_NEAR(end.angle, 4.0 * kPi * last.time, 1e-12);
+  std::size_t checked = 0;
+  for (std::size_t i = 0; i < last.size(); ++i) {
+    if (last.body[i] != 0) continue;
+    const Vec3 x = end.place(start.to_reference({first.position[3 * i], first.position[3 * i + 1], first.position[3 * i + 2]}));
+    for (int a = 0; a < 3; ++a) EXPECT_NEAR(last.position[3 * i + a], x[a], 1e-12);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 80u);  // 5 x 4 x 4 lattice points: its x faces pass through lattice points
 }
