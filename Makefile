@@ -8,7 +8,7 @@ CASE_NAME = $(basename $(notdir $(CASE)))
 OUT ?= out/$(CASE_NAME)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build run test bench study-mps study-sph clean
+.PHONY: all deps configure build run test bench study-mps study-sph study-bodies clean
 
 all: build
 
@@ -37,6 +37,9 @@ study-mps: build
 
 study-sph: build
 	@/usr/bin/python3 scripts/study_sph.py
+
+study-bodies: build
+	@/usr/bin/python3 scripts/study_bodies.py
 
 clean:
 	rm -rf $(BUILD_DIR) $(BUILD_DIR).configure.log
