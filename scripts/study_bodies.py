@@ -181,7 +181,7 @@ def couette_measures(out, s):
             means.append(ut[m].mean())
     return {"R1": R1, "R2": R2, "omega": w1, "rho": rho, "nu": nu, "A": A, "B": B, "l0": l0, "t": t,
             "profile_err": np.sqrt(np.mean((ut - (A * r + B / r)) ** 2)) / (w1 * R1), "torque": torque,
-            "torque_exact": exact, "torque_err": (torque - exact) / abs(exact), "window": (0.75 * end, end),
+            "torque_exact": exact, "torque_err": torque / exact - 1.0, "window": (0.75 * end, end),
             "bins": (np.array(centres), np.array(means)), "history": (ts["time"], ts["torque_z:rotor"])}
 
 
@@ -499,7 +499,8 @@ def main(argv):
         lines += [f"R1 = {ref['R1']:g} m, omega1 = {ref['omega']:g} rad/s, R2 = {ref['R2']:g} m, nu = {ref['nu']:g} "
                   f"m^2/s, rho = {ref['rho']:g} kg/m^3: A = {ref['A']:.4f} 1/s, B = {ref['B']:.4e} m^2/s, "
                   f"-4 pi mu B = {ref['torque_exact']:.5f} N m per metre of depth. The torque is the time mean "
-                  f"over [{ref['window'][0]:.2f}, {ref['window'][1]:.2f}] s, the last quarter of the run. A run that went "
+                  f"over [{ref['window'][0]:.2f}, {ref['window'][1]:.2f}] s, the last quarter of the run; its error is "
+                  "T / T_exact - 1 (negative: smaller in magnitude). A run that went "
                   "unstable is measured up to its failure (marked).", ""]
     lines += ["| placement | l0 [mm] | fluid particles | steps | wall time [s] | profile RMS / (omega1 R1) | "
               "torque [N m/m] | torque error |", "|---|---|---|---|---|---|---|---|"]

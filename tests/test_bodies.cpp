@@ -414,6 +414,14 @@ artificial_viscosity = 0.0
   const Profile e = profile_error(run.out / "particles.h5", [&](Real r) { return omega * r; }, [](Real) { return 0.0; });
   std::printf("  u_theta error %.2f %% of omega R\n", 100 * e.velocity_rms / (omega * radius));
   EXPECT_LT(e.velocity_rms / (omega * radius), 0.05);
+  // The loads come out of the SPH pass too: the spin-up's torque, then none once the water turns
+  // with the drum.
+  const Series s = run.series();
+  const double late = std::abs(time_mean(s, "torque_z:drum", 0.3, 0.4));
+  const double peak = std::abs(time_mean(s, "torque_z:drum", 0.02, 0.06));
+  std::printf("  drum torque %.2e during the spin-up, %.2e at the end\n", peak, late);
+  EXPECT_GT(peak, 0.0);
+  EXPECT_LT(late, 0.1 * peak);
 }
 
 TEST(Bodies, ThreeDimensionalRotationAboutATiltedAxis) {

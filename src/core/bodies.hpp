@@ -55,6 +55,17 @@ struct BodyLoad {
   Vec3 torque{};
 };
 
+// Adds force f acting at `at` to a body's six load sums: the force, and the torque about `center`.
+inline void add_force_and_torque(Real* sum, const Vec3& center, const Vec3& at, const Vec3& f) {
+  const Real rx = at[0] - center[0], ry = at[1] - center[1], rz = at[2] - center[2];
+  sum[0] += f[0];
+  sum[1] += f[1];
+  sum[2] += f[2];
+  sum[3] += ry * f[2] - rz * f[1];
+  sum[4] += rz * f[0] - rx * f[2];
+  sum[5] += rx * f[1] - ry * f[0];
+}
+
 // Advances the bodies' motions (prescribed, or integrated from the fluid load).
 class BodyDynamics {
  public:

@@ -435,16 +435,8 @@ void MpsSolver::reset_body_loads() {
 }
 
 // Adds force f acting at `at` to body b's entries of `sum` (force, torque about its centre).
-void MpsSolver::add_load(const Real* sum, int b, const Vec3& at, const Vec3& f) const {
-  Real* s = const_cast<Real*>(sum) + 6 * b;
-  const Vec3& c = (*body_states_)[static_cast<std::size_t>(b)].center;
-  const Real rx = at[0] - c[0], ry = at[1] - c[1], rz = at[2] - c[2];
-  s[0] += f[0];
-  s[1] += f[1];
-  s[2] += f[2];
-  s[3] += ry * f[2] - rz * f[1];
-  s[4] += rz * f[0] - rx * f[2];
-  s[5] += rx * f[1] - ry * f[0];
+void MpsSolver::add_load(Real* sum, int b, const Vec3& at, const Vec3& f) const {
+  add_force_and_torque(sum + 6 * b, (*body_states_)[static_cast<std::size_t>(b)].center, at, f);
 }
 
 // The viscous load. The pair term of Eq. (9) between fluid particle i and body particle j,

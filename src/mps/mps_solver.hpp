@@ -108,7 +108,7 @@ class MpsSolver {
   void add_viscous_body_loads();
   void measure_dissipation();
   void add_pressure_body_loads();
-  void add_load(const Real* sum, int b, const Vec3& at, const Vec3& force) const;
+  void add_load(Real* sum, int b, const Vec3& at, const Vec3& force) const;
 
   MpsSettings s_;
   ParticleSet& ps_;

@@ -322,8 +322,9 @@ void SphSolver::interact_with(const K& kernel) {
       a_z[i] += azi;
     }
     // The sums over the threads' accumulators, gravity, and the largest acceleration. A body
-    // particle's sum is the fluid's force on it per unit mass: m times it is its load.
-#pragma omp for schedule(static) reduction(+ : load[:load_len])
+    // particle keeps its sum (the fluid's force on it per unit mass; it does not move) for the
+    // loads below; other boundary particles get 0.
+#pragma omp for schedule(static)
     for (std::int64_t ii = 0; ii < count; ++ii) {
       const auto i = static_cast<std::size_t>(ii);
       Real d = 0.0, ax = 0.0, ay = 0.0, az = 0.0;
@@ -335,19 +336,10 @@ void SphSolver::interact_with(const K& kernel) {
       }
       drho_[i] = d;
       if (!is_fluid(kind[i])) {  // boundary particles do not move
-        ax_[i] = ay_[i] = az_[i] = 0.0;
-        if (bodies && body[i] >= 0) {
-          const Vec3& c = (*body_states_)[static_cast<std::size_t>(body[i])].center;
-          Real* l = load + 6 * body[i];
-          const Real fx = m * ax, fy = m * ay, fz = m * az;
-          const Real rx = x[i] - c[0], ry = y[i] - c[1], rz = z[i] - c[2];
-          l[0] += fx;
-          l[1] += fy;
-          l[2] += fz;
-          l[3] += ry * fz - rz * fy;
-          l[4] += rz * fx - rx * fz;
-          l[5] += rx * fy - ry * fx;
-        }
+        const bool keep = bodies && body[i] >= 0;
+        ax_[i] = keep ? ax : 0.0;
+        ay_[i] = keep ? ay : 0.0;
+        az_[i] = keep ? az : 0.0;
         continue;
       }
       ax += gx;
@@ -361,6 +353,15 @@ void SphSolver::interact_with(const K& kernel) {
   }
   a_max_ = std::sqrt(a_max2);
   mu_max_ = mu_max;
+  if (bodies) {  // m times a body particle's sum is its load
+#pragma omp parallel for schedule(static) reduction(+ : load[:load_len])
+    for (std::int64_t ii = 0; ii < count; ++ii) {
+      const auto i = static_cast<std::size_t>(ii);
+      if (is_fluid(kind[i]) || body[i] < 0) continue;
+      add_force_and_torque(load + 6 * body[i], (*body_states_)[static_cast<std::size_t>(body[i])].center, {x[i], y[i], z[i]},
+                           {m * ax_[i], m * ay_[i], m * az_[i]});
+    }
+  }
   if (bodies && laminar) {
     // The laminar term's load on a body, as in MPS (MpsSolver::add_viscous_body_loads): with the
     // velocity of the body's rigid motion at the fluid particle, u_b(x_i), in place of v_j, so
@@ -380,15 +381,8 @@ void SphSolver::interact_with(const K& kernel) {
         const BodyState& st = states[static_cast<std::size_t>(body[j])];
         const Vec3 ub = st.velocity_at(xi);
         // The body's load changes by -m scale (v_j - u_b(x_i)), at x_j.
-        const Real fx = -m * scale * (vx[j] - ub[0]), fy = -m * scale * (vy[j] - ub[1]), fz = -m * scale * (vz[j] - ub[2]);
-        const Real rx = x[j] - st.center[0], ry = y[j] - st.center[1], rz = z[j] - st.center[2];
-        Real* l = load + 6 * body[j];
-        l[0] += fx;
-        l[1] += fy;
-        l[2] += fz;
-        l[3] += ry * fz - rz * fy;
-        l[4] += rz * fx - rx * fz;
-        l[5] += rx * fy - ry * fx;
+        add_force_and_torque(load + 6 * body[j], st.center, {x[j], y[j], z[j]},
+                             {-m * scale * (vx[j] - ub[0]), -m * scale * (vy[j] - ub[1]), -m * scale * (vz[j] - ub[2])});
       }
     }
   }
