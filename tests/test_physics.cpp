@@ -510,3 +510,42 @@ TEST(Physics, HydrostaticProbesReportMeanErrorAndNoise) {
   ASSERT_NE(middle, std::string::npos);
   EXPECT_EQ(s.substr(middle, 200).find("mean_error"), std::string::npos);
 }
+
+TEST(Physics, BodiesWithoutTheRigidBodyModuleAreAnInputError) {
+  // The core alone (this test binary links neither Bullet nor FCL) refuses a scene with a body,
+  // naming the key, before anything is written; the dam break beside it needs neither.
+  const auto dir = test::temp_dir("no_modules");
+  test::write_file(dir / "case.toml", R"(
+[simulation]
+method = "mps"
+dimension = 2
+spacing = 0.02
+end_time = 0.01
+[[fluid_region]]
+min = [0.0, 0.0]
+max = [0.2, 0.2]
+[[wall]]
+shape = "tank"
+min = [0.0, 0.0]
+max = [0.6, 0.4]
+[[body]]
+name = "post"
+shape = "cylinder"
+center = [0.4, 0.1]
+radius = 0.04
+motion = { type = "rotation", center = [0.4, 0.1], rpm = 30.0 }
+)");
+  RunOptions o;
+  o.scene = dir / "case.toml";
+  o.out_dir = dir / "out";
+  o.quiet = true;
+  try {
+    run_case(o);
+    ADD_FAILURE() << "a body ran without the rigid-body module";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.key(), "body");
+    EXPECT_NE(e.reason().find("rigid-body module"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "summary.json"));
+  std::filesystem::remove_all(dir);
+}
