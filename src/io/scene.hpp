@@ -14,7 +14,7 @@ namespace ringflow {
 
 struct SimulationParams {
   std::string name;
-  std::string method;  // "mps" (| "sph", planned)
+  std::string method;  // "mps" | "sph"
   int dimension = 2;
   Real spacing = 0.0;
   Real end_time = 0.0;
