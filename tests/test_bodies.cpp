@@ -92,12 +92,32 @@ double value_at(const Series& s, const std::string& column, double time) {
   return s.rows.back()[c];
 }
 
-const char* kDrum = R"(
+// Water filling a drum of radius 0.05 m, and the same between a 0.02 m rotor and the drum, on rings.
+const std::string kRingWater = R"(
 [[fluid_region]]
 shape = "cylinder"
 center = [0.0, 0.0]
 radius = 0.05
 placement = "rings"
+)";
+const std::string kAnnulusWater = R"(
+[[fluid_region]]
+shape = "annulus"
+center = [0.0, 0.0]
+inner_radius = 0.02
+outer_radius = 0.05
+placement = "rings"
+)";
+const std::string kFixedDrum = R"(
+[[wall]]
+shape = "cylinder"
+role = "container"
+center = [0.0, 0.0]
+radius = 0.05
+placement = "rings"
+)";
+
+const std::string kDrum = kRingWater + R"(
 [[body]]
 name = "drum"
 shape = "cylinder"
@@ -136,13 +156,7 @@ TEST(Bodies, SolidBodyRotationSpinsTheWaterUpToOmegaR) {
 
 namespace {
 std::string couette_scene(Real l0, Real end, const std::string& placement) {
-  return closed_header(l0, end, 1.0e-3, 1.0e-3) + R"(
-[[fluid_region]]
-shape = "annulus"
-center = [0.0, 0.0]
-inner_radius = 0.02
-outer_radius = 0.05
-placement = "rings"
+  return closed_header(l0, end, 1.0e-3, 1.0e-3) + kAnnulusWater + R"(
 [[wall]]
 shape = "cylinder"
 role = "container"
@@ -212,13 +226,7 @@ max = [0.6, 0.5]
 
 TEST(Bodies, AFreeRotorIsSpunUpByTheFluid) {
   const Real inertia = 1.0e-3;
-  CaseRun run("free_rotor", closed_header(0.0025, 1.5, 1.0e-3, 1.0e-3) + R"(
-[[fluid_region]]
-shape = "annulus"
-center = [0.0, 0.0]
-inner_radius = 0.02
-outer_radius = 0.05
-placement = "rings"
+  CaseRun run("free_rotor", closed_header(0.0025, 1.5, 1.0e-3, 1.0e-3) + kAnnulusWater + R"(
 [[body]]
 name = "drum"
 shape = "cylinder"
@@ -256,18 +264,7 @@ body = "rotor"
 }
 
 TEST(Bodies, EccentricRotorPowerBalance) {
-  CaseRun run("eccentric", closed_header(0.0025, 0.8, 1.0e-3, 4.0e-4) + R"(
-[[fluid_region]]
-shape = "cylinder"
-center = [0.0, 0.0]
-radius = 0.05
-placement = "rings"
-[[wall]]
-shape = "cylinder"
-role = "container"
-center = [0.0, 0.0]
-radius = 0.05
-placement = "rings"
+  CaseRun run("eccentric", closed_header(0.0025, 0.8, 1.0e-3, 4.0e-4) + kRingWater + kFixedDrum + R"(
 [[body]]
 name = "rotor"
 shape = "cylinder"
@@ -407,7 +404,7 @@ kinematic_viscosity = 2.0e-3
 gravity = [0.0, 0.0]
 [sph]
 artificial_viscosity = 0.0
-)" + std::string(kDrum);
+)" + kDrum;
   CaseRun run("sph_drum", scene);
   ASSERT_EQ(run.code, 0) << run.summary();
   const Real omega = 2.0 * kPi, radius = 0.05;
