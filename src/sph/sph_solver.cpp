@@ -260,16 +260,21 @@ void SphSolver::interact_with(const K& kernel) {
   {
     const int threads = omp_get_num_threads(), me = omp_get_thread_num();
 #pragma omp single
-    accumulators_.resize(static_cast<std::size_t>(threads));
+    {
+      accumulators_.resize(static_cast<std::size_t>(threads));
+      partition_rows(threads);
+    }
     std::vector<Real>& acc = accumulators_[static_cast<std::size_t>(me)];
     acc.assign(4 * n, 0.0);
     Real* a_rho = acc.data();
     Real* a_x = a_rho + n;
     Real* a_y = a_x + n;
     Real* a_z = a_y + n;
-#pragma omp for schedule(dynamic, 64)
-    for (std::int64_t ii = 0; ii < count; ++ii) {
-      const auto i = static_cast<std::size_t>(ii);
+    // A static partition balanced by pair count: each thread sums its rows in a fixed order,
+    // so that a run is bit-reproducible at a given thread count.
+    const std::size_t row_begin = partition_[static_cast<std::size_t>(me)];
+    const std::size_t row_end = partition_[static_cast<std::size_t>(me) + 1];
+    for (std::size_t i = row_begin; i < row_end; ++i) {
       const Real xi = x[i], yi = y[i], zi = z[i];
       const Real vxi = vx[i], vyi = vy[i], vzi = vz[i];
       const Real rhoi = rho[i], pti = pt[i], inv_rhoi = inv_rho[i];
@@ -321,6 +326,7 @@ void SphSolver::interact_with(const K& kernel) {
       a_y[i] += ayi;
       a_z[i] += azi;
     }
+#pragma omp barrier
     // The sums over the threads' accumulators, gravity, and the largest acceleration. A body
     // particle keeps its sum (the fluid's force on it per unit mass; it does not move) for the
     // loads below; other boundary particles get 0.
@@ -367,7 +373,7 @@ void SphSolver::interact_with(const K& kernel) {
     // velocity of the body's rigid motion at the fluid particle, u_b(x_i), in place of v_j, so
     // that the grad(u)^T part of the traction is there and a rigidly co-rotating fluid exerts none.
     const auto& states = *body_states_;
-#pragma omp parallel for schedule(dynamic, 64) reduction(+ : load[:load_len])
+#pragma omp parallel for schedule(static) reduction(+ : load[:load_len])
     for (std::int64_t ii = 0; ii < count; ++ii) {
       const auto i = static_cast<std::size_t>(ii);
       const Vec3 xi{x[i], y[i], z[i]};
@@ -392,6 +398,27 @@ void SphSolver::interact_with(const K& kernel) {
       loads_[b].force[a] = load_sum_[6 * b + a];
       loads_[b].torque[a] = load_sum_[6 * b + 3 + a];
     }
+}
+
+void SphSolver::partition_rows(int threads) {
+  // Row i costs its pairs plus a fixed overhead: the cumulative cost offsets[i] + i rises with i,
+  // and thread k takes the rows where it crosses k / threads of the total.
+  const std::size_t n = ps_.size();
+  const auto& offsets = neighbors_.offsets;
+  const double total = static_cast<double>(offsets[n]) + static_cast<double>(n);
+  partition_.resize(static_cast<std::size_t>(threads) + 1);
+  partition_[0] = 0;
+  for (int k = 1; k < threads; ++k) {
+    const double target = total * k / threads;
+    std::size_t lo = partition_[static_cast<std::size_t>(k) - 1], hi = n;
+    while (lo < hi) {  // the first row whose cumulative cost reaches the target
+      const std::size_t mid = (lo + hi) / 2;
+      if (static_cast<double>(offsets[mid]) + static_cast<double>(mid) < target) lo = mid + 1;
+      else hi = mid;
+    }
+    partition_[static_cast<std::size_t>(k)] = lo;
+  }
+  partition_[static_cast<std::size_t>(threads)] = n;
 }
 
 Real SphSolver::stable_dt(Real u_max, Real cfl, Real dt_max) const {

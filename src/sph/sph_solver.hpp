@@ -91,6 +91,7 @@ class SphSolver {
   void interaction_pass();
   template <class K>
   void interact_with(const K& kernel);
+  void partition_rows(int threads);
 
   SphSettings s_;
   ParticleSet& ps_;
@@ -99,6 +100,7 @@ class SphSolver {
   NeighborList neighbors_;   // each pair with a fluid end once, in the row of its lower index
   std::vector<std::vector<Real>> accumulators_;  // per thread: density rate, acceleration x, y, z
   std::vector<std::uint32_t> row_count_;
+  std::vector<std::size_t> partition_;  // per thread: its first row of the interaction pass (+ the end)
   std::vector<std::uint8_t> query_;
   std::vector<Real> bx_, by_, bz_;  // positions at the last list build
   std::vector<Real> ax_, ay_, az_, drho_;
