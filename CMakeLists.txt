@@ -31,7 +31,6 @@ find_package(tomlplusplus REQUIRED)
 # It must never link Bullet, assimp or FCL (a dam break does not pay for them).
 add_library(ringflow_core
   src/core/particles.cpp
-  src/core/bodies.cpp
   src/neighbor/cell_list.cpp
   src/kernels/registry.cpp
   src/mps/lattice.cpp
@@ -45,8 +44,14 @@ add_library(ringflow_core
   src/io/text_output.cpp
   src/io/reference_data.cpp
   src/sim/scene_builder.cpp
+  src/sim/solver_settings.cpp
+  src/sim/method.cpp
+  src/sim/coupling.cpp
   src/sim/probes.cpp
   src/sim/health.cpp
+  src/sim/simulation.cpp
+  src/sim/observers.cpp
+  src/sim/validation.cpp
   src/sim/runner.cpp
 )
 target_include_directories(ringflow_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -4,6 +4,7 @@
 #include "io/scene.hpp"
 #include "mps/mps_solver.hpp"
 #include "sim/scene_builder.hpp"
+#include "sim/solver_settings.hpp"
 #include "sph/sph_solver.hpp"
 
 using namespace ringflow;
@@ -33,7 +34,7 @@ static void BM_MpsStep(benchmark::State& state) {
   Scene scene = dam_break_scene();
   scene.mps.preconditioner = state.range(0) == 0 ? "jacobi" : "incomplete-cholesky";
   auto built = build_scene(scene);
-  mps::MpsSolver solver(mps::MpsSettings::from_scene(scene), built.particles);
+  mps::MpsSolver solver(mps_settings(scene), built.particles);
   solver.prepare();
   for (int k = 0; k < 200; ++k) solver.step(5e-4);
   ParticleSet start;
@@ -47,10 +48,10 @@ static void BM_MpsStep(benchmark::State& state) {
     iterations = solver.step(5e-4).solve.iterations;
   }
   state.counters["cg_iterations"] = iterations;
-  const auto& t = solver.timing();
+  const auto& t = solver.pipeline();
   const double steps = static_cast<double>(state.iterations()) + 200.0;
-  state.counters["neighbours_ms"] = 1e3 * t.neighbours / steps;
-  state.counters["solve_ms"] = 1e3 * t.solve / steps;
+  state.counters["neighbours_ms"] = 1e3 * t.seconds("neighbours") / steps;
+  state.counters["solve_ms"] = 1e3 * t.seconds("solve") / steps;
 }
 BENCHMARK(BM_MpsStep)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);  // 0 Jacobi, 1 incomplete Cholesky
 
@@ -61,7 +62,7 @@ BENCHMARK(BM_MpsStep)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);  // 0 Jaco
 static void BM_SphInteraction(benchmark::State& state) {
   const Scene scene = load_scene(RINGFLOW_SOURCE_DIR "/cases/dam_break_2d_sph.toml");
   auto built = build_scene(scene);
-  sph::SphSolver solver(sph::SphSettings::from_scene(scene, built.expected_max_speed), built.particles);
+  sph::SphSolver solver(sph_settings(scene, built.expected_max_speed), built.particles);
   solver.prepare();
   for (int k = 0; k < 1500; ++k) solver.step(7e-5);
   for (auto _ : state) solver.interact();
@@ -98,7 +99,7 @@ BENCHMARK(BM_NeighbourListMasked)->Arg(0)->Arg(1);
 static void BM_NeighbourListEvolved(benchmark::State& state) {
   const Scene scene = dam_break_scene();
   auto built = build_scene(scene);
-  mps::MpsSolver solver(mps::MpsSettings::from_scene(scene), built.particles);
+  mps::MpsSolver solver(mps_settings(scene), built.particles);
   solver.prepare();
   for (int k = 0; k < 200; ++k) solver.step(5e-4);
   auto& ps = built.particles;

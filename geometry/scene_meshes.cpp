@@ -102,11 +102,11 @@ TriangleMesh load_scene_mesh(const MeshShape& shape, int dimension, const std::s
   return std::move(r.mesh);
 }
 
-void install_scene_mesh_builder() {
+MeshBuilder scene_mesh_builder() {
   MeshBuilder b;
   b.particles = build_particles;
   b.excluded = build_excluded;
-  set_mesh_builder(std::move(b));
+  return b;
 }
 
 }  // namespace ringflow::geometry

@@ -1,13 +1,14 @@
 #pragma once
-// Scene integration: installs the mesh builder of the scene builder (sim/scene_builder.hpp), so
-// that `[[wall]] shape = "mesh"` and `[[fluid_region]] shape = "mesh"` are voxelised on the
-// scene's lattice (with the voxel cache). The core never links this; the executable does.
+// Scene integration: the mesh builder of the scene builder (sim/scene_builder.hpp), so that
+// `[[wall]] shape = "mesh"` and `[[fluid_region]] shape = "mesh"` are voxelised on the scene's
+// lattice (with the voxel cache). The core never links this; the executable hands it to the run.
 #include "geometry/mesh.hpp"
 #include "io/scene.hpp"
+#include "sim/scene_builder.hpp"
 
 namespace ringflow::geometry {
 
-void install_scene_mesh_builder();
+MeshBuilder scene_mesh_builder();
 
 // The placement of a scene mesh (units, scale, rotate, translate).
 Placement placement_of(const MeshShape& shape, int dimension);

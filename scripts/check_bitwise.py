@@ -8,7 +8,7 @@ Each case runs with both binaries for a short simulated time (the 2D cases to T2
 the 3D ones to T3D, default 0.01 s, frames every 1/5 of it) and every dataset of every frame of
 particles.h5 must be bit-identical. The body loads of timeseries.csv are compared too: bit-identical
 as well, or, with --loads-rtol, within that relative tolerance (what a scheme that sums in another
-order can promise). Exit 0 when all agree, 1 otherwise; a table of the cases is printed.
+order can promise; --loads-only leaves the particles out). Exit 0 when all agree, 1 otherwise; a table of the cases is printed.
 """
 import argparse
 import glob
@@ -47,8 +47,10 @@ def load_columns(path):
     return [header[i] for i in keep], data[:, keep]
 
 
-def compare(a_dir, b_dir, loads_rtol):
+def compare(a_dir, b_dir, loads_rtol, loads_only=False):
     fa, fb = frames(os.path.join(a_dir, "particles.h5")), frames(os.path.join(b_dir, "particles.h5"))
+    if loads_only:
+        fa, fb = {}, {}
     if sorted(fa) != sorted(fb):
         return f"datasets differ: {sorted(set(fa) ^ set(fb))[:6]}"
     for k in sorted(fa):
@@ -83,6 +85,9 @@ def main():
     ap.add_argument("--time-2d", type=float, default=0.1)
     ap.add_argument("--time-3d", type=float, default=0.01)
     ap.add_argument("--loads-rtol", type=float, default=0.0)
+    ap.add_argument("--loads-only", action="store_true",
+                    help="compare the body loads alone (a case whose loads feed back into the motion, run "
+                         "against a build that sums them in another order)")
     ap.add_argument("--skip", action="append", default=[], help="case file names to leave out")
     ap.add_argument("--keep", help="folder to keep the outputs in")
     args = ap.parse_args()
@@ -100,7 +105,7 @@ def main():
         try:
             run(args.reference, case, a, args.threads, end_time)
             run(args.new, case, b, args.threads, end_time)
-            problem = compare(a, b, args.loads_rtol)
+            problem = compare(a, b, args.loads_rtol, args.loads_only)
         except RuntimeError as e:
             problem = str(e)
         print(f"{name:28s} t = {end_time:<6g} threads {args.threads}: {'identical' if not problem else 'DIFFERS: ' + problem}")

@@ -49,6 +49,13 @@ inline Series read_series(const std::filesystem::path& csv) {
   return s;
 }
 
+// The modules the runs of a test binary get (the core tests: none; the body tests: the
+// executable's, see test_bodies.cpp).
+inline Modules& case_modules() {
+  static Modules modules;
+  return modules;
+}
+
 struct CaseRun {
   std::filesystem::path dir, out;
   int code = -1;
@@ -61,6 +68,7 @@ struct CaseRun {
     o.out_dir = out;
     o.overrides = overrides;
     o.quiet = true;
+    o.modules = case_modules();
     code = run_case(o);
   }
   ~CaseRun() { std::filesystem::remove_all(dir); }

@@ -22,12 +22,13 @@ using namespace ringflow::test;
 namespace {
 
 // The executable's modules, for the runs of this binary.
+Modules executable_modules() {
+  return {geometry::scene_mesh_builder(), make_rigid_world,
+          [](const Scene& s) { return geometry::make_penetration_guard(s); }};
+}
 class InstallBodyModules : public ::testing::Environment {
  public:
-  void SetUp() override {
-    geometry::install_scene_mesh_builder();
-    set_body_modules({make_rigid_world, [](const Scene& s) { return geometry::make_penetration_guard(s); }});
-  }
+  void SetUp() override { case_modules() = executable_modules(); }
 };
 const auto* const kEnvironment = ::testing::AddGlobalTestEnvironment(new InstallBodyModules);
 
@@ -332,6 +333,7 @@ max = [0.6, 0.36]
     o.scene = dir / "case.toml";
     o.out_dir = dir / "out";
     o.quiet = true;
+    o.modules = executable_modules();
     ASSERT_EQ(run_case(o), 0) << m;
     const Scene scene = load_scene(dir / "case.toml");
     const auto file = read_particle_file(dir / "out" / "particles.h5");
@@ -378,14 +380,14 @@ class ScriptedGuard final : public PenetrationGuard {
 TEST(Bodies, PenetrationCorrectionsAreCountedAndABurstIsAWarning) {
   const std::string scene = closed_header(0.004, 0.01, 2.0e-3, 1.0e-3) + kDrum;
   for (const std::size_t burst : {std::size_t{3}, std::size_t{40}}) {
-    set_body_modules({make_rigid_world, [burst](const Scene&) { return std::make_unique<ScriptedGuard>(burst); }});
+    case_modules().guard = [burst](const Scene&) { return std::make_unique<ScriptedGuard>(burst); };
     CaseRun run("guard_" + std::to_string(burst), scene);
     ASSERT_EQ(run.code, 0) << run.summary();
     EXPECT_EQ(run.summary_number("penetration_corrections"), static_cast<double>(burst));
     // The threshold is 0.1 % of the fluid particles, at least 10 (here 10): 3 passes, 40 warns.
     EXPECT_EQ(run.summary().find("\"warnings\"") != std::string::npos, burst > 10) << run.summary();
   }
-  set_body_modules({make_rigid_world, [](const Scene& s) { return geometry::make_penetration_guard(s); }});
+  case_modules() = executable_modules();
 }
 
 TEST(Bodies, SphRunsAMovingBody) {

@@ -75,9 +75,13 @@ TEST(Cli, BadCommandLineExitsTwo) {
   // --print-pipeline validates and lists the stages without running or writing anything.
   r = f.run("run " + quoted(scene) + " --out " + quoted(f.dir / "dry") + " --print-pipeline --set fluid.kinematic_viscosity=0");
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("no viscous pass"), std::string::npos) << r.output;
+  // The printed list is the solver's stage list: no viscous stage when nu = 0, one with it.
+  EXPECT_NE(r.output.find(". explicit: gravity"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find(". viscosity:"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("200 fluid"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(f.dir / "dry"));
+  r = f.run("run " + quoted(scene) + " --print-pipeline --set fluid.kinematic_viscosity=1e-6");
+  EXPECT_NE(r.output.find("1. viscosity: Laplacian of the velocity (Eq. 9"), std::string::npos) << r.output;
 }
 
 TEST(Cli, RunThenInfo) {

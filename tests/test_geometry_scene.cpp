@@ -12,6 +12,8 @@
 using namespace ringflow;
 
 namespace {
+
+BuiltScene build_scene_with_meshes(const Scene& scene) { return build_scene(scene, {}, geometry::scene_mesh_builder()); }
 const std::string kBinary = RINGFLOW_BINARY;
 const std::string kMeshes = std::string(RINGFLOW_SOURCE_DIR) + "/meshes/test/";
 constexpr double kPi = 3.14159265358979323846;
@@ -82,9 +84,8 @@ TEST(GeometryScene, MeshKeysAreValidated) {
 
 TEST(GeometryScene, ContainerMinusSolidBelowALevel) {
   CacheDir cache;
-  geometry::install_scene_mesh_builder();
   const Scene scene = parse_scene_text(container_scene(), "case.toml");
-  const BuiltScene b = build_scene(scene);
+  const BuiltScene b = build_scene(scene, {}, geometry::scene_mesh_builder());
   const ParticleSet& ps = b.particles;
   const std::size_t fluid = ps.count(ParticleKind::Fluid);
   // The box's lattice points inside the cylinder (axis (0.0011, 0.0009), r = 0.03) and outside the
@@ -109,28 +110,25 @@ TEST(GeometryScene, ContainerMinusSolidBelowALevel) {
   std::size_t entries = 0;
   for (const auto& e : std::filesystem::directory_iterator(cache.dir)) entries += e.path().extension() == ".h5";
   EXPECT_EQ(entries, 2u);
-  const BuiltScene again = build_scene(scene);
+  const BuiltScene again = build_scene(scene, {}, geometry::scene_mesh_builder());
   EXPECT_EQ(again.particles.x, ps.x);
   EXPECT_EQ(again.particles.kind, ps.kind);
   // Without the geometry library a mesh shape is an input error.
-  set_mesh_builder({});
   try {
-    build_scene(scene);
+    build_scene(scene, {}, MeshBuilder{});
     ADD_FAILURE() << "built without a mesh builder";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("need the geometry library"), std::string::npos) << e.what();
   }
-  geometry::install_scene_mesh_builder();
 }
 
 TEST(GeometryScene, MeshFluidRegionFillsTheInside) {
   CacheDir cache;
-  geometry::install_scene_mesh_builder();
   const double l0 = 0.005;
   const std::string text = header(3, l0) + "[[fluid_region]]\nshape = \"mesh\"\nmesh = \"" + kMeshes +
                            "sphere.stl\"\ntranslate = [0.1, 0.06, 0.1]\n"
                            "[[wall]]\nshape = \"tank\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.2, 0.2, 0.2]\n";
-  const BuiltScene b = build_scene(parse_scene_text(text, "case.toml"));
+  const BuiltScene b = build_scene_with_meshes(parse_scene_text(text, "case.toml"));
   const double expected = 4.0 / 3.0 * kPi * std::pow(0.05, 3) / std::pow(l0, 3);
   EXPECT_NEAR(static_cast<double>(b.particles.count(ParticleKind::Fluid)), expected, 0.03 * expected);
   EXPECT_NEAR(b.fluid_min[1], 0.06 - 0.05, l0);
@@ -180,7 +178,7 @@ TEST(GeometryScene, CylinderAndAnnulusFluidRegions) {
   const std::string text = header(2, l0) +
                            "[[fluid_region]]\nshape = \"annulus\"\ncenter = [0.3013, 0.2987]\ninner_radius = 0.1\nouter_radius = 0.2\n" + tank;
   const Scene s = parse_scene_text(text, "case.toml");
-  const BuiltScene b = build_scene(s);
+  const BuiltScene b = build_scene(s, {}, geometry::scene_mesh_builder());
   const double expected = kPi * (0.2 * 0.2 - 0.1 * 0.1) / (l0 * l0);
   EXPECT_NEAR(static_cast<double>(b.particles.count(ParticleKind::Fluid)), expected, 0.01 * expected);
   for (std::size_t i = 0; i < b.particles.size(); ++i) {
@@ -201,21 +199,20 @@ TEST(GeometryScene, CylinderAndAnnulusFluidRegions) {
   const std::string text3 = header(3, l0) +
                             "[[fluid_region]]\nshape = \"cylinder\"\ncenter = [0.3, 0.3, 0.3]\nradius = 0.08\naxis = [1.0, 0.0, 0.0]\n"
                             "length = 0.3\n[[wall]]\nshape = \"tank\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.6, 0.6, 0.6]\n";
-  const BuiltScene b3 = build_scene(parse_scene_text(text3, "case.toml"));
+  const BuiltScene b3 = build_scene_with_meshes(parse_scene_text(text3, "case.toml"));
   const double expected3 = kPi * 0.08 * 0.08 * 0.3 / std::pow(l0, 3);
   EXPECT_NEAR(static_cast<double>(b3.particles.count(ParticleKind::Fluid)), expected3, 0.02 * expected3);
 }
 
 TEST(GeometryScene, WaterRingInThePumpIsTheAnnulusMinusTheImpeller) {
   CacheDir cache;
-  geometry::install_scene_mesh_builder();
   const std::string meshes = std::string(RINGFLOW_SOURCE_DIR) + "/meshes/";
   const double l0 = 0.002;
   const std::string text = header(2, l0) +
                            "[[fluid_region]]\nshape = \"annulus\"\ncenter = [0.0, 0.0]\ninner_radius = 0.045\nouter_radius = 0.06\n"
                            "[[wall]]\nshape = \"mesh\"\nmesh = \"" + meshes + "casing.stl\"\nrole = \"container\"\n"
                            "[[wall]]\nshape = \"mesh\"\nmesh = \"" + meshes + "impeller.stl\"\n";
-  const BuiltScene b = build_scene(parse_scene_text(text, "case.toml"));
+  const BuiltScene b = build_scene_with_meshes(parse_scene_text(text, "case.toml"));
   std::size_t fluid = 0;
   for (std::size_t i = 0; i < b.particles.size(); ++i) {
     if (!is_fluid(b.particles.kind[i])) continue;
@@ -235,7 +232,7 @@ TEST(GeometryScene, BoxAndCylinderWalls) {
   const double l0 = 0.01;
   const std::string tank = "[[wall]]\nshape = \"tank\"\nmin = [0.0, 0.0]\nmax = [0.6, 0.6]\n";
   const std::string water = "[[fluid_region]]\nmin = [0.0, 0.0]\nmax = [0.6, 0.4]\n";
-  BuiltScene b = build_scene(parse_scene_text(
+  BuiltScene b = build_scene_with_meshes(parse_scene_text(
       header(2, l0) + water + tank + "[[wall]]\nshape = \"box\"\nmin = [0.1, 0.1]\nmax = [0.3, 0.2]\n", "case.toml"));
   EXPECT_EQ(b.particles.count(ParticleKind::Fluid), 60u * 40u - 200u);
   std::size_t wall = 0, dummy = 0;
@@ -249,7 +246,7 @@ TEST(GeometryScene, BoxAndCylinderWalls) {
   EXPECT_EQ(wall, 200u - 18u * 8u);
   EXPECT_EQ(wall + dummy, 200u - 12u * 2u);
   // 2D solid disc: its layers fill the ring of depth (1 + 3.1) l0.
-  b = build_scene(parse_scene_text(header(2, 0.005) + water + tank +
+  b = build_scene_with_meshes(parse_scene_text(header(2, 0.005) + water + tank +
                                        "[[wall]]\nshape = \"cylinder\"\ncenter = [0.3013, 0.2011]\nradius = 0.1\n",
                                    "case.toml"));
   const double D = 4.1 * 0.005;
@@ -266,7 +263,7 @@ TEST(GeometryScene, BoxAndCylinderWalls) {
   EXPECT_NEAR(static_cast<double>(layers), ring, 0.02 * ring);
   // 3D cylinder container filled by a box: pi r^2 L / l0^3 fluid, the layers outside by Steiner.
   const double h = 0.005, r = 0.04, L = 0.1, D3 = 4.1 * h;
-  b = build_scene(parse_scene_text(header(3, h) + "[[fluid_region]]\nmin = [-0.05, -0.05, -0.05]\nmax = [0.05, 0.05, 0.05]\n"
+  b = build_scene_with_meshes(parse_scene_text(header(3, h) + "[[fluid_region]]\nmin = [-0.05, -0.05, -0.05]\nmax = [0.05, 0.05, 0.05]\n"
                                                   "[[wall]]\nshape = \"cylinder\"\nrole = \"container\"\ncenter = [0.0011, 0.0007, 0.0]\n"
                                                   "radius = 0.04\naxis = [0.0, 0.0, 1.0]\nlength = 0.1\n",
                                    "case.toml"));

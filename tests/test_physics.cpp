@@ -14,6 +14,7 @@
 #include "mps/operators.hpp"
 #include "sim/runner.hpp"
 #include "sim/scene_builder.hpp"
+#include "sim/solver_settings.hpp"
 #include "case_run.hpp"
 #include "test_util.hpp"
 
@@ -185,7 +186,7 @@ max = [0.1, 0.1]
     text = replace_once(text, "min = [0.0, 0.0]\nmax = [0.1, 0.1]", "min = [0.0, 0.0, 0.0]\nmax = [0.1, 0.1, 0.1]");
   }
   auto scene = parse_scene_text(text, "bare.toml", {"simulation.spacing=" + std::to_string(l0)});
-  return mps::MpsSettings::from_scene(scene);
+  return mps_settings(scene);
 }
 }  // namespace
 
@@ -193,7 +194,7 @@ TEST(Physics, CollisionModelExchangesApproachVelocity) {
   const Real l0 = 0.01;
   // Two particles 0.3 l0 apart approaching head-on (both on the free surface, so p = 0 and only
   // the collision model acts); returns their velocities after one step.
-  auto head_on = [&](Real distance, Real e, ParticleKind other, std::size_t* stages = nullptr) {
+  auto head_on = [&](Real distance, Real e, ParticleKind other, bool* collision_stage = nullptr) {
     auto s = bare_settings(l0);
     s.collision_distance = distance;
     s.wall_collision_distance = distance;
@@ -206,7 +207,7 @@ TEST(Physics, CollisionModelExchangesApproachVelocity) {
     mps::MpsSolver solver(s, ps);
     solver.prepare();
     solver.step(1e-4);
-    if (stages) *stages = solver.pipeline().size();
+    if (collision_stage) *collision_stage = solver.pipeline().has("collision") && solver.pipeline().find("collision")->calls == 1;
     return std::pair{ps.vx[0], ps.vx[1]};
   };
   for (const Real e : {0.2, 1.0}) {
@@ -219,11 +220,13 @@ TEST(Physics, CollisionModelExchangesApproachVelocity) {
     EXPECT_NEAR(f, -e * 0.1, 1e-12);
     EXPECT_EQ(w, 0.0);
   }
-  std::size_t stages = 0;
-  const auto [a, b] = head_on(0.0, 0.2, ParticleKind::Fluid, &stages);  // off: they pass through
+  bool collided = true;
+  const auto [a, b] = head_on(0.0, 0.2, ParticleKind::Fluid, &collided);  // off: they pass through
   EXPECT_DOUBLE_EQ(a, 0.1);
   EXPECT_DOUBLE_EQ(b, -0.1);
-  EXPECT_EQ(stages, 5u);  // no collision stage
+  EXPECT_FALSE(collided);  // no collision stage ran
+  head_on(0.5 * l0, 0.2, ParticleKind::Fluid, &collided);
+  EXPECT_TRUE(collided);
 }
 
 TEST(Physics, WallCollisionDistanceClosesTheGapsOfA3DWallLattice) {
@@ -259,14 +262,30 @@ TEST(Physics, WallCollisionDistanceClosesTheGapsOfA3DWallLattice) {
 }
 
 TEST(Physics, InviscidScenesSkipTheViscousPass) {
+  // The stages that ran: no viscous stage without viscosity, one call per step with it; the
+  // Eq. (11) history only with that source.
   auto s = bare_settings(0.01);
   ParticleSet ps;
+  ps.add({0.0, 0.0, 0.0}, ParticleKind::Fluid);
+  ps.add({0.01, 0.0, 0.0}, ParticleKind::Fluid);
   mps::MpsSolver solver(s, ps);
-  EXPECT_NE(solver.pipeline()[0].find("no viscous pass"), std::string::npos);
+  solver.prepare();
+  solver.step(1e-4);
+  EXPECT_FALSE(solver.pipeline().has("viscosity"));
+  EXPECT_FALSE(solver.pipeline().has("density_history"));
+  EXPECT_EQ(solver.pipeline().find("explicit")->calls, 1);
+  EXPECT_EQ(solver.pipeline().names(), (std::vector<std::string>{"explicit", "neighbours", "number_density", "assembly",
+                                                                 "solve", "correction", "collision"}));
   s.viscosity = 1e-6;
+  s.source = mps::KondoKoshizukaSource{};
   mps::MpsSolver viscous(s, ps);
-  EXPECT_NE(viscous.pipeline()[0].find("viscosity"), std::string::npos);
-  EXPECT_EQ(viscous.pipeline()[0].find("no viscous pass"), std::string::npos);
+  viscous.prepare();
+  viscous.step(1e-4);
+  viscous.step(1e-4);
+  ASSERT_TRUE(viscous.pipeline().has("viscosity"));
+  EXPECT_EQ(viscous.pipeline().find("viscosity")->calls, 2);
+  EXPECT_EQ(viscous.pipeline().find("density_history")->calls, 2);
+  EXPECT_FALSE(viscous.pipeline().has("viscous_loads"));  // no bodies
 }
 
 TEST(Physics, PreconditionersGiveTheSamePressure) {
@@ -275,7 +294,7 @@ TEST(Physics, PreconditionersGiveTheSamePressure) {
     auto scene = parse_scene_text(hydrostatic_scene(), "hydro.toml",
                                   {std::string("mps.preconditioner=") + pc, "mps.solver_tolerance=1e-12"});
     auto built = build_scene(scene);
-    mps::MpsSolver solver(mps::MpsSettings::from_scene(scene), built.particles);
+    mps::MpsSolver solver(mps_settings(scene), built.particles);
     solver.prepare();
     for (int k = 0; k < 5; ++k) solver.step(1e-3);
     pressures.push_back(built.particles.p);
@@ -291,7 +310,7 @@ TEST(Physics, SurfaceThresholdSelectsTheDirichletParticles) {
   for (const char* thr : {"0.9", "0.97", "0.999"}) {
     auto scene = parse_scene_text(hydrostatic_scene(), "hydro.toml", {std::string("mps.surface_threshold=") + thr});
     auto built = build_scene(scene);
-    mps::MpsSolver solver(mps::MpsSettings::from_scene(scene), built.particles);
+    mps::MpsSolver solver(mps_settings(scene), built.particles);
     solver.prepare();
     surface.push_back(solver.step(1e-4).surface_particles);
   }
@@ -307,7 +326,7 @@ TEST(Physics, FirstPressureScalesWithDensityAndSourceRelaxation) {
   auto first_pressure = [](const std::vector<std::string>& overrides) {
     auto scene = parse_scene_text(hydrostatic_scene(), "hydro.toml", overrides);
     auto built = build_scene(scene);
-    mps::MpsSolver solver(mps::MpsSettings::from_scene(scene), built.particles);
+    mps::MpsSolver solver(mps_settings(scene), built.particles);
     solver.prepare();
     solver.step(1e-3);
     return built.particles.p;
@@ -370,9 +389,9 @@ TEST(Physics, LargerRadiiGetDeeperDummyLayers) {
   EXPECT_EQ(walls(deep), (10u + 2u * 5u) * 5u + 2u * 30u * 5u);
   EXPECT_EQ(deep.particles.count(ParticleKind::Wall), normal.particles.count(ParticleKind::Wall));
   // And the run works with them (the Laplacian's lattice constants follow the radius).
-  const auto settings = mps::MpsSettings::from_scene(scene);
+  const auto settings = mps_settings(scene);
   EXPECT_NEAR(settings.laplacian_lattice.re, 0.041, 1e-12);
-  EXPECT_GT(settings.laplacian_lattice.n0, mps::MpsSettings::from_scene(parse_scene_text(hydrostatic_scene(), "hydro.toml"))
+  EXPECT_GT(settings.laplacian_lattice.n0, mps_settings(parse_scene_text(hydrostatic_scene(), "hydro.toml"))
                                                .laplacian_lattice.n0);
 }
 
@@ -463,7 +482,7 @@ TEST(Physics, KondoKoshizukaHistoryFollowsTheSteps) {
                                 {"mps.source=kondo-koshizuka", "mps.source_relaxation=1.0"});
   auto built = build_scene(scene);
   auto& ps = built.particles;
-  mps::MpsSolver solver(mps::MpsSettings::from_scene(scene), ps);
+  mps::MpsSolver solver(mps_settings(scene), ps);
   solver.prepare();
   const Real n0 = solver.settings().density_lattice.n0;
   for (std::size_t i = 0; i < ps.size(); ++i)

@@ -12,6 +12,7 @@
 #include "io/scene.hpp"
 #include "kernels/sph_kernels.hpp"
 #include "sim/scene_builder.hpp"
+#include "sim/solver_settings.hpp"
 #include "sph/sph_solver.hpp"
 #include "test_util.hpp"
 
@@ -107,7 +108,7 @@ artificial_viscosity = 0.0
 min = [0.0, 0.0]
 max = [0.1, 0.1]
 )";
-  return sph::SphSettings::from_scene(parse_scene_text(text, "pair.toml", overrides), 1.0);
+  return sph_settings(parse_scene_text(text, "pair.toml", overrides), 1.0);
 }
 
 struct Pair {
@@ -161,14 +162,12 @@ TEST(Sph, LaminarViscosityDampsShear) {
     pair.ps.vy[0] = 0.1;  // sliding past each other: no approach, so no artificial viscosity
     pair.ps.vy[1] = -0.1;
     pair.solver.interact();
-    return std::pair{pair.solver.ay()[0], pair.solver.pipeline()[1]};
+    return pair.solver.ay()[0];
   };
-  const auto [inviscid, stage0] = shear_accel(0.0);
-  const auto [viscous, stage1] = shear_accel(1e-3);
+  const Real inviscid = shear_accel(0.0);
+  const Real viscous = shear_accel(1e-3);
   EXPECT_EQ(inviscid, 0.0);
   EXPECT_LT(viscous, 0.0);
-  EXPECT_NE(stage0.find("no laminar viscosity"), std::string::npos);
-  EXPECT_NE(stage1.find("laminar viscosity (Lo & Shao)"), std::string::npos);
 }
 
 TEST(Sph, FourtakasDiffusionLeavesAHydrostaticDensityAlone) {
@@ -254,17 +253,19 @@ TEST(Sph, OptionsReachTheSolver) {
   Scene scene = parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml",
                                  {"sph.sound_speed=50", "sph.integrator=verlet", "sph.verlet_steps=25",
                                   "sph.density_diffusion=0", "sph.smoothing_ratio=1.2"});
-  const auto s = sph::SphSettings::from_scene(scene, 2.8);
+  const auto s = sph_settings(scene, 2.8);
   EXPECT_DOUBLE_EQ(s.sound_speed, 50.0);
   EXPECT_DOUBLE_EQ(s.h, 1.2 * 0.02);
   EXPECT_EQ(s.verlet_steps, 25);
   ParticleSet ps;
   sph::SphSolver solver(s, ps);
-  const auto stages = solver.pipeline();
-  EXPECT_NE(stages[1].find("no density diffusion"), std::string::npos);
-  EXPECT_NE(stages[2].find("every 25 steps"), std::string::npos);
+  EXPECT_EQ(s.delta, 0.0);
+  EXPECT_EQ(s.integrator, sph::Integrator::Verlet);
+  // Verlet: one interaction a step; the symplectic scheme's two passes and half-step stages are
+  // not built.
+  EXPECT_EQ(solver.pipeline().names(), (std::vector<std::string>{"neighbours", "interaction", "verlet"}));
   // The automatic sound speed: 10 x the expected maximum speed.
-  const auto automatic = sph::SphSettings::from_scene(parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml"), 2.8);
+  const auto automatic = sph_settings(parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml"), 2.8);
   EXPECT_DOUBLE_EQ(automatic.sound_speed, 28.0);
   // The dummy layers reach the kernel support: 2h = 2.6 l0 -> wall + 2 dummy layers; 3h -> 3.
   EXPECT_DOUBLE_EQ(scene.operator_radius(), 2.4);
@@ -298,7 +299,7 @@ TEST(Sph, ResultsDoNotDependOnTheParticleOrder) {
       std::shuffle(order.begin(), order.end(), rng);
       ps.permute(order);
     }
-    sph::SphSolver solver(sph::SphSettings::from_scene(scene, built.expected_max_speed), ps);
+    sph::SphSolver solver(sph_settings(scene, built.expected_max_speed), ps);
     solver.prepare();
     for (int k = 0; k < 300; ++k) solver.step(1e-4);
     EXPECT_GE(solver.list_builds(), 3);

@@ -80,9 +80,11 @@ int command_run(const std::vector<std::string>& args) {
     else throw ringflow::InputError("(command line)", a, "unexpected argument (one scene file only)");
   }
   if (options.scene.empty()) return usage_error("run: missing the scene file");
-  ringflow::geometry::install_scene_mesh_builder();  // [[wall]] / [[fluid_region]] shape = "mesh"
-  // [[body]]: Bullet (src/rigid) moves the bodies, FCL (geometry/) guards against penetration.
-  ringflow::set_body_modules({ringflow::make_rigid_world, [](const ringflow::Scene& s) { return ringflow::geometry::make_penetration_guard(s); }});
+  // shape = "mesh": the geometry library voxelises it; [[body]]: Bullet (src/rigid) moves the
+  // bodies, FCL (geometry/) guards against penetration.
+  options.modules.meshes = ringflow::geometry::scene_mesh_builder();
+  options.modules.dynamics = ringflow::make_rigid_world;
+  options.modules.guard = [](const ringflow::Scene& s) { return ringflow::geometry::make_penetration_guard(s); };
   return ringflow::run_case(options);
 }
 

@@ -1,11 +1,9 @@
 #pragma once
 // What crosses between the rigid-body module (src/rigid, Bullet) and the fluid core: plain data
 // only (as Chrono::FSI's body states in, body forces out). The core never includes a Bullet or
-// FCL header; the ringflow executable installs the implementations (set_body_modules).
+// FCL header; the run is handed the implementations (sim/modules.hpp).
 #include <array>
 #include <cstddef>
-#include <functional>
-#include <memory>
 #include <string>
 #include <vector>
 
@@ -14,7 +12,6 @@
 namespace ringflow {
 
 class ParticleSet;
-struct Scene;
 
 // The pose and velocity of one body at a time t. A body particle with body-frame (reference)
 // coordinates q sits at  x = center + R (q - reference_center)  and moves with
@@ -86,15 +83,5 @@ class PenetrationGuard {
   virtual std::size_t correct(ParticleSet& particles, const std::vector<BodyState>& states) = 0;
   virtual std::vector<std::string> describe() const = 0;
 };
-
-// Installed by the executable (and by the tests that need them): Bullet in src/rigid, FCL in
-// geometry/. Without them a scene with bodies is an input error.
-struct BodyModules {
-  std::function<std::unique_ptr<BodyDynamics>(const Scene&)> dynamics;
-  // For the bodies that move (a body at rest gets no guard); spacing l0 [m].
-  std::function<std::unique_ptr<PenetrationGuard>(const Scene&)> guard;
-};
-void set_body_modules(BodyModules modules);
-const BodyModules& body_modules();
 
 }  // namespace ringflow

@@ -1,7 +1,6 @@
 #include "mps/mps_solver.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <sstream>
 #include <variant>
@@ -11,41 +10,11 @@
 namespace ringflow::mps {
 
 namespace {
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 // Extra reach of the neighbour list beyond the largest radius, so that pairs that come within
 // r_e during the pressure correction are still in the list used by the next explicit step.
 constexpr Real kListSkin = 0.1;  // in spacings
 }  // namespace
-
-MpsSettings MpsSettings::from_scene(const Scene& scene) {
-  MpsSettings s;
-  const auto& m = scene.mps;
-  s.dimension = scene.simulation.dimension;
-  s.spacing = scene.simulation.spacing;
-  s.density = scene.fluid.density;
-  s.viscosity = scene.fluid.kinematic_viscosity;
-  s.gravity = scene.fluid.gravity;
-  s.weight = kernels::make_mps_weight(m.kernel, 0.01 * s.spacing);
-  s.density_lattice = lattice_constants(s.weight, s.dimension, s.spacing, m.radius_density * s.spacing);
-  s.gradient_lattice = lattice_constants(s.weight, s.dimension, s.spacing, m.radius_gradient * s.spacing);
-  s.laplacian_lattice = lattice_constants(s.weight, s.dimension, s.spacing, m.radius_laplacian * s.spacing);
-  s.surface_threshold = m.effective_surface_threshold(s.dimension);
-  s.collision_distance = m.collision_distance * s.spacing;
-  s.wall_collision_distance = m.effective_wall_collision_distance(s.dimension) * s.spacing;
-  s.restitution = m.collision_restitution;
-  s.clamp_negative_pressure = m.clamp_negative_pressure;
-  s.compressibility = m.compressibility;
-  s.source_relaxation = m.source_relaxation;
-  s.source = m.source == "kondo-koshizuka" ? Source::KondoKoshizuka : Source::Standard;
-  s.source_beta = m.source_beta;
-  s.source_gamma = m.source_gamma;
-  s.preconditioner = parse_preconditioner(m.preconditioner);
-  s.solver_tolerance = m.solver_tolerance;
-  s.solver_max_iterations = m.solver_max_iterations;
-  return s;
-}
 
 MpsSolver::MpsSolver(MpsSettings settings, ParticleSet& particles) : s_(std::move(settings)), ps_(particles) {
   list_radius_ = std::max({s_.density_lattice.re, s_.gradient_lattice.re, s_.laplacian_lattice.re,
@@ -56,48 +25,64 @@ MpsSolver::MpsSolver(MpsSettings settings, ParticleSet& particles) : s_(std::mov
   pcg_.preconditioner = s_.preconditioner;
   pcg_.tolerance = s_.solver_tolerance;
   pcg_.max_iterations = s_.solver_max_iterations;
+  build_pipeline();
 }
 
-std::vector<std::string> MpsSolver::pipeline() const {
-  std::vector<std::string> stages;
+// The step (Koshizuka & Oka 1996), built once: only the stages the settings need.
+void MpsSolver::build_pipeline() {
+  pipeline_.clear();
+  const Real l0 = s_.spacing;
+  const bool bodies = has_bodies();
   std::ostringstream os;
-  os << "explicit: gravity" << (s_.viscosity > 0.0 ? " + viscosity (Laplacian, Eq. 9)" : " (inviscid: no viscous pass)")
-     << " -> u*, r*";
-  stages.push_back(os.str());
-  os.str("");
-  os << "neighbours: cell list, radius " << list_radius_ / s_.spacing << " l0, reorder every " << s_.reorder_interval
-     << " steps";
-  stages.push_back(os.str());
-  os.str("");
-  os << "number density n* (Eq. 6, kernel " << kernels::name_of(s_.weight) << ", r_e = "
-     << s_.density_lattice.re / s_.spacing << " l0, n0 = " << s_.density_lattice.n0 << ") + free surface (n* < "
-     << s_.surface_threshold << " n0)";
-  stages.push_back(os.str());
-  os.str("");
-  if (s_.source == Source::KondoKoshizuka) {
-    os << "pressure: PPE with the Kondo-Koshizuka source (Eq. 11, beta = " << s_.source_beta << ", gamma = "
-       << s_.source_gamma << ")";
-  } else {
-    os << "pressure: PPE with standard source (Eq. 10";
-    if (s_.source_relaxation != 1.0) os << " x " << s_.source_relaxation;
-    os << ")";
-  }
-  os << ", Laplacian r_e = " << s_.laplacian_lattice.re / s_.spacing
-     << " l0, lambda = " << s_.laplacian_lattice.lambda / (s_.spacing * s_.spacing) << " l0^2"
-     << (s_.compressibility > 0.0 ? ", compressibility on the diagonal" : "") << ", PCG (" << preconditioner_name(s_.preconditioner)
-     << ", tol " << s_.solver_tolerance << ")" << (s_.clamp_negative_pressure ? ", negative pressures clamped" : "");
-  stages.push_back(os.str());
-  os.str("");
-  os << "correction: pressure gradient (Eq. 8, minimum pressure, r_e = " << s_.gradient_lattice.re / s_.spacing
-     << " l0) -> u, r";
-  stages.push_back(os.str());
-  if (s_.collision_distance > 0.0) {
+  auto text = [&os]() {
+    std::string t = os.str();
     os.str("");
-    os << "collision: fluid pairs closer than " << s_.collision_distance / s_.spacing << " l0, fluid-wall pairs closer than "
-       << s_.wall_collision_distance / s_.spacing << " l0, restitution " << s_.restitution;
-    stages.push_back(os.str());
+    return t;
+  };
+  if (s_.viscosity > 0.0) {
+    os << "Laplacian of the velocity (Eq. 9, r_e = " << s_.laplacian_lattice.re / l0 << " l0)";
+    pipeline_.add("viscosity", text(), [this](Real) { viscous_acceleration(); });
+    if (bodies) {
+      pipeline_.add("viscous_loads",
+                    "the viscous loads on the bodies (the pair terms with the body's rigid velocity at the fluid particle) "
+                    "and the viscous dissipation",
+                    [this](Real) {
+                      add_viscous_body_loads();
+                      measure_dissipation();
+                    });
+    }
   }
-  return stages;
+  os << "gravity" << (s_.viscosity > 0.0 ? " + viscosity" : "") << " -> u*, r*";
+  pipeline_.add("explicit", text(), [this](Real dt) { explicit_step(dt); });
+  os << "cell list, radius " << list_radius_ / l0 << " l0, reorder every " << s_.reorder_interval << " steps";
+  pipeline_.add("neighbours", text(), [this](Real) {
+    ++step_count_;
+    build_neighbors(s_.reorder_interval > 0 && step_count_ % s_.reorder_interval == 0);
+  });
+  os << "n* (Eq. 6, kernel " << kernels::name_of(s_.weight) << ", r_e = " << s_.density_lattice.re / l0
+     << " l0, n0 = " << s_.density_lattice.n0 << ") + free surface (n* < " << s_.surface_threshold << " n0)";
+  pipeline_.add("number_density", text(), [this](Real) { compute_number_density(); });
+  os << "PPE (Laplacian Eq. 9, r_e = " << s_.laplacian_lattice.re / l0
+     << " l0, lambda = " << s_.laplacian_lattice.lambda / (l0 * l0) << " l0^2) with the " << describe(s_.source)
+     << (s_.compressibility > 0.0 ? ", compressibility on the diagonal" : "");
+  pipeline_.add("assembly", text(), [this](Real dt) { assemble_pressure_system(dt); });
+  os << "PCG (" << preconditioner_name(s_.preconditioner) << ", tol " << s_.solver_tolerance << ", warm start)"
+     << (s_.clamp_negative_pressure ? ", negative pressures clamped" : "");
+  pipeline_.add("solve", text(), [this](Real) { solve_pressure(); });
+  if (bodies)
+    pipeline_.add("pressure_loads", "the pressure loads on the bodies (the reactions of the Eq. 8 pair terms)",
+                  [this](Real) { add_pressure_body_loads(); });
+  os << "pressure gradient (Eq. 8, minimum pressure, r_e = " << s_.gradient_lattice.re / l0 << " l0) -> u, r";
+  pipeline_.add("correction", text(), [this](Real dt) { correct(dt); });
+  if (s_.collision_distance > 0.0) {
+    os << "fluid pairs closer than " << s_.collision_distance / l0 << " l0, fluid-wall pairs closer than "
+       << s_.wall_collision_distance / l0 << " l0, restitution " << s_.restitution
+       << (bodies ? " (+ the collision loads on the bodies)" : "");
+    pipeline_.add("collision", text(), [this](Real dt) { collide(dt); });
+  }
+  if (needs_history(s_.source))
+    pipeline_.add("density_history", "the number densities n^k, n^(k-1) at the step's end (for Eq. 11)",
+                  [this](Real) { update_density_history(); });
 }
 
 Real MpsSolver::stable_dt(Real u_max, Real cfl, Real dt_max) const {
@@ -132,7 +117,6 @@ void MpsSolver::prepare() {
 void MpsSolver::update_density_history() {
   // n^k at the positions this step ended with (after the correction and collisions), over the
   // whole list: the pressure correction can bring a pair from beyond the near radius within r_e.
-  const auto t0 = Clock::now();
   const std::size_t n = ps_.size();
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) ps_.n_prev2[i] = ps_.n_prev[i];
@@ -140,11 +124,9 @@ void MpsSolver::update_density_history() {
   std::visit([&](const auto& w) {
     number_density(ps_, neighbors_, w, s_.density_lattice.re, ps_.n_prev.data(), not_dummy, false);
   }, s_.weight);
-  timing_.number_density += seconds_since(t0);
 }
 
 void MpsSolver::build_neighbors(bool reorder) {
-  const auto t0 = Clock::now();
   const std::size_t n = ps_.size();
   cells_.build(ps_.x.data(), ps_.y.data(), ps_.z.data(), n, list_radius_, s_.dimension);
   if (reorder) {
@@ -156,27 +138,22 @@ void MpsSolver::build_neighbors(bool reorder) {
   query_.resize(n);
   for (std::size_t i = 0; i < n; ++i) query_[i] = !is_dummy(ps_.kind[i]);
   cells_.neighbor_list(ps_.x.data(), ps_.y.data(), ps_.z.data(), list_radius_, query_.data(), neighbors_, near_radius_);
-  timing_.neighbours += seconds_since(t0);
+}
+
+void MpsSolver::viscous_acceleration() {
+  // Eq. (9) on each velocity component, over every neighbour (walls carry their velocity).
+  const auto fluid = [&](std::size_t i) { return is_fluid(ps_.kind[i]); };
+  const auto any = [](std::size_t) { return true; };
+  const auto& lap = s_.laplacian_lattice;
+  std::visit([&](const auto& w) {
+    laplacian_vector(ps_, neighbors_, w, lap.re, lap.n0, lap.lambda, s_.dimension, ps_.vx.data(), ps_.vy.data(),
+                     ps_.vz.data(), ax_.data(), ay_.data(), az_.data(), fluid, any);
+  }, s_.weight);
 }
 
 void MpsSolver::explicit_step(Real dt) {
-  const auto t0 = Clock::now();
   const std::size_t n = ps_.size();
-  const auto fluid = [&](std::size_t i) { return is_fluid(ps_.kind[i]); };
-  const auto any = [](std::size_t) { return true; };
-  const bool viscous = s_.viscosity > 0.0;
-  if (viscous) {
-    // Eq. (9) on each velocity component, over every neighbour (walls carry their velocity).
-    const auto& lap = s_.laplacian_lattice;
-    std::visit([&](const auto& w) {
-      laplacian_vector(ps_, neighbors_, w, lap.re, lap.n0, lap.lambda, s_.dimension, ps_.vx.data(), ps_.vy.data(),
-                       ps_.vz.data(), ax_.data(), ay_.data(), az_.data(), fluid, any);
-    }, s_.weight);
-    if (!loads_.empty()) {
-      add_viscous_body_loads();
-      measure_dissipation();
-    }
-  }
+  const bool viscous = s_.viscosity > 0.0;  // ax_ holds the Laplacian of the velocity
   const Real nu = s_.viscosity;
   const Vec3 g = s_.gravity;
   const bool three_d = s_.dimension == 3;
@@ -193,11 +170,9 @@ void MpsSolver::explicit_step(Real dt) {
     ps_.y[i] += dt * ps_.vy[i];
     ps_.z[i] += dt * ps_.vz[i];
   }
-  timing_.explicit_step += seconds_since(t0);
 }
 
 void MpsSolver::compute_number_density() {
-  const auto t0 = Clock::now();
   const auto not_dummy = [&](std::size_t i) { return !is_dummy(ps_.kind[i]); };
   std::visit([&](const auto& w) {
     number_density(ps_, neighbors_, w, s_.density_lattice.re, ps_.n.data(), not_dummy, true);
@@ -206,11 +181,9 @@ void MpsSolver::compute_number_density() {
   const std::size_t n = ps_.size();
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) ps_.free_surface[i] = !is_dummy(ps_.kind[i]) && ps_.n[i] < limit;
-  timing_.number_density += seconds_since(t0);
 }
 
 void MpsSolver::assemble_pressure_system(Real dt) {
-  const auto t0 = Clock::now();
   const std::size_t n = ps_.size();
   // Unknowns: fluid and wall particles that are not on the free surface. Dummies never take part,
   // and wall particles far from the fluid have a low n* and drop out as "surface" (p = 0). A
@@ -266,72 +239,72 @@ void MpsSolver::assemble_pressure_system(Real dt) {
   matrix_.col.resize(nnz);
   matrix_.val.resize(nnz);
 
-  // Pass 2: values. Eq. (9) + Eq. (10), divided by -1 to make the matrix positive definite:
-  //   (2d/(lambda n0 rho)) [ sum_j w_ij (p_i - p_j) ] + (alpha/dt^2) p_i = (n*_i - n0)/(n0 dt^2)
-  // Neighbours on the free surface (p = 0) add to the diagonal only; dummies are left out.
+  std::visit([&](const auto& w, const auto& source) { assemble_rows(w, source, dt); }, s_.weight, s_.source);
+}
+
+// Pass 2: values. Eq. (9) + the source, divided by -1 to make the matrix positive definite:
+//   (2d/(lambda n0 rho)) [ sum_j w_ij (p_i - p_j) ] + (alpha/dt^2) p_i = source_i
+// Neighbours on the free surface (p = 0) add to the diagonal only; dummies are left out.
+template <class W, class S>
+void MpsSolver::assemble_rows(const W& w, const S& source, Real dt) {
+  const std::size_t rows = matrix_.rows;
+  const Real re = s_.laplacian_lattice.re;
+  const Real re2 = re * re;
+  const Real* x = ps_.x.data();
+  const Real* y = ps_.y.data();
+  const Real* z = ps_.z.data();
+  const auto& nl = neighbors_;
+  const auto rows_i = static_cast<std::int64_t>(rows);
   const Real coef = 2.0 * s_.dimension / (s_.laplacian_lattice.lambda * s_.laplacian_lattice.n0 * s_.density);
   const Real diag_extra = s_.compressibility / (dt * dt);
   const Real n0 = s_.density_lattice.n0;
-  const Real inv_dt2 = s_.source_relaxation / (dt * dt);
+  const Real source_scale = source.scale(dt);
   const bool sort_rows = s_.preconditioner == Preconditioner::IncompleteCholesky;
-  const bool kondo = s_.source == Source::KondoKoshizuka;
-  const Real beta = s_.source_beta, gamma = s_.source_gamma;
-  std::visit([&](const auto& w) {
 #pragma omp parallel for schedule(static)
-    for (std::int64_t r = 0; r < rows_i; ++r) {
-      const std::uint32_t i = particle_of_row_[r];
-      std::int32_t* cols = matrix_.col.data() + matrix_.row_ptr[r];
-      Real* vals = matrix_.val.data() + matrix_.row_ptr[r];
-      std::int32_t k = 0;
-      Real diag = 0.0;
-      for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
-        const std::uint32_t j = nl.indices[s];
-        if (is_dummy(ps_.kind[j])) continue;
-        const Real dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
-        const Real r2 = dx * dx + dy * dy + dz * dz;
-        if (r2 >= re2) continue;
-        const Real a = coef * w(std::sqrt(r2), re);
-        diag += a;
-        if (row_of_[j] >= 0) {
-          cols[k] = row_of_[j];
-          vals[k] = -a;
-          ++k;
-        }
+  for (std::int64_t r = 0; r < rows_i; ++r) {
+    const std::uint32_t i = particle_of_row_[r];
+    std::int32_t* cols = matrix_.col.data() + matrix_.row_ptr[r];
+    Real* vals = matrix_.val.data() + matrix_.row_ptr[r];
+    std::int32_t k = 0;
+    Real diag = 0.0;
+    for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+      const std::uint32_t j = nl.indices[s];
+      if (is_dummy(ps_.kind[j])) continue;
+      const Real dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
+      const Real r2 = dx * dx + dy * dy + dz * dz;
+      if (r2 >= re2) continue;
+      const Real a = coef * w(std::sqrt(r2), re);
+      diag += a;
+      if (row_of_[j] >= 0) {
+        cols[k] = row_of_[j];
+        vals[k] = -a;
+        ++k;
       }
-      cols[k] = static_cast<std::int32_t>(r);
-      vals[k] = diag + diag_extra;
-      ++k;
-      // Columns in increasing order: the incomplete Cholesky factor relies on it (Jacobi does not).
-      for (std::int32_t a = 1; sort_rows && a < k; ++a) {
-        const std::int32_t c = cols[a];
-        const Real v = vals[a];
-        std::int32_t b = a - 1;
-        while (b >= 0 && cols[b] > c) {
-          cols[b + 1] = cols[b];
-          vals[b + 1] = vals[b];
-          --b;
-        }
-        cols[b + 1] = c;
-        vals[b + 1] = v;
-      }
-      if (kondo) {
-        // Eq. (11), Kondo & Koshizuka 2011, times -1 like the matrix. Every term uses the current
-        // dt: the second difference assumes a constant step (see docs/theory.md).
-        const Real nk = ps_.n_prev[i], nk1 = ps_.n_prev2[i];
-        rhs_[r] = ((ps_.n[i] - 2.0 * nk + nk1) + beta * (nk - nk1) + gamma * (nk - n0)) / (n0 * dt * dt);
-      } else {
-        rhs_[r] = (ps_.n[i] - n0) / n0 * inv_dt2;  // Eq. (10)
-      }
-      solution_[r] = ps_.p[i];                   // warm start from the last pressure
     }
-  }, s_.weight);
-  timing_.assembly += seconds_since(t0);
+    cols[k] = static_cast<std::int32_t>(r);
+    vals[k] = diag + diag_extra;
+    ++k;
+    // Columns in increasing order: the incomplete Cholesky factor relies on it (Jacobi does not).
+    for (std::int32_t a = 1; sort_rows && a < k; ++a) {
+      const std::int32_t c = cols[a];
+      const Real v = vals[a];
+      std::int32_t b = a - 1;
+      while (b >= 0 && cols[b] > c) {
+        cols[b + 1] = cols[b];
+        vals[b + 1] = vals[b];
+        --b;
+      }
+      cols[b + 1] = c;
+      vals[b + 1] = v;
+    }
+    rhs_[r] = source.rhs(ps_.n[i], ps_.n_prev[i], ps_.n_prev2[i], n0, source_scale);
+    solution_[r] = ps_.p[i];  // warm start from the last pressure
+  }
 }
 
-void MpsSolver::solve_pressure(StepReport& report) {
-  const auto t0 = Clock::now();
-  report.solve = pcg_.solve(matrix_, rhs_, solution_);
-  report.unknowns = matrix_.rows;
+void MpsSolver::solve_pressure() {
+  report_.solve = pcg_.solve(matrix_, rhs_, solution_);
+  report_.unknowns = matrix_.rows;
   const std::size_t n = ps_.size();
   const bool clamp = s_.clamp_negative_pressure;
 #pragma omp parallel for schedule(static)
@@ -341,11 +314,9 @@ void MpsSolver::solve_pressure(StepReport& report) {
     if (clamp && p < 0.0) p = 0.0;
     ps_.p[i] = p;
   }
-  timing_.solve += seconds_since(t0);
 }
 
 void MpsSolver::correct(Real dt) {
-  const auto t0 = Clock::now();
   const auto fluid = [&](std::size_t i) { return is_fluid(ps_.kind[i]); };
   const auto not_dummy = [&](std::size_t j) { return !is_dummy(ps_.kind[j]); };
   const auto& g = s_.gradient_lattice;
@@ -353,7 +324,6 @@ void MpsSolver::correct(Real dt) {
     gradient(ps_, neighbors_, w, g.re, g.n0, s_.dimension, ps_.p.data(), true, ax_.data(), ay_.data(), az_.data(), fluid,
              not_dummy, true);
   }, s_.weight);
-  if (!loads_.empty()) add_pressure_body_loads();
   const Real f = -dt / s_.density;
   const std::size_t n = ps_.size();
   const bool energy = !loads_.empty();
@@ -371,14 +341,12 @@ void MpsSolver::correct(Real dt) {
     ps_.z[i] += dt * dvz;
   }
   pressure_power_ = 0.5 * particle_mass() * ke_change / dt;
-  timing_.correction += seconds_since(t0);
 }
 
 void MpsSolver::collide(Real dt) {
   // Pairs closer than the collision distance that approach each other exchange the normal part of
   // their relative velocity with restitution e; wall and dummy particles act as infinite mass.
   // Each particle sums its own changes (Jacobi), so the loop is parallel without locks.
-  const auto t0 = Clock::now();
   const std::size_t n = ps_.size();
   const Real d2 = s_.collision_distance * s_.collision_distance;
   const Real d2_wall = s_.wall_collision_distance * s_.wall_collision_distance;
@@ -386,8 +354,8 @@ void MpsSolver::collide(Real dt) {
   const auto& nl = neighbors_;
   const bool loads = !loads_.empty();
   const Real impulse_to_force = -particle_mass() / dt;  // the body gets -m dv / dt
-  Real* sum = load_sum_.data();
-  const int sum_len = static_cast<int>(load_sum_.size());
+  Real* sum = zeroed_load_scratch();
+  const int sum_len = static_cast<int>(load_scratch_.size());
 #pragma omp parallel for schedule(static) reduction(+ : sum[:sum_len])
   for (std::size_t i = 0; i < n; ++i) {
     ax_[i] = ay_[i] = az_[i] = 0.0;
@@ -412,6 +380,7 @@ void MpsSolver::collide(Real dt) {
                  {impulse_to_force * dv * ex, impulse_to_force * dv * ey, impulse_to_force * dv * ez});
     }
   }
+  add_load_scratch();
   Real ke_change = 0.0;
 #pragma omp parallel for schedule(static) reduction(+ : ke_change)
   for (std::size_t i = 0; i < n; ++i) {
@@ -425,13 +394,24 @@ void MpsSolver::collide(Real dt) {
     ps_.z[i] += dt * az_[i];
   }
   collision_power_ = 0.5 * particle_mass() * ke_change / dt;
-  timing_.collision += seconds_since(t0);
 }
 
 void MpsSolver::reset_body_loads() {
   const std::size_t bodies = body_states_ ? body_states_->size() : 0;
   loads_.assign(bodies, BodyLoad{});
   load_sum_.assign(std::max<std::size_t>(6 * bodies, 1), 0.0);  // never empty: the reductions take its address
+}
+
+// Each load pass reduces into zeroed scratch sums that are then added to the step's sums: an
+// OpenMP reduction adds the threads' copies in whatever order they finish, which starting from
+// a non-zero sum changes the last bit (with two threads, a + b = b + a keeps it exact).
+Real* MpsSolver::zeroed_load_scratch() {
+  load_scratch_.assign(load_sum_.size(), 0.0);
+  return load_scratch_.data();
+}
+
+void MpsSolver::add_load_scratch() {
+  for (std::size_t k = 0; k < load_sum_.size(); ++k) load_sum_[k] += load_scratch_[k];
 }
 
 // Adds force f acting at `at` to body b's entries of `sum` (force, torque about its centre).
@@ -455,8 +435,8 @@ void MpsSolver::add_viscous_body_loads() {
   const Real re2 = lap.re * lap.re;
   const std::size_t n = ps_.size();
   const auto& nl = neighbors_;
-  Real* sum = load_sum_.data();
-  const int sum_len = static_cast<int>(load_sum_.size());
+  Real* sum = zeroed_load_scratch();
+  const int sum_len = static_cast<int>(load_scratch_.size());
   const auto& states = *body_states_;
   Real rigid_power = 0.0;
   std::visit([&](const auto& w) {
@@ -481,6 +461,7 @@ void MpsSolver::add_viscous_body_loads() {
       }
     }
   }, s_.weight);
+  add_load_scratch();
   rigid_power_ = rigid_power;
 }
 
@@ -517,8 +498,8 @@ void MpsSolver::add_pressure_body_loads() {
   const std::size_t n = ps_.size();
   const auto& nl = neighbors_;
   const Real* p = ps_.p.data();
-  Real* sum = load_sum_.data();
-  const int sum_len = static_cast<int>(load_sum_.size());
+  Real* sum = zeroed_load_scratch();
+  const int sum_len = static_cast<int>(load_scratch_.size());
   std::visit([&](const auto& w) {
 #pragma omp parallel for schedule(static) reduction(+ : sum[:sum_len])
     for (std::size_t i = 0; i < n; ++i) {
@@ -545,29 +526,21 @@ void MpsSolver::add_pressure_body_loads() {
       }
     }
   }, s_.weight);
+  add_load_scratch();
 }
 
 StepReport MpsSolver::step(Real dt) {
-  StepReport report;
   reset_body_loads();
   pressure_power_ = collision_power_ = 0.0;
-  explicit_step(dt);
-  ++step_count_;
-  build_neighbors(s_.reorder_interval > 0 && step_count_ % s_.reorder_interval == 0);
-  compute_number_density();
-  assemble_pressure_system(dt);
-  solve_pressure(report);
-  correct(dt);
-  if (s_.collision_distance > 0.0) collide(dt);
-  if (s_.source == Source::KondoKoshizuka) update_density_history();
-  report.surface_particles = 0;
-  for (std::size_t i = 0; i < ps_.size(); ++i) report.surface_particles += ps_.free_surface[i];
+  pipeline_.run(dt);
+  report_.surface_particles = 0;
+  for (std::size_t i = 0; i < ps_.size(); ++i) report_.surface_particles += ps_.free_surface[i];
   for (std::size_t b = 0; b < loads_.size(); ++b)
     for (int a = 0; a < 3; ++a) {
       loads_[b].force[a] = load_sum_[6 * b + a];
       loads_[b].torque[a] = load_sum_[6 * b + 3 + a];
     }
-  return report;
+  return report_;
 }
 
 }  // namespace ringflow::mps

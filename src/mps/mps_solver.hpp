@@ -9,26 +9,20 @@
 
 #include "core/bodies.hpp"
 #include "core/particles.hpp"
-#include "io/scene.hpp"
+#include "core/stage.hpp"
 #include "kernels/registry.hpp"
 #include "mps/lattice.hpp"
 #include "mps/pressure_solver.hpp"
+#include "mps/source_terms.hpp"
 #include "neighbor/cell_list.hpp"
 
 namespace ringflow::mps {
-
-struct StageTiming {
-  double neighbours = 0, explicit_step = 0, number_density = 0, assembly = 0, solve = 0, correction = 0,
-         collision = 0;
-};
 
 struct StepReport {
   SolveStats solve;
   std::size_t unknowns = 0;      // rows of the pressure system
   std::size_t surface_particles = 0;
 };
-
-enum class Source { Standard, KondoKoshizuka };
 
 struct MpsSettings {
   int dimension = 2;
@@ -44,15 +38,11 @@ struct MpsSettings {
   Real restitution = 0.2;
   bool clamp_negative_pressure = true;
   Real compressibility = 0.0;
-  Source source = Source::Standard;
-  Real source_relaxation = 1.0;  // standard source only
-  Real source_beta = 0.5, source_gamma = 0.05;  // Eq. (11)
+  SourceTerm source = StandardSource{};
   Preconditioner preconditioner = Preconditioner::Jacobi;
   Real solver_tolerance = 1e-8;
   int solver_max_iterations = 2000;
   int reorder_interval = 20;  // steps between locality reorderings
-
-  static MpsSettings from_scene(const Scene& scene);
 };
 
 class MpsSolver {
@@ -70,14 +60,17 @@ class MpsSolver {
   Real stable_dt(Real u_max, Real cfl, Real dt_max) const;
 
   const MpsSettings& settings() const { return s_; }
-  std::vector<std::string> pipeline() const;
-  const StageTiming& timing() const { return timing_; }
+  // The stages step() runs, in order, with their timers (built from the settings and the bodies).
+  const Pipeline& pipeline() const { return pipeline_; }
 
   // Rigid bodies: the states of the step about to run (their centres are the torque's origin),
   // one per body; an empty list turns the load pass off. After step(), body_loads() holds the
   // fluid's load on each body: the reactions of the viscous (Eq. 9), pressure-gradient (Eq. 8)
   // and collision pair terms between fluid particles and the body's particles.
-  void set_body_states(const std::vector<BodyState>& states) { body_states_ = &states; }
+  void set_body_states(const std::vector<BodyState>& states) {
+    body_states_ = &states;
+    build_pipeline();
+  }
   const std::vector<BodyLoad>& body_loads() const { return loads_; }
   // With bodies and viscosity: the viscous dissipation of the last step [W] (W/m in 2D): the
   // pair terms' sum over pairs with a fluid end of m nu (2d/(lambda n0)) w_ij |u_j - u_i|^2 (fluid
@@ -95,16 +88,23 @@ class MpsSolver {
   Real particle_mass() const { return s_.density * std::pow(s_.spacing, s_.dimension); }
 
  private:
+  void build_pipeline();
+  bool has_bodies() const { return body_states_ && !body_states_->empty(); }
   void resize_work_arrays();
   void build_neighbors(bool reorder);
   void update_density_history();
+  void viscous_acceleration();
   void explicit_step(Real dt);
   void compute_number_density();
   void assemble_pressure_system(Real dt);
-  void solve_pressure(StepReport& report);
+  template <class W, class S>
+  void assemble_rows(const W& w, const S& source, Real dt);
+  void solve_pressure();
   void correct(Real dt);
   void collide(Real dt);
   void reset_body_loads();
+  Real* zeroed_load_scratch();
+  void add_load_scratch();
   void add_viscous_body_loads();
   void measure_dissipation();
   void add_pressure_body_loads();
@@ -126,10 +126,12 @@ class MpsSolver {
   CsrMatrix matrix_;
   std::vector<Real> rhs_, solution_;
   PcgSolver pcg_;
-  StageTiming timing_;
+  Pipeline pipeline_;
+  StepReport report_;
   const std::vector<BodyState>* body_states_ = nullptr;
   std::vector<BodyLoad> loads_;
-  std::vector<Real> load_sum_;  // 6 per body: force, torque (the OpenMP reduction's array)
+  std::vector<Real> load_sum_;  // 6 per body: force, torque
+  std::vector<Real> load_scratch_;  // the OpenMP reduction's array of one load pass
   Real dissipation_ = 0.0, pressure_power_ = 0.0, collision_power_ = 0.0, rigid_power_ = 0.0;
 };
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <stdexcept>
 
 namespace ringflow {
 
@@ -75,6 +76,47 @@ std::vector<std::string> ProbeSet::columns() const {
 void ProbeSet::evaluate(const ParticleSet& ps, std::vector<double>& out) {
   for (const auto& p : surge_fronts) out.push_back(p.evaluate(ps, scratch));
   for (const auto& p : pressures) out.push_back(p.evaluate(ps));
+}
+
+void ProbeRecorder::define(std::vector<std::string> columns, std::vector<std::uint8_t> keep_history) {
+  columns_ = std::move(columns);
+  history_slot_.assign(columns_.size(), -1);
+  history_.clear();
+  for (std::size_t k = 0; k < columns_.size(); ++k)
+    if (k < keep_history.size() && keep_history[k]) {
+      history_slot_[k] = static_cast<int>(history_.size());
+      history_.emplace_back();
+    }
+  latest_.assign(columns_.size(), 0.0);
+  times_.clear();
+}
+
+void ProbeRecorder::record(Real time, const std::vector<double>& values) {
+  latest_ = values;
+  if (history_.empty()) return;
+  times_.push_back(time);
+  for (std::size_t k = 0; k < columns_.size(); ++k)
+    if (history_slot_[k] >= 0) history_[static_cast<std::size_t>(history_slot_[k])].push_back(values[k]);
+}
+
+int ProbeRecorder::index_of(const std::string& column) const {
+  for (std::size_t k = 0; k < columns_.size(); ++k)
+    if (columns_[k] == column) return static_cast<int>(k);
+  return -1;
+}
+
+double ProbeRecorder::latest(const std::string& column) const {
+  const int k = index_of(column);
+  if (k < 0) throw std::out_of_range("no probe column \"" + column + "\"");
+  return latest_[static_cast<std::size_t>(k)];
+}
+
+const std::vector<Real>& ProbeRecorder::history(const std::string& column) const {
+  const int k = index_of(column);
+  if (k < 0) throw std::out_of_range("no probe column \"" + column + "\"");
+  if (history_slot_[static_cast<std::size_t>(k)] < 0)
+    throw std::out_of_range("probe column \"" + column + "\" keeps no history");
+  return history_[static_cast<std::size_t>(history_slot_[static_cast<std::size_t>(k)])];
 }
 
 ProbeSet make_probes(const Scene& scene, const Vec3& fluid_min, const Vec3& fluid_max) {

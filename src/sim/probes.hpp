@@ -51,6 +51,30 @@ struct ProbeSet {
   std::vector<Real> scratch;
 };
 
+// The probe values by column name: the latest value of every column, and the history (one value
+// per step) of the columns whose statistics need it (surge fronts, pressures), with its times.
+class ProbeRecorder {
+ public:
+  void define(std::vector<std::string> columns, std::vector<std::uint8_t> keep_history);
+  const std::vector<std::string>& columns() const { return columns_; }
+  bool has(const std::string& column) const { return index_of(column) >= 0; }
+  // One value per column, in column order.
+  void record(Real time, const std::vector<double>& values);
+  const std::vector<double>& latest() const { return latest_; }
+  double latest(const std::string& column) const;  // throws std::out_of_range for an unknown column
+  const std::vector<Real>& times() const { return times_; }
+  // The history of a column kept with keep_history; throws std::out_of_range otherwise.
+  const std::vector<Real>& history(const std::string& column) const;
+
+ private:
+  int index_of(const std::string& column) const;
+  std::vector<std::string> columns_;
+  std::vector<int> history_slot_;  // per column: its slot in history_, -1 when not kept
+  std::vector<double> latest_;
+  std::vector<Real> times_;
+  std::vector<std::vector<Real>> history_;
+};
+
 // Builds the probes of a scene; `fluid_min`/`fluid_max` give the defaults (wall, floor, L).
 ProbeSet make_probes(const Scene& scene, const Vec3& fluid_min, const Vec3& fluid_max);
 

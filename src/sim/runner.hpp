@@ -1,9 +1,11 @@
 #pragma once
-// `ringflow run`: scene -> particles -> solver -> time loop with probes, output, stability
-// checks, progress and signal handling -> summary.json.
+// `ringflow run`: scene -> Simulation (sim/simulation.hpp) with the file observers, progress and
+// signal handling -> summary.json.
 #include <filesystem>
 #include <string>
 #include <vector>
+
+#include "sim/modules.hpp"
 
 namespace ringflow {
 
@@ -14,6 +16,7 @@ struct RunOptions {
   int threads = 0;  // 0 = OpenMP default
   bool quiet = false;
   bool print_pipeline = false;  // print the particle counts and stages, then stop (nothing written)
+  Modules modules;              // what the scene may need beyond the core (geometry, bodies)
 };
 
 // Exit codes: 0 ok, 2 bad input (InputError thrown before anything is written), 3 unstable,

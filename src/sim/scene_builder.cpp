@@ -15,17 +15,7 @@ int dummy_layers_for_radius(Real radius_in_spacings) {
 }
 
 namespace {
-MeshBuilder& mesh_builder() {
-  static MeshBuilder builder;
-  return builder;
-}
-}  // namespace
-
-void set_mesh_builder(MeshBuilder builder) { mesh_builder() = std::move(builder); }
-
-namespace {
-const MeshBuilder& require_mesh_builder(const Scene& scene, const std::string& key) {
-  const MeshBuilder& b = mesh_builder();
+const MeshBuilder& require_mesh_builder(const MeshBuilder& b, const Scene& scene, const std::string& key) {
   if (!b.particles || !b.excluded)
     throw InputError(scene.file_label(), key + ".mesh", "mesh shapes need the geometry library (the ringflow executable has it)");
   return b;
@@ -263,7 +253,7 @@ void add_tank(ParticleSet& ps, const WallSpec& w, Real l0, int d, int layers) {
 }
 }  // namespace
 
-BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_states) {
+BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_states, const MeshBuilder& mesh_builder) {
   BuiltScene out;
   const Real l0 = scene.simulation.spacing;
   const int d = scene.simulation.dimension;
@@ -286,7 +276,7 @@ BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_st
     const auto& fr = scene.fluid_regions[r];
     if (fr.mesh) {
       const std::string key = "fluid_region[" + std::to_string(r) + "]";
-      const MeshParticles mp = require_mesh_builder(scene, key).particles(request(*fr.mesh, key, true));
+      const MeshParticles mp = require_mesh_builder(mesh_builder, scene, key).particles(request(*fr.mesh, key, true));
       for (std::size_t i = 0; i < mp.position.size(); ++i)
         if (mp.kind[i] == static_cast<std::uint8_t>(ParticleKind::Fluid)) out.particles.add(mp.position[i], ParticleKind::Fluid);
       meshes = true;
@@ -313,7 +303,7 @@ BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_st
       std::vector<Vec3> points;
       points.reserve(ps.size());
       for (std::size_t i = 0; i < ps.size(); ++i) points.push_back(reference_point(i));
-      const auto flags = require_mesh_builder(scene, key).excluded(request(*w.mesh, key, false), points);
+      const auto flags = require_mesh_builder(mesh_builder, scene, key).excluded(request(*w.mesh, key, false), points);
       out.particles.remove_flagged(flags);
       return;
     }
@@ -336,7 +326,7 @@ BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_st
   // Walls and bodies: a wall layer and dummy layers down to the operator radius.
   auto add_solid = [&](const WallSpec& w, const std::string& key, std::int32_t body) {
     if (w.mesh) {
-      const MeshParticles mp = require_mesh_builder(scene, key).particles(request(*w.mesh, key, false));
+      const MeshParticles mp = require_mesh_builder(mesh_builder, scene, key).particles(request(*w.mesh, key, false));
       for (std::size_t i = 0; i < mp.position.size(); ++i)
         out.particles.add(mp.position[i], static_cast<ParticleKind>(mp.kind[i]), body);
       meshes = true;

@@ -38,8 +38,8 @@ struct BuiltScene {
 int dummy_layers_for_radius(Real radius_in_spacings);
 
 // Mesh shapes (shape = "mesh") are voxelised by the geometry library, which the core does not
-// link: the ringflow executable installs a builder (geometry/scene_meshes.hpp). Without one a
-// scene with a mesh shape is an input error.
+// link: the run is handed a builder (geometry::scene_mesh_builder(), sim/modules.hpp). Without
+// one a scene with a mesh shape is an input error.
 struct MeshRequest {
   const MeshShape* shape = nullptr;
   std::string scene_file, key;  // for messages: "FILE: KEY.mesh: reason"
@@ -57,10 +57,11 @@ struct MeshBuilder {
   std::function<MeshParticles(const MeshRequest&)> particles;
   std::function<std::vector<std::uint8_t>(const MeshRequest&, const std::vector<Vec3>& points)> excluded;
 };
-void set_mesh_builder(MeshBuilder builder);
 
 // Bodies are built in their reference frame and placed at `body_states` (their pose at t = 0,
-// one per [[body]]); without them, at the pose as written (no initial angle).
-BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_states = {});
+// one per [[body]]); without them, at the pose as written (no initial angle). `meshes` voxelises
+// mesh shapes (none: a mesh shape is an input error).
+BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_states = {},
+                       const MeshBuilder& meshes = {});
 
 }  // namespace ringflow

@@ -3,7 +3,6 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -11,49 +10,26 @@
 namespace ringflow::sph {
 
 namespace {
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-constexpr Real kSkinFraction = 0.1;  // neighbour-list skin, a fraction of the kernel support
 constexpr long kReorderBuilds = 10;  // list builds between locality reorderings
 }  // namespace
 
-SphSettings SphSettings::from_scene(const Scene& scene, Real expected_max_speed) {
-  const auto& sp = scene.sph;
-  SphSettings s;
-  s.dimension = scene.simulation.dimension;
-  s.spacing = scene.simulation.spacing;
-  s.density = scene.fluid.density;
-  s.viscosity = scene.fluid.kinematic_viscosity;
-  s.gravity = scene.fluid.gravity;
-  s.kernel_name = sp.kernel;
-  s.h = sp.smoothing_ratio * s.spacing;
-  s.kernel = kernels::make_sph_kernel(sp.kernel, s.h, s.dimension);
-  s.support = kernels::sph_support_ratio(sp.kernel) * s.h;
-  s.sound_speed = sp.sound_speed > 0.0 ? sp.sound_speed : 10.0 * expected_max_speed;
-  if (!(s.sound_speed > 0.0))
-    throw std::invalid_argument("the expected maximum speed is 0 (no gravity or no fluid height): set sph.sound_speed");
-  s.tait_b = s.sound_speed * s.sound_speed * s.density / 7.0;
-  s.alpha = sp.artificial_viscosity;
-  s.delta = sp.density_diffusion;
-  s.diffusion = sp.density_diffusion_term == "molteni" ? DiffusionTerm::Molteni : DiffusionTerm::Fourtakas;
-  s.integrator = sp.integrator == "verlet" ? Integrator::Verlet : Integrator::Symplectic;
-  s.verlet_steps = sp.verlet_steps;
-  s.mass = s.density * std::pow(s.spacing, s.dimension);
-  s.skin = kSkinFraction * s.support;
-  return s;
+SphSolver::SphSolver(SphSettings settings, ParticleSet& particles) : s_(std::move(settings)), ps_(particles) {
+  build_pipeline();
 }
 
-SphSolver::SphSolver(SphSettings settings, ParticleSet& particles) : s_(std::move(settings)), ps_(particles) {}
-
-std::vector<std::string> SphSolver::pipeline() const {
-  std::vector<std::string> stages;
+// The step, built once. Symplectic: neighbours, interaction, predictor (half step), neighbours
+// (never reordered: the step-start state is indexed by particle), interaction, corrector.
+// Verlet: neighbours, interaction, update.
+void SphSolver::build_pipeline() {
+  pipeline_.clear();
+  const Real l0 = s_.spacing;
   std::ostringstream os;
-  os << "neighbours: cell list, Verlet list to " << (s_.support + s_.skin) / s_.spacing
-     << " l0, rebuilt when a particle has moved half the skin (" << s_.skin / s_.spacing << " l0), sorted by cell";
-  stages.push_back(os.str());
+  os << "cell list, Verlet list to " << (s_.support + s_.skin) / l0
+     << " l0, rebuilt when a particle has moved half the skin (" << s_.skin / l0 << " l0), sorted by cell";
+  const std::string neighbours = os.str();
   os.str("");
-  os << "interaction (one pass): kernel " << s_.kernel_name << " (h = " << s_.h / s_.spacing << " l0, support "
-     << s_.support / s_.spacing << " l0); continuity";
+  os << "one pass: kernel " << s_.kernel_name << " (h = " << s_.h / l0 << " l0, support "
+     << s_.support / l0 << " l0); continuity";
   if (s_.delta > 0.0)
     os << " + density diffusion (" << (s_.diffusion == DiffusionTerm::Fourtakas ? "Fourtakas 2019" : "Molteni & Colagrossi 2009")
        << ", delta = " << s_.delta << ")";
@@ -61,16 +37,26 @@ std::vector<std::string> SphSolver::pipeline() const {
     os << " (no density diffusion)";
   os << "; momentum: Tait pressure (c0 = " << s_.sound_speed << " m/s), artificial viscosity alpha = " << s_.alpha;
   os << (s_.viscosity > 0.0 ? ", laminar viscosity (Lo & Shao)" : ", no laminar viscosity") << ", gravity";
-  stages.push_back(os.str());
-  os.str("");
-  if (s_.integrator == Integrator::Symplectic)
-    os << "integrator: symplectic (predictor half step, second interaction, corrector)";
-  else
-    os << "integrator: Verlet (leapfrog over two steps, a first-order step every " << s_.verlet_steps << " steps)";
-  stages.push_back(os.str());
-  stages.push_back("boundaries: wall and dummy particles as dynamic boundary particles (continuity + equation of state, "
-                   "fixed positions, density >= rho0)");
-  return stages;
+  os << "; boundaries: wall and dummy particles as dynamic boundary particles (continuity + equation of state, "
+        "fixed positions, density >= rho0)";
+  const std::string interaction = os.str();
+  if (s_.integrator == Integrator::Symplectic) {
+    pipeline_.add("neighbours", neighbours, [this](Real) { ensure_neighbors(true); });
+    pipeline_.add("interaction", interaction, [this](Real) { interaction_pass(); });
+    pipeline_.add("predictor", "symplectic: half step of positions, velocities and densities",
+                  [this](Real dt) { symplectic_predictor(dt); });
+    pipeline_.add("neighbours", "at the half step (rebuilt only if a particle moved half the skin)",
+                  [this](Real) { ensure_neighbors(false); });
+    pipeline_.add("interaction", "the same pass at the half step", [this](Real) { interaction_pass(); });
+    pipeline_.add("corrector", "symplectic: rho^{n+1} = rho^n (2 - eps) / (2 + eps), positions and velocities",
+                  [this](Real dt) { symplectic_corrector(dt); });
+  } else {
+    os.str("");
+    os << "leapfrog over two steps, a first-order step every " << s_.verlet_steps << " steps";
+    pipeline_.add("neighbours", neighbours, [this](Real) { ensure_neighbors(true); });
+    pipeline_.add("interaction", interaction, [this](Real) { interaction_pass(); });
+    pipeline_.add("verlet", os.str(), [this](Real dt) { verlet_update(dt); });
+  }
 }
 
 void SphSolver::prepare() {
@@ -107,7 +93,6 @@ void SphSolver::particles_changed() {
 }
 
 void SphSolver::build_neighbors(bool reorder) {
-  const auto t0 = Clock::now();
   const std::size_t n = ps_.size();
   const Real radius = s_.support + s_.skin;
   cells_.build(ps_.x.data(), ps_.y.data(), ps_.z.data(), n, radius, s_.dimension);
@@ -129,7 +114,6 @@ void SphSolver::build_neighbors(bool reorder) {
   }
   list_valid_ = true;
   ++list_builds_;
-  timing_.neighbours += seconds_since(t0);
 }
 
 void SphSolver::build_pair_list() {
@@ -167,7 +151,6 @@ void SphSolver::ensure_neighbors(bool may_reorder) {
   if (list_valid_) {
     // The list holds every pair within support + skin at its build: it stays complete while no
     // particle has moved more than half the skin since.
-    const auto t0 = Clock::now();
     const std::size_t n = ps_.size();
     Real worst = 0.0;
 #pragma omp parallel for reduction(max : worst) schedule(static)
@@ -175,7 +158,6 @@ void SphSolver::ensure_neighbors(bool may_reorder) {
       const Real dx = ps_.x[i] - bx_[i], dy = ps_.y[i] - by_[i], dz = ps_.z[i] - bz_[i];
       worst = std::max(worst, dx * dx + dy * dy + dz * dz);
     }
-    timing_.neighbours += seconds_since(t0);
     if (4.0 * worst < s_.skin * s_.skin) return;
   }
   build_neighbors(may_reorder && list_builds_ % kReorderBuilds == 0);
@@ -211,9 +193,7 @@ void SphSolver::interact() {
 }
 
 void SphSolver::interaction_pass() {
-  const auto t0 = Clock::now();
   std::visit([&](const auto& k) { interact_with(k); }, s_.kernel);
-  timing_.interaction += seconds_since(t0);
 }
 
 template <class K>
@@ -369,11 +349,15 @@ void SphSolver::interact_with(const K& kernel) {
     }
   }
   if (bodies && laminar) {
+    // Into zeroed sums, added afterwards: a reduction onto the non-zero sums above would depend
+    // on the order in which the threads finish.
+    laminar_load_.assign(load_sum_.size(), 0.0);
+    Real* lam = laminar_load_.data();
     // The laminar term's load on a body, as in MPS (MpsSolver::add_viscous_body_loads): with the
     // velocity of the body's rigid motion at the fluid particle, u_b(x_i), in place of v_j, so
     // that the grad(u)^T part of the traction is there and a rigidly co-rotating fluid exerts none.
     const auto& states = *body_states_;
-#pragma omp parallel for schedule(static) reduction(+ : load[:load_len])
+#pragma omp parallel for schedule(static) reduction(+ : lam[:load_len])
     for (std::int64_t ii = 0; ii < count; ++ii) {
       const auto i = static_cast<std::size_t>(ii);
       const Vec3 xi{x[i], y[i], z[i]};
@@ -387,11 +371,13 @@ void SphSolver::interact_with(const K& kernel) {
         const BodyState& st = states[static_cast<std::size_t>(body[j])];
         const Vec3 ub = st.velocity_at(xi);
         // The body's load changes by -m scale (v_j - u_b(x_i)), at x_j.
-        add_force_and_torque(load + 6 * body[j], st.center, {x[j], y[j], z[j]},
+        add_force_and_torque(lam + 6 * body[j], st.center, {x[j], y[j], z[j]},
                              {-m * scale * (vx[j] - ub[0]), -m * scale * (vy[j] - ub[1]), -m * scale * (vz[j] - ub[2])});
       }
     }
   }
+  if (bodies && laminar)
+    for (std::size_t k = 0; k < load_sum_.size(); ++k) load_sum_[k] += laminar_load_[k];
   loads_.resize(body_count);
   for (std::size_t b = 0; b < body_count; ++b)
     for (int a = 0; a < 3; ++a) {
@@ -429,17 +415,11 @@ Real SphSolver::stable_dt(Real u_max, Real cfl, Real dt_max) const {
 }
 
 void SphSolver::step(Real dt) {
-  if (s_.integrator == Integrator::Symplectic)
-    step_symplectic(dt);
-  else
-    step_verlet(dt);
+  pipeline_.run(dt);
   ++step_count_;
 }
 
-void SphSolver::step_verlet(Real dt) {
-  ensure_neighbors(true);
-  interaction_pass();
-  const auto t0 = Clock::now();
+void SphSolver::verlet_update(Real dt) {
   const std::size_t n = ps_.size();
   // Verlet (Verlet 1967, as in DualSPHysics): v^{n+1} = v^{n-1} + 2 dt a^n,
   // r^{n+1} = r^n + dt v^n + dt^2/2 a^n, rho^{n+1} = rho^{n-1} + 2 dt D^n; every verlet_steps
@@ -483,16 +463,12 @@ void SphSolver::step_verlet(Real dt) {
     vz_prev[i] = uz;
   }
   update_pressure();
-  timing_.integration += seconds_since(t0);
 }
 
-void SphSolver::step_symplectic(Real dt) {
+void SphSolver::symplectic_predictor(Real dt) {
   // Symplectic position Verlet (Leimkuhler 1996, as in DualSPHysics): a predictor half step,
   // a second interaction at the half step, and a corrector with the density update of
   // Monaghan's form rho^{n+1} = rho^n (2 - eps) / (2 + eps), eps = -(D^{n+1/2} / rho^{n+1/2}) dt.
-  ensure_neighbors(true);
-  interaction_pass();
-  auto t0 = Clock::now();
   const std::size_t n = ps_.size();
   const Real half = 0.5 * dt;
 #pragma omp parallel for schedule(static)
@@ -514,11 +490,13 @@ void SphSolver::step_symplectic(Real dt) {
     ps_.vz[i] += half * az_[i];
   }
   update_pressure();
-  timing_.integration += seconds_since(t0);
-  // The list may be rebuilt here (a fast particle), but never reordered: x0_... are indexed by particle.
-  ensure_neighbors(false);
-  interaction_pass();
-  t0 = Clock::now();
+}
+
+// The list may have been rebuilt at the half step (a fast particle), but never reordered: x0_...
+// are indexed by particle.
+void SphSolver::symplectic_corrector(Real dt) {
+  const std::size_t n = ps_.size();
+  const Real half = 0.5 * dt;
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     const Real eps = -drho_[i] / ps_.rho[i] * dt;
@@ -533,7 +511,6 @@ void SphSolver::step_symplectic(Real dt) {
     ps_.vz[i] = vz;
   }
   update_pressure();
-  timing_.integration += seconds_since(t0);
 }
 
 }  // namespace ringflow::sph

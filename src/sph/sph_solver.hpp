@@ -11,11 +11,13 @@
 
 #include "core/bodies.hpp"
 #include "core/particles.hpp"
-#include "io/scene.hpp"
+#include "core/stage.hpp"
 #include "kernels/sph_kernels.hpp"
 #include "neighbor/cell_list.hpp"
 
 namespace ringflow::sph {
+
+inline constexpr Real kSkinFraction = 0.1;  // neighbour-list skin, a fraction of the kernel support
 
 enum class Integrator { Symplectic, Verlet };
 enum class DiffusionTerm { Molteni, Fourtakas };
@@ -39,13 +41,6 @@ struct SphSettings {
   int verlet_steps = 40;
   Real mass = 0.0;         // rho0 l0^d, the same for every particle
   Real skin = 0.0;         // neighbour-list skin [m]
-
-  // expected_max_speed picks c0 = 10 x it when sound_speed = 0.
-  static SphSettings from_scene(const Scene& scene, Real expected_max_speed);
-};
-
-struct SphTiming {
-  double neighbours = 0, interaction = 0, integration = 0;
 };
 
 class SphSolver {
@@ -60,8 +55,8 @@ class SphSolver {
   Real stable_dt(Real u_max, Real cfl, Real dt_max) const;
 
   const SphSettings& settings() const { return s_; }
-  std::vector<std::string> pipeline() const;
-  const SphTiming& timing() const { return timing_; }
+  // The stages step() runs, in order, with their timers.
+  const Pipeline& pipeline() const { return pipeline_; }
   long list_builds() const { return list_builds_; }
   Real max_acceleration() const { return a_max_; }
 
@@ -86,8 +81,10 @@ class SphSolver {
   void build_neighbors(bool reorder);
   void build_pair_list();
   void update_pressure();
-  void step_symplectic(Real dt);
-  void step_verlet(Real dt);
+  void build_pipeline();
+  void symplectic_predictor(Real dt);
+  void symplectic_corrector(Real dt);
+  void verlet_update(Real dt);
   void interaction_pass();
   template <class K>
   void interact_with(const K& kernel);
@@ -111,10 +108,11 @@ class SphSolver {
   const std::vector<BodyState>* body_states_ = nullptr;
   std::vector<BodyLoad> loads_;
   std::vector<Real> load_sum_;  // 6 per body: force, torque (the OpenMP reduction's array)
+  std::vector<Real> laminar_load_;  // the laminar term's share, reduced apart
   long step_count_ = 0;
   long list_builds_ = 0;
   bool list_valid_ = false;
-  SphTiming timing_;
+  Pipeline pipeline_;
 };
 
 }  // namespace ringflow::sph

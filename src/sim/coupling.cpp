@@ -1,0 +1,102 @@
+#include "sim/coupling.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace ringflow {
+
+BodyCoupling::BodyCoupling(const Scene& scene, const Modules& modules) {
+  if (scene.bodies.empty()) return;
+  const std::string file = scene.file_label();
+  if (!modules.dynamics) throw InputError(file, "body", "rigid bodies need the rigid-body module (the ringflow executable has it)");
+  dynamics_ = modules.dynamics(scene);
+  const bool any_moving = std::any_of(scene.bodies.begin(), scene.bodies.end(), [](const BodySpec& b) { return b.moves(); });
+  if (any_moving) {
+    if (!modules.guard) throw InputError(file, "body", "moving bodies need the penetration guard (the ringflow executable has it)");
+    guard_ = modules.guard(scene);
+  }
+  states_ = dynamics_->states();
+  for (const auto& b : scene.bodies) moves_.push_back(b.moves());
+  loads_.assign(scene.bodies.size(), BodyLoad{});
+  torque_sum_.assign(scene.bodies.size(), Vec3{0.0, 0.0, 0.0});
+  work_sum_.assign(scene.bodies.size(), 0.0);
+}
+
+void BodyCoupling::attach(const BuiltScene& built, ParticleSet& particles, MethodSolver& solver, const Real& time) {
+  particles_ = &particles;
+  solver_ = &solver;
+  time_ = &time;
+  solver.set_body_states(states_);
+  if (!active()) return;
+  for (const auto& b : built.bodies) max_radius_.push_back(b.max_radius);
+  Stage& bodies = before_.add("bodies", "poses at t + dt, body particles placed exactly, velocities v + w x r",
+                              [this](Real dt) {
+                                // Driven by the fluid's load of the last step.
+                                dynamics_->advance(*time_, dt, loads_);
+                                states_ = dynamics_->states();
+                                place_body_particles();
+                              });
+  bodies.details = dynamics_->describe();
+  after_.add("loads", "the fluid's force and torque on each body (the pair terms' reactions)",
+             [this](Real dt) { collect_loads(dt); });
+  if (guard_) {
+    Stage& g = after_.add("penetration_guard", "fluid particles inside a moving body put back on its surface",
+                          [this](Real) { guard_step(); });
+    g.details = guard_->describe();
+  }
+}
+
+Real BodyCoupling::max_surface_speed() const {
+  Real fastest = 0.0;
+  for (std::size_t b = 0; b < states_.size(); ++b) {
+    if (!moves_[b]) continue;
+    const BodyState& st = states_[b];
+    const Real w = std::sqrt(st.angular_velocity[0] * st.angular_velocity[0] + st.angular_velocity[1] * st.angular_velocity[1] +
+                             st.angular_velocity[2] * st.angular_velocity[2]);
+    const Real v = std::sqrt(st.velocity[0] * st.velocity[0] + st.velocity[1] * st.velocity[1] + st.velocity[2] * st.velocity[2]);
+    fastest = std::max(fastest, v + w * max_radius_[b]);
+  }
+  return fastest;
+}
+
+// Body particles sit where their body's pose puts their reference coordinates, exactly (never
+// integrated: no drift over many revolutions), and move with the body: v + omega x (x - c).
+// Bodies at rest are left alone.
+void BodyCoupling::place_body_particles() {
+  ParticleSet& ps = *particles_;
+  const std::size_t n = ps.size();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int32_t b = ps.body[i];
+    if (b < 0 || !moves_[static_cast<std::size_t>(b)]) continue;
+    const BodyState& st = states_[static_cast<std::size_t>(b)];
+    const Vec3 x = st.place({ps.qx[i], ps.qy[i], ps.qz[i]});
+    const Vec3 v = st.velocity_at(x);
+    ps.x[i] = x[0];
+    ps.y[i] = x[1];
+    ps.z[i] = x[2];
+    ps.vx[i] = v[0];
+    ps.vy[i] = v[1];
+    ps.vz[i] = v[2];
+  }
+}
+
+void BodyCoupling::collect_loads(Real dt) {
+  loads_ = solver_->body_loads();
+  for (std::size_t b = 0; b < loads_.size(); ++b) {
+    const Vec3& w = states_[b].angular_velocity;
+    for (int a = 0; a < 3; ++a) torque_sum_[b][a] += dt * loads_[b].torque[a];
+    work_sum_[b] -= dt * (loads_[b].torque[0] * w[0] + loads_[b].torque[1] * w[1] + loads_[b].torque[2] * w[2]);
+  }
+}
+
+void BodyCoupling::guard_step() {
+  const std::size_t corrected = guard_->correct(*particles_, states_);
+  corrections_ += corrected;
+  if (corrected > most_corrections_) {
+    most_corrections_ = corrected;
+    most_corrections_step_ = step_;
+  }
+}
+
+}  // namespace ringflow

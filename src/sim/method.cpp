@@ -1,0 +1,64 @@
+#include "sim/method.hpp"
+
+#include <stdexcept>
+
+#include "mps/mps_solver.hpp"
+#include "sim/solver_settings.hpp"
+#include "sph/sph_solver.hpp"
+
+namespace ringflow {
+
+namespace {
+
+class MpsMethod final : public MethodSolver {
+ public:
+  MpsMethod(mps::MpsSettings s, ParticleSet& ps) : solver_(std::move(s), ps) {}
+  void prepare() override { solver_.prepare(); }
+  void step(Real dt) override {
+    const mps::StepReport report = solver_.step(dt);
+    solve_ = report.solve;
+  }
+  Real stable_dt(Real u_max, Real cfl, Real dt_max) const override { return solver_.stable_dt(u_max, cfl, dt_max); }
+  void particles_changed() override { solver_.particles_changed(); }
+  const Pipeline& pipeline() const override { return solver_.pipeline(); }
+  void set_body_states(const std::vector<BodyState>& states) override { solver_.set_body_states(states); }
+  const std::vector<BodyLoad>& body_loads() const override { return solver_.body_loads(); }
+  const mps::SolveStats* last_solve() const override { return &solve_; }
+  bool measures_dissipation() const override { return solver_.settings().viscosity > 0.0; }
+  Real viscous_dissipation() const override { return solver_.viscous_dissipation(); }
+  Real pressure_power() const override { return solver_.pressure_power(); }
+  Real collision_power() const override { return solver_.collision_power(); }
+
+ private:
+  mps::MpsSolver solver_;
+  mps::SolveStats solve_;
+};
+
+class SphMethod final : public MethodSolver {
+ public:
+  SphMethod(sph::SphSettings s, ParticleSet& ps) : solver_(std::move(s), ps) {}
+  void prepare() override { solver_.prepare(); }
+  void step(Real dt) override { solver_.step(dt); }
+  Real stable_dt(Real u_max, Real cfl, Real dt_max) const override { return solver_.stable_dt(u_max, cfl, dt_max); }
+  void particles_changed() override { solver_.particles_changed(); }
+  const Pipeline& pipeline() const override { return solver_.pipeline(); }
+  void set_body_states(const std::vector<BodyState>& states) override { solver_.set_body_states(states); }
+  const std::vector<BodyLoad>& body_loads() const override { return solver_.body_loads(); }
+
+ private:
+  sph::SphSolver solver_;
+};
+
+}  // namespace
+
+std::unique_ptr<MethodSolver> make_method(const Scene& scene, Real expected_max_speed, ParticleSet& particles) {
+  try {
+    if (scene.simulation.method == "sph")
+      return std::make_unique<SphMethod>(sph_settings(scene, expected_max_speed), particles);
+    return std::make_unique<MpsMethod>(mps_settings(scene), particles);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(scene.file_label(), scene.simulation.method, e.what());
+  }
+}
+
+}  // namespace ringflow

@@ -1,0 +1,37 @@
+#pragma once
+// What the time loop needs of a method: MPS and SPH behind one face (sim/ builds their settings
+// from the scene; the solvers themselves never see it).
+#include <memory>
+#include <vector>
+
+#include "core/bodies.hpp"
+#include "core/particles.hpp"
+#include "core/stage.hpp"
+#include "io/scene.hpp"
+#include "mps/pressure_solver.hpp"
+
+namespace ringflow {
+
+class MethodSolver {
+ public:
+  virtual ~MethodSolver() = default;
+  virtual void prepare() = 0;
+  virtual void step(Real dt) = 0;  // throws NumericalError
+  virtual Real stable_dt(Real u_max, Real cfl, Real dt_max) const = 0;
+  virtual void particles_changed() = 0;
+  virtual const Pipeline& pipeline() const = 0;
+  virtual void set_body_states(const std::vector<BodyState>& states) = 0;
+  virtual const std::vector<BodyLoad>& body_loads() const = 0;
+  // The pressure solve of the last step (MPS), or null.
+  virtual const mps::SolveStats* last_solve() const { return nullptr; }
+  // MPS with viscosity: the power diagnostics of the last step (sim/coupling.hpp).
+  virtual bool measures_dissipation() const { return false; }
+  virtual Real viscous_dissipation() const { return 0.0; }
+  virtual Real pressure_power() const { return 0.0; }
+  virtual Real collision_power() const { return 0.0; }
+};
+
+// The scene's method on `particles`; expected_max_speed sets SPH's automatic sound speed.
+std::unique_ptr<MethodSolver> make_method(const Scene& scene, Real expected_max_speed, ParticleSet& particles);
+
+}  // namespace ringflow

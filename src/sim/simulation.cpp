@@ -1,0 +1,236 @@
+#include "sim/simulation.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "sim/health.hpp"
+
+namespace ringflow {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+}  // namespace
+
+Simulation::Simulation(Scene scene, const Modules& modules)
+    : scene_(std::move(scene)), coupling_(scene_, modules) {
+  const std::string file = scene_.file_label();
+  const auto& sim = scene_.simulation;
+  built_ = build_scene(scene_, coupling_.states(), modules.meshes);
+  ParticleSet& ps = built_.particles;
+  result_.fluid = ps.count(ParticleKind::Fluid);
+  result_.wall = ps.count(ParticleKind::Wall);
+  result_.dummy = ps.count(ParticleKind::Dummy);
+  if (result_.fluid == 0) throw InputError(file, "fluid_region", "the fluid regions hold no particle at this spacing");
+  speed_limit_ = sim.speed_limit > 0.0 ? sim.speed_limit : 10.0 * built_.expected_max_speed;
+  if (!(speed_limit_ > 0.0))
+    throw InputError(file, "simulation.speed_limit",
+                     "the expected maximum speed is 0 (no gravity or no fluid height); set speed_limit explicitly");
+  method_ = make_method(scene_, built_.expected_max_speed, ps);
+  coupling_.attach(built_, ps, *method_, time_);
+  particle_mass_ = scene_.fluid.density * std::pow(sim.spacing, sim.dimension);  // MPS and SPH alike
+  result_.has_pressure_solver = method_->last_solve() != nullptr;
+  result_.has_bodies = coupling_.active();
+
+  // The probe columns: the probes of the scene, then per body_load probe its force, torque,
+  // shaft power, rate and angle, then (bodies, MPS with viscosity) the power diagnostics.
+  probe_set_ = make_probes(scene_, built_.fluid_min, built_.fluid_max);
+  std::vector<std::string> columns = probe_set_.columns();
+  std::vector<std::uint8_t> keep(columns.size(), 1);  // fronts and pressures: the validation reads them
+  for (const auto& p : scene_.probes) {
+    if (p.type != "body_load") continue;
+    std::size_t b = 0;
+    while (scene_.bodies[b].name != p.body) ++b;
+    load_probe_body_.push_back(b);
+    const std::string& nm = p.body;
+    columns.insert(columns.end(), {"force_x:" + nm, "force_y:" + nm});
+    if (sim.dimension == 3) columns.insert(columns.end(), {"force_z:" + nm, "torque_x:" + nm, "torque_y:" + nm});
+    columns.insert(columns.end(), {"torque_z:" + nm, "power:" + nm, "omega:" + nm, "angle:" + nm});
+  }
+  dissipation_columns_ = coupling_.active() && method_->measures_dissipation();
+  if (dissipation_columns_) columns.insert(columns.end(), {"viscous_dissipation", "pressure_power", "collision_power"});
+  keep.resize(columns.size(), 0);
+  recorder_.define(std::move(columns), std::move(keep));
+  values_.reserve(recorder_.columns().size());
+  lost_flag_.reserve(ps.size());
+  last_good_.reserve(ps.size());
+}
+
+std::vector<const Stage*> Simulation::stages() const {
+  std::vector<const Stage*> out;
+  for (const Pipeline* p : {&coupling_.before(), &method_->pipeline(), &coupling_.after()})
+    for (const Stage& s : p->stages()) out.push_back(&s);
+  return out;
+}
+
+std::vector<std::pair<std::string, double>> Simulation::stage_seconds() const {
+  std::vector<std::pair<std::string, double>> out;
+  for (const Stage* s : stages()) {
+    auto it = std::find_if(out.begin(), out.end(), [&](const auto& e) { return e.first == s->name + "_s"; });
+    if (it == out.end()) out.emplace_back(s->name + "_s", s->seconds);
+    else it->second += s->seconds;
+  }
+  return out;
+}
+
+void Simulation::fluid_stats(Real& max_speed, Real& kinetic) const {
+  const ParticleSet& ps = built_.particles;
+  Real vmax2 = 0.0, e = 0.0;
+  const std::size_t n = ps.size();
+#pragma omp parallel for reduction(max : vmax2) reduction(+ : e) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!is_fluid(ps.kind[i])) continue;
+    const Real v2 = ps.vx[i] * ps.vx[i] + ps.vy[i] * ps.vy[i] + ps.vz[i] * ps.vz[i];
+    vmax2 = std::max(vmax2, v2);
+    e += v2;
+  }
+  max_speed = std::sqrt(vmax2);
+  kinetic = 0.5 * particle_mass_ * e;
+}
+
+void Simulation::record_probes() {
+  values_.clear();
+  probe_set_.evaluate(built_.particles, values_);
+  const int d = scene_.simulation.dimension;
+  for (std::size_t b : load_probe_body_) {
+    const BodyLoad& l = coupling_.loads()[b];
+    const BodyState& st = coupling_.states()[b];
+    values_.insert(values_.end(), {l.force[0], l.force[1]});
+    if (d == 3) values_.insert(values_.end(), {l.force[2], l.torque[0], l.torque[1]});
+    const Vec3& w = st.angular_velocity;
+    const Real power = -(l.torque[0] * w[0] + l.torque[1] * w[1] + l.torque[2] * w[2]);
+    const Vec3& axis = scene_.bodies[b].motion.axis;
+    const Real omega_along = axis[0] * w[0] + axis[1] * w[1] + axis[2] * w[2];
+    values_.insert(values_.end(), {l.torque[2], power, omega_along, st.angle});
+  }
+  if (dissipation_columns_) {
+    const bool stepped = steps_ > 0;
+    values_.insert(values_.end(), {stepped ? method_->viscous_dissipation() : 0.0, stepped ? method_->pressure_power() : 0.0,
+                                   stepped ? method_->collision_power() : 0.0});
+  }
+  recorder_.record(time_, values_);
+}
+
+void Simulation::prepare() {
+  if (prepared_) return;
+  method_->prepare();
+  record_probes();
+  prepared_ = true;
+}
+
+void Simulation::request_stop(std::string message) const {
+  if (stop_message_.empty()) stop_message_ = std::move(message);
+}
+
+bool Simulation::step() {
+  prepare();
+  const auto& sim = scene_.simulation;
+  const Real t_end = sim.end_time;
+  ParticleSet& ps = built_.particles;
+  Real vmax = 0.0, ke = 0.0;
+  fluid_stats(vmax, ke);
+  // The CFL condition also holds for the fastest body surface (an impeller spins up fluid at rest).
+  vmax = std::max(vmax, coupling_.max_surface_speed());
+  Real dt = method_->stable_dt(vmax, sim.cfl, sim.dt_max);
+  if (time_ + dt > t_end) dt = t_end - time_;
+  if (t_end - (time_ + dt) < 1e-3 * dt) dt = t_end - time_;  // no sliver of a last step
+  dt_ = dt;
+
+  last_good_.assign_state(ps);
+  coupling_.set_step_index(steps_ + 1);
+  coupling_.before().run(dt);
+  std::string failure;
+  try {
+    method_->step(dt);
+  } catch (const NumericalError& e) {  // the last good state is written instead of unwinding
+    failure = e.what();
+  }
+  const mps::SolveStats* solve = failure.empty() ? method_->last_solve() : nullptr;
+  if (failure.empty()) coupling_.after().run(dt);
+  time_ += dt;
+  ++steps_;
+  result_.particle_steps += static_cast<double>(ps.size());
+  if (solve) {
+    last_iterations_ = solve->iterations;
+    last_residual_ = solve->residual;
+    result_.total_iterations += solve->iterations;
+    result_.max_iterations = std::max(result_.max_iterations, solve->iterations);
+    result_.unconverged += !solve->converged;
+  }
+
+  // --- Health: NaN, speed past the limit, a fluid particle through a wall.
+  const int d = sim.dimension;
+  HealthReport health;
+  if (failure.empty()) {
+    health = check_health(ps, built_.tanks, sim.spacing, d, speed_limit_, lost_flag_);
+  } else {
+    health.ok = false;
+    health.message = failure;
+  }
+  if (health.ok && solve && !std::isfinite(solve->residual)) {
+    health.ok = false;
+    health.message = "the pressure solve diverged (residual not finite)";
+  }
+  result_.wall_penetrations += health.in_wall;
+  if (health.not_finite)  // say where it was when last good
+    for (std::size_t k = 0; k < last_good_.size(); ++k)
+      if (last_good_.id[k] == health.id)
+        health.message += ", last seen at " + format_point(last_good_.x[k], last_good_.y[k], last_good_.z[k], d);
+  if (!health.ok) {
+    char when[64];
+    std::snprintf(when, sizeof when, " (step %ld, t = %.6g s)", steps_, time_);
+    result_.status = "unstable";
+    result_.message = health.message + when;
+    ps.assign_state(last_good_);  // the last good state becomes the final frame
+    time_ -= dt;
+    --steps_;
+    return false;
+  }
+  if (health.lost > 0) {
+    result_.lost += ps.remove_flagged(lost_flag_);
+    method_->particles_changed();
+  }
+  record_probes();
+  return true;
+}
+
+const RunResult& Simulation::run(const std::vector<Observer*>& observers) {
+  prepare();
+  for (Observer* o : observers) o->start(*this);
+  const Real t_end = scene_.simulation.end_time;
+  const auto loop_start = Clock::now();
+  while (time_ < t_end * (1.0 - 1e-12)) {
+    if (!step()) break;
+    for (Observer* o : observers) o->step(*this);
+    if (!stop_message_.empty()) {
+      result_.status = "interrupted";
+      result_.message = stop_message_;
+      break;
+    }
+  }
+  result_.loop_seconds = std::chrono::duration<double>(Clock::now() - loop_start).count();
+  result_.steps = steps_;
+  result_.time = time_;
+  result_.penetration_corrections = coupling_.penetration_corrections();
+  result_.most_corrections = coupling_.most_corrections();
+  result_.most_corrections_step = coupling_.most_corrections_step();
+  result_.bodies.clear();
+  for (std::size_t b = 0; b < scene_.bodies.size(); ++b) {
+    BodyResult r;
+    r.name = scene_.bodies[b].name;
+    r.motion = scene_.bodies[b].motion.type;
+    r.particles = built_.bodies[b].count;
+    r.wall_particles = built_.bodies[b].walls;
+    r.state = coupling_.states()[b];
+    const Real span = time_ > 0.0 ? time_ : 1.0;
+    for (int a = 0; a < 3; ++a) r.mean_torque[a] = coupling_.torque_integral()[b][a] / span;
+    r.shaft_work = coupling_.shaft_work()[b];
+    r.mean_power = r.shaft_work / span;
+    result_.bodies.push_back(r);
+  }
+  for (Observer* o : observers) o->finish(*this);
+  return result_;
+}
+
+}  // namespace ringflow

@@ -1,0 +1,129 @@
+#pragma once
+// A run in memory: the scene's particles, its method's stages and the body coupling, advanced
+// step by step (CFL time step, health check, rollback to the last good state on a numerical
+// failure), with the probes recorded by name. Files, progress and signals are observers
+// (sim/observers.hpp); `ringflow run` (sim/runner.cpp) and C++ programs (examples/) drive it
+// the same way.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/particles.hpp"
+#include "core/stage.hpp"
+#include "io/scene.hpp"
+#include "sim/coupling.hpp"
+#include "sim/method.hpp"
+#include "sim/modules.hpp"
+#include "sim/probes.hpp"
+#include "sim/scene_builder.hpp"
+
+namespace ringflow {
+
+class Simulation;
+
+// Watches a run: start() after the initial state is recorded, step() after each good step,
+// finish() once at the end (also after a failure or a stop; the state is then the last good one).
+class Observer {
+ public:
+  virtual ~Observer() = default;
+  virtual void start(const Simulation&) {}
+  virtual void step(const Simulation&) {}
+  virtual void finish(const Simulation&) {}
+};
+
+struct BodyResult {
+  std::string name, motion;
+  std::size_t particles = 0, wall_particles = 0;
+  BodyState state;           // at the end
+  Vec3 mean_torque{};        // over the run [N m]
+  Real shaft_work = 0.0;     // [J]
+  Real mean_power = 0.0;     // [W]
+};
+
+// What a run did, in memory (summary.json is written from it).
+struct RunResult {
+  std::string status = "ok";  // "ok" | "unstable" | "interrupted"
+  std::string message = "completed";
+  long steps = 0;
+  Real time = 0.0;
+  std::size_t fluid = 0, wall = 0, dummy = 0;  // at the start
+  std::size_t lost = 0, wall_penetrations = 0;
+  double particle_steps = 0.0, loop_seconds = 0.0;
+  // MPS pressure solves
+  bool has_pressure_solver = false;
+  long total_iterations = 0, unconverged = 0;
+  int max_iterations = 0;
+  // bodies
+  bool has_bodies = false;
+  std::size_t penetration_corrections = 0, most_corrections = 0;
+  long most_corrections_step = 0;
+  std::vector<BodyResult> bodies;
+};
+
+class Simulation {
+ public:
+  // Builds the particles, the method's stages and the bodies (through `modules`); throws
+  // InputError for a scene that cannot run (no fluid, a missing module, no speed scale).
+  explicit Simulation(Scene scene, const Modules& modules = {});
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  const Scene& scene() const { return scene_; }
+  const BuiltScene& built() const { return built_; }
+  const ParticleSet& particles() const { return built_.particles; }
+  Real time() const { return time_; }
+  long step_count() const { return steps_; }
+  Real last_dt() const { return dt_; }
+  Real speed_limit() const { return speed_limit_; }
+  const MethodSolver& method() const { return *method_; }
+  const BodyCoupling& coupling() const { return coupling_; }
+  const ProbeRecorder& probes() const { return recorder_; }
+  const ProbeSet& probe_set() const { return probe_set_; }
+  const RunResult& result() const { return result_; }
+  int last_iterations() const { return last_iterations_; }
+  Real last_residual() const { return last_residual_; }
+
+  // Every stage of a step in the order it runs: the coupling's before the solver's, then the
+  // coupling's after. --print-pipeline and the timing block read this list.
+  std::vector<const Stage*> stages() const;
+  // "stage_s" seconds per stage name, in first-run order (repeated stages summed).
+  std::vector<std::pair<std::string, double>> stage_seconds() const;
+
+  // Prepares the solver and records the probes at t = 0 (once; run() calls it).
+  void prepare();
+  // One step; false when the run cannot go on (unstable: the state is the last good one, the
+  // result says why). prepare() first.
+  bool step();
+  // prepare() and steps to end_time, a failure or request_stop(); observers see every step.
+  const RunResult& run(const std::vector<Observer*>& observers = {});
+  // Ends run() after the current step with status "interrupted". A control request, not a change
+  // of the physical state: observers, which see the run as const, may make it.
+  void request_stop(std::string message) const;
+
+  // Fluid kinetic energy [J] (J/m in 2D) and the largest fluid speed [m/s] now.
+  void fluid_stats(Real& max_speed, Real& kinetic) const;
+
+ private:
+  void record_probes();
+
+  Scene scene_;
+  BodyCoupling coupling_;
+  BuiltScene built_;
+  std::unique_ptr<MethodSolver> method_;
+  ProbeSet probe_set_;
+  ProbeRecorder recorder_;
+  std::vector<std::size_t> load_probe_body_;
+  bool dissipation_columns_ = false;
+  ParticleSet last_good_;
+  std::vector<std::uint8_t> lost_flag_;
+  std::vector<double> values_;
+  RunResult result_;
+  Real time_ = 0.0, dt_ = 0.0, speed_limit_ = 0.0, particle_mass_ = 0.0;
+  long steps_ = 0;
+  int last_iterations_ = 0;
+  Real last_residual_ = 0.0;
+  bool prepared_ = false;
+  mutable std::string stop_message_;
+};
+
+}  // namespace ringflow

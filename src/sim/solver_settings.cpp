@@ -1,0 +1,65 @@
+#include "sim/solver_settings.hpp"
+
+#include <cmath>
+
+#include "kernels/registry.hpp"
+#include "kernels/sph_kernels.hpp"
+
+namespace ringflow {
+
+mps::MpsSettings mps_settings(const Scene& scene) {
+  mps::MpsSettings s;
+  const auto& m = scene.mps;
+  s.dimension = scene.simulation.dimension;
+  s.spacing = scene.simulation.spacing;
+  s.density = scene.fluid.density;
+  s.viscosity = scene.fluid.kinematic_viscosity;
+  s.gravity = scene.fluid.gravity;
+  s.weight = kernels::make_mps_weight(m.kernel, 0.01 * s.spacing);
+  s.density_lattice = mps::lattice_constants(s.weight, s.dimension, s.spacing, m.radius_density * s.spacing);
+  s.gradient_lattice = mps::lattice_constants(s.weight, s.dimension, s.spacing, m.radius_gradient * s.spacing);
+  s.laplacian_lattice = mps::lattice_constants(s.weight, s.dimension, s.spacing, m.radius_laplacian * s.spacing);
+  s.surface_threshold = m.effective_surface_threshold(s.dimension);
+  s.collision_distance = m.collision_distance * s.spacing;
+  s.wall_collision_distance = m.effective_wall_collision_distance(s.dimension) * s.spacing;
+  s.restitution = m.collision_restitution;
+  s.clamp_negative_pressure = m.clamp_negative_pressure;
+  s.compressibility = m.compressibility;
+  if (m.source == "kondo-koshizuka")
+    s.source = mps::KondoKoshizukaSource{m.source_beta, m.source_gamma};
+  else
+    s.source = mps::StandardSource{m.source_relaxation};
+  s.preconditioner = mps::parse_preconditioner(m.preconditioner);
+  s.solver_tolerance = m.solver_tolerance;
+  s.solver_max_iterations = m.solver_max_iterations;
+  return s;
+}
+
+sph::SphSettings sph_settings(const Scene& scene, Real expected_max_speed) {
+  const auto& sp = scene.sph;
+  sph::SphSettings s;
+  s.dimension = scene.simulation.dimension;
+  s.spacing = scene.simulation.spacing;
+  s.density = scene.fluid.density;
+  s.viscosity = scene.fluid.kinematic_viscosity;
+  s.gravity = scene.fluid.gravity;
+  s.kernel_name = sp.kernel;
+  s.h = sp.smoothing_ratio * s.spacing;
+  s.kernel = kernels::make_sph_kernel(sp.kernel, s.h, s.dimension);
+  s.support = kernels::sph_support_ratio(sp.kernel) * s.h;
+  s.sound_speed = sp.sound_speed > 0.0 ? sp.sound_speed : 10.0 * expected_max_speed;
+  if (!(s.sound_speed > 0.0))
+    throw InputError(scene.file_label(), "sph.sound_speed",
+                     "the expected maximum speed is 0 (no gravity or no fluid height): set sph.sound_speed");
+  s.tait_b = s.sound_speed * s.sound_speed * s.density / 7.0;
+  s.alpha = sp.artificial_viscosity;
+  s.delta = sp.density_diffusion;
+  s.diffusion = sp.density_diffusion_term == "molteni" ? sph::DiffusionTerm::Molteni : sph::DiffusionTerm::Fourtakas;
+  s.integrator = sp.integrator == "verlet" ? sph::Integrator::Verlet : sph::Integrator::Symplectic;
+  s.verlet_steps = sp.verlet_steps;
+  s.mass = s.density * std::pow(s.spacing, s.dimension);
+  s.skin = sph::kSkinFraction * s.support;
+  return s;
+}
+
+}  // namespace ringflow
