@@ -54,7 +54,8 @@ add_library(ringflow_core
   src/sim/validation.cpp
   src/sim/runner.cpp
 )
-target_include_directories(ringflow_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_include_directories(ringflow_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src>
+                                                 $<INSTALL_INTERFACE:include/ringflow>)
 target_include_directories(ringflow_core SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_link_libraries(ringflow_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus ${HDF5_C_LIBRARIES})
 target_compile_definitions(ringflow_core PUBLIC RINGFLOW_VERSION="${PROJECT_VERSION}" ${HDF5_DEFINITIONS})
@@ -69,6 +70,28 @@ add_subdirectory(src/rigid)
 add_executable(ringflow src/app/main.cpp)
 target_link_libraries(ringflow PRIVATE ringflow_core ringflow_geometry ringflow_rigid)
 target_compile_options(ringflow PRIVATE ${RINGFLOW_WARNINGS})
+
+# The package: `cmake --install build --prefix P` installs the executable, the headers (under
+# include/ringflow, as the sources include them), the libraries and ringflowConfig.cmake, so
+# that find_package(ringflow) gives ringflow::core, ringflow::geometry and ringflow::rigid
+# (examples/ builds against it).
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set_target_properties(ringflow_core PROPERTIES EXPORT_NAME core)
+set_target_properties(ringflow_geometry PROPERTIES EXPORT_NAME geometry)
+set_target_properties(ringflow_rigid PROPERTIES EXPORT_NAME rigid)
+install(TARGETS ringflow_core ringflow_geometry ringflow_rigid EXPORT ringflowTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS ringflow RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY src/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ringflow
+        FILES_MATCHING PATTERN "*.hpp" PATTERN "app" EXCLUDE)
+install(DIRECTORY geometry/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ringflow/geometry FILES_MATCHING PATTERN "*.hpp")
+install(EXPORT ringflowTargets NAMESPACE ringflow:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ringflow)
+configure_package_config_file(cmake/ringflowConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/ringflowConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ringflow)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/ringflowConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/ringflowConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/ringflowConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ringflow)
 
 if(RINGFLOW_BUILD_TESTS)
   enable_testing()

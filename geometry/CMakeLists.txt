@@ -14,6 +14,7 @@ add_library(ringflow_geometry
   scene_meshes.cpp
   body_guard.cpp
 )
-target_include_directories(ringflow_geometry PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(ringflow_geometry PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                                     $<INSTALL_INTERFACE:include/ringflow>)
 target_link_libraries(ringflow_geometry PUBLIC ringflow_core PRIVATE assimp::assimp fcl)
 target_compile_options(ringflow_geometry PRIVATE ${RINGFLOW_WARNINGS})

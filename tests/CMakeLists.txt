@@ -56,3 +56,9 @@ target_compile_definitions(ringflow_body_tests PRIVATE
   RINGFLOW_BINARY="$<TARGET_FILE:ringflow>"
   RINGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(ringflow_body_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=passive")
+
+# The installed package: cmake --install into a temporary prefix, then examples/ configured with
+# find_package(ringflow), built and run (a scene built in code, run in memory, a probe read).
+add_test(NAME Package.ExampleBuildsAgainstTheInstalledPackage
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/package_example.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(Package.ExampleBuildsAgainstTheInstalledPackage PROPERTIES TIMEOUT 300)
