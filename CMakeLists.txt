@@ -38,8 +38,9 @@ add_library(ringflow_core
   src/mps/pressure_solver.cpp
   src/mps/mps_solver.cpp
   src/sph/sph_solver.cpp
-  src/io/scene.cpp
-  src/io/scene_overrides.cpp
+  src/model/scene.cpp
+  src/model/keys.cpp
+  src/model/overrides.cpp
   src/io/hdf5_writer.cpp
   src/io/text_output.cpp
   src/io/reference_data.cpp

@@ -1,7 +1,7 @@
 // Micro benchmarks of the hot pieces on the 2D dam-break geometry (l0 = 0.008 m, 2,682 particles).
 #include <benchmark/benchmark.h>
 
-#include "io/scene.hpp"
+#include "model/scene.hpp"
 #include "mps/mps_solver.hpp"
 #include "sim/scene_builder.hpp"
 #include "sim/solver_settings.hpp"
@@ -32,7 +32,7 @@ BENCHMARK(BM_NeighbourList);
 // One step from the same state (the collapsing column at t = 0.1 s) every iteration.
 static void BM_MpsStep(benchmark::State& state) {
   Scene scene = dam_break_scene();
-  scene.mps.preconditioner = state.range(0) == 0 ? "jacobi" : "incomplete-cholesky";
+  scene.mps.preconditioner = state.range(0) == 0 ? PreconditionerChoice::Jacobi : PreconditionerChoice::IncompleteCholesky;
   auto built = build_scene(scene);
   mps::MpsSolver solver(mps_settings(scene), built.particles);
   solver.prepare();

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "io/scene.hpp"
+#include "model/scene.hpp"
 #include "sim/simulation.hpp"
 
 int main() {
@@ -13,7 +13,7 @@ int main() {
   Scene scene;
   scene.file = "(in code)";  // names the scene in messages
   scene.simulation.name = "hydrostatic_in_memory";
-  scene.simulation.method = "mps";
+  scene.simulation.method = Method::Mps;
   scene.simulation.dimension = 2;
   scene.simulation.spacing = 0.02;  // l0 [m]
   scene.simulation.end_time = 0.6;  // [s]

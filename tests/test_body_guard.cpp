@@ -18,7 +18,7 @@
 #include "geometry/inside.hpp"
 #include "geometry/mesh.hpp"
 #include "geometry/scene_meshes.hpp"
-#include "io/scene.hpp"
+#include "model/scene.hpp"
 #include "test_util.hpp"
 
 // Counts operator new calls (the guard must allocate nothing per call after the first).

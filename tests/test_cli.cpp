@@ -157,3 +157,20 @@ TEST(Cli, SigtermFinishesTheStepAndExits130) {
   EXPECT_TRUE(std::filesystem::exists(out / "particles.h5"));
   EXPECT_FALSE(std::filesystem::exists(out / "timeseries.csv.partial"));
 }
+
+TEST(Cli, SceneFormatDocShowsTheKeyTables) {
+  // docs/scene-format.md holds the key tables that `ringflow keys` prints from the parser's own
+  // table: a key added, renamed or re-documented in code without the doc fails here
+  // (scripts/update_scene_doc.py rewrites them).
+  CliFixture f("cli_keys");
+  const std::string doc = test::read_file(std::filesystem::path(RINGFLOW_SOURCE_DIR) / "docs" / "scene-format.md");
+  for (const std::string section : {"simulation", "fluid", "mps", "sph"}) {
+    const auto r = f.run("keys " + section);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_NE(r.output.find("| `"), std::string::npos) << r.output;
+    const std::string block = "<!-- keys: " + section + " -->\n" + r.output + "<!-- end keys -->";
+    EXPECT_NE(doc.find(block), std::string::npos) << "docs/scene-format.md: the [" << section
+                                                  << "] table is not current; run scripts/update_scene_doc.py";
+  }
+  EXPECT_EQ(f.run("keys pump").exit_code, 2);
+}

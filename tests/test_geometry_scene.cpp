@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "geometry/scene_meshes.hpp"
-#include "io/scene.hpp"
+#include "model/scene.hpp"
 #include "sim/scene_builder.hpp"
 #include "test_util.hpp"
 

@@ -9,7 +9,7 @@
 
 #include "io/hdf5_writer.hpp"
 #include "io/reference_data.hpp"
-#include "io/scene.hpp"
+#include "model/scene.hpp"
 #include "mps/mps_solver.hpp"
 #include "mps/operators.hpp"
 #include "sim/runner.hpp"

@@ -107,8 +107,7 @@ TEST(Pcg, RejectsNonPositiveDiagonal) {
   EXPECT_THROW(pcg.solve(a, b, x), NumericalError);
 }
 
-TEST(Pcg, ParsesPreconditionerNames) {
-  EXPECT_EQ(parse_preconditioner("jacobi"), Preconditioner::Jacobi);
-  EXPECT_EQ(parse_preconditioner("incomplete-cholesky"), Preconditioner::IncompleteCholesky);
-  EXPECT_THROW(parse_preconditioner("ilu"), std::invalid_argument);
+TEST(Pcg, NamesItsPreconditioners) {
+  EXPECT_EQ(preconditioner_name(Preconditioner::Jacobi), "jacobi");
+  EXPECT_EQ(preconditioner_name(Preconditioner::IncompleteCholesky), "incomplete-cholesky");
 }

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "core/bodies.hpp"
-#include "io/scene.hpp"
+#include "model/scene.hpp"
 #include "rigid/motion.hpp"
 #include "rigid/rigid_world.hpp"
 

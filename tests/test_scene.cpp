@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "io/scene.hpp"
+#include "model/scene.hpp"
 #include "sim/scene_builder.hpp"
 #include "test_util.hpp"
 
@@ -66,7 +66,7 @@ TEST(Scene, DefaultsFollowTheInterfaces) {
   EXPECT_DOUBLE_EQ(s.mps.effective_wall_collision_distance(2), s.mps.collision_distance);
   EXPECT_DOUBLE_EQ(s.mps.effective_wall_collision_distance(3), 0.8);
   EXPECT_TRUE(s.mps.clamp_negative_pressure);
-  EXPECT_EQ(s.mps.preconditioner, "jacobi");
+  EXPECT_EQ(s.mps.preconditioner, PreconditionerChoice::Jacobi);
   EXPECT_EQ(s.mps.solver_max_iterations, 2000);
 }
 
@@ -81,7 +81,7 @@ TEST(Scene, OverridesReplaceAnyKey) {
   EXPECT_DOUBLE_EQ(s.simulation.spacing, 0.02);
   EXPECT_DOUBLE_EQ(s.fluid_regions[0].max[0], 0.1);
   EXPECT_DOUBLE_EQ(s.fluid_regions[0].max[1], 0.3);
-  EXPECT_EQ(s.mps.preconditioner, "incomplete-cholesky");
+  EXPECT_EQ(s.mps.preconditioner, PreconditionerChoice::IncompleteCholesky);
   EXPECT_DOUBLE_EQ(s.fluid.kinematic_viscosity, 0.0);
   // A key absent from the file but known to the format can be set too.
   EXPECT_DOUBLE_EQ(parse(kMinimal, {"mps.compressibility=1e-9"}).mps.compressibility, 1e-9);
@@ -135,7 +135,7 @@ TEST(Scene, FluidRegionsMustSitInsideTheWalls) {
 }
 
 TEST(Scene, PlannedFeaturesAreErrorsNotSilentlyIgnored) {
-  EXPECT_EQ(parse(replace(kMinimal, "method = \"mps\"", "method = \"sph\"")).simulation.method, "sph");
+  EXPECT_EQ(parse(replace(kMinimal, "method = \"mps\"", "method = \"sph\"")).simulation.method, Method::Sph);
   expect_error(std::string(kMinimal) + "\n[mps]\nkernel = \"gaussian\"\n", "mps.kernel", "is not one of");
   expect_error(std::string(kMinimal) + "\n[pump]\nblades = 8\n", "pump", "planned");
 }
@@ -240,7 +240,7 @@ TEST(Scene, StabilisedMpsChoices) {
   for (const char* k : {"standard", "log", "hyperbolic", "cubic", "kondo"})
     EXPECT_EQ(parse(kMinimal, {std::string("mps.kernel=") + k}).mps.kernel, k);
   const Scene s = parse(kMinimal, {"mps.source=kondo-koshizuka", "mps.source_beta=0.4", "mps.source_gamma=0.1"});
-  EXPECT_EQ(s.mps.source, "kondo-koshizuka");
+  EXPECT_EQ(s.mps.source, PressureSource::KondoKoshizuka);
   EXPECT_DOUBLE_EQ(s.mps.source_beta, 0.4);
   EXPECT_DOUBLE_EQ(s.mps.source_gamma, 0.1);
   expect_error(kMinimal, "mps.source_relaxation", "standard source only",

@@ -9,7 +9,7 @@
 #include <string>
 
 #include "case_run.hpp"
-#include "io/scene.hpp"
+#include "model/scene.hpp"
 #include "kernels/sph_kernels.hpp"
 #include "sim/scene_builder.hpp"
 #include "sim/solver_settings.hpp"

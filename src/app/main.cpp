@@ -1,6 +1,7 @@
 // The ringflow command line (interfaces: Command line).
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -24,6 +25,7 @@
 #include "geometry/voxel_cache.hpp"
 #include "geometry/voxelise.hpp"
 #include "io/hdf5_writer.hpp"
+#include "model/scene.hpp"
 #include "rigid/rigid_world.hpp"
 #include "sim/runner.hpp"
 
@@ -44,6 +46,8 @@ const char* kUsage =
     "                  [--clearance C] --out DIR\n"
     "      writes DIR/impeller.stl and DIR/casing.stl (lengths in metres)\n"
     "  ringflow info FILE.h5\n"
+    "  ringflow keys [simulation|fluid|mps|sph]\n"
+    "      prints the key tables of the scene file's sections (Markdown, as in docs/scene-format.md)\n"
     "  ringflow --version | --help\n"
     "planned (not available yet): sweep\n"
     "exit codes: 0 ok, 2 bad input, 3 numerical failure, 130 interrupted, 1 other errors\n";
@@ -86,6 +90,19 @@ int command_run(const std::vector<std::string>& args) {
   options.modules.dynamics = ringflow::make_rigid_world;
   options.modules.guard = [](const ringflow::Scene& s) { return ringflow::geometry::make_penetration_guard(s); };
   return ringflow::run_case(options);
+}
+
+int command_keys(const std::vector<std::string>& args) {
+  std::vector<std::string> sections = ringflow::key_table_sections();
+  if (args.size() > 1) return usage_error("keys: expects at most one section");
+  if (args.size() == 1) {
+    if (std::find(sections.begin(), sections.end(), args[0]) == sections.end())
+      return usage_error("keys: no key table for \"" + args[0] + "\" (simulation, fluid, mps, sph)");
+    sections = {args[0]};
+  }
+  for (std::size_t k = 0; k < sections.size(); ++k)
+    std::printf("%s%s", k > 0 ? "\n" : "", ringflow::key_table_markdown(sections[k]).c_str());
+  return 0;
 }
 
 int command_info(const std::vector<std::string>& args) {
@@ -348,6 +365,7 @@ int main(int argc, char** argv) {
     }
     if (command == "run") return command_run(args);
     if (command == "info") return command_info(args);
+    if (command == "keys") return command_keys(args);
     if (command == "voxelise") return command_voxelise(args);
     if (command == "pump-geometry") return command_pump_geometry(args);
     if (command == "sweep")

@@ -14,12 +14,6 @@ namespace {
 constexpr std::size_t kParallelRows = 1000;
 }  // namespace
 
-Preconditioner parse_preconditioner(std::string_view name) {
-  if (name == "jacobi") return Preconditioner::Jacobi;
-  if (name == "incomplete-cholesky") return Preconditioner::IncompleteCholesky;
-  throw std::invalid_argument("unknown preconditioner '" + std::string(name) + "' (known: jacobi, incomplete-cholesky)");
-}
-
 std::string_view preconditioner_name(Preconditioner p) {
   return p == Preconditioner::Jacobi ? "jacobi" : "incomplete-cholesky";
 }

@@ -13,7 +13,6 @@
 namespace ringflow::mps {
 
 enum class Preconditioner { Jacobi, IncompleteCholesky };
-Preconditioner parse_preconditioner(std::string_view name);  // throws std::invalid_argument
 std::string_view preconditioner_name(Preconditioner p);
 
 struct CsrMatrix {

@@ -25,7 +25,7 @@
 #include <array>
 
 #include "core/bodies.hpp"
-#include "io/scene.hpp"
+#include "model/scene.hpp"
 
 namespace ringflow {
 

@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "core/bodies.hpp"
-#include "io/scene.hpp"
+#include "model/scene.hpp"
 
 namespace ringflow {
 

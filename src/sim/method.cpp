@@ -53,11 +53,11 @@ class SphMethod final : public MethodSolver {
 
 std::unique_ptr<MethodSolver> make_method(const Scene& scene, Real expected_max_speed, ParticleSet& particles) {
   try {
-    if (scene.simulation.method == "sph")
+    if (scene.simulation.method == Method::Sph)
       return std::make_unique<SphMethod>(sph_settings(scene, expected_max_speed), particles);
     return std::make_unique<MpsMethod>(mps_settings(scene), particles);
   } catch (const std::invalid_argument& e) {
-    throw InputError(scene.file_label(), scene.simulation.method, e.what());
+    throw InputError(scene.file_label(), std::string(name_of(scene.simulation.method)), e.what());
   }
 }
 

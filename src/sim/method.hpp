@@ -7,7 +7,7 @@
 #include "core/bodies.hpp"
 #include "core/particles.hpp"
 #include "core/stage.hpp"
-#include "io/scene.hpp"
+#include "model/scene.hpp"
 #include "mps/pressure_solver.hpp"
 
 namespace ringflow {

@@ -7,7 +7,7 @@
 #include <memory>
 
 #include "core/bodies.hpp"
-#include "io/scene.hpp"
+#include "model/scene.hpp"
 #include "sim/scene_builder.hpp"
 
 namespace ringflow {

@@ -4,7 +4,7 @@
 #include <vector>
 
 #include "core/particles.hpp"
-#include "io/scene.hpp"
+#include "model/scene.hpp"
 #include "kernels/registry.hpp"
 
 namespace ringflow {

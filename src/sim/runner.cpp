@@ -8,7 +8,7 @@
 #include <string>
 
 #include "io/hdf5_writer.hpp"
-#include "io/scene.hpp"
+#include "model/scene.hpp"
 #include "io/text_output.hpp"
 #include "sim/observers.hpp"
 #include "sim/simulation.hpp"
@@ -24,7 +24,7 @@ void print_header(const Simulation& sim) {
   const Scene& scene = sim.scene();
   const RunResult& r = sim.result();
   std::printf("ringflow %s: %s (%s, %dD)\n", RINGFLOW_VERSION, scene.file_label().c_str(),
-              scene.simulation.method.c_str(), scene.simulation.dimension);
+              std::string(name_of(scene.simulation.method)).c_str(), scene.simulation.dimension);
   std::printf("particles: %zu fluid, %zu wall, %zu dummy; spacing %g m; threads %d\n", r.fluid, r.wall, r.dummy,
               scene.simulation.spacing, omp_get_max_threads());
 }
@@ -45,10 +45,10 @@ Json summary_json(const Simulation& sim, const FrameOutput& frames, double wall_
                   const std::vector<ReferenceSeries>& references) {
   const Scene& scene = sim.scene();
   const RunResult& r = sim.result();
-  const bool sph = scene.simulation.method == "sph";
+  const bool sph = scene.simulation.method == Method::Sph;
   Json summary = Json::object();
   summary.set("case", scene.simulation.name)
-      .set("method", scene.simulation.method)
+      .set("method", std::string(name_of(scene.simulation.method)))
       .set("kernel", sph ? scene.sph.kernel : scene.mps.kernel)
       .set("dimension", scene.simulation.dimension)
       .set("particles", Json::object().set("fluid", r.fluid).set("wall", r.wall).set("dummy", r.dummy))
@@ -67,7 +67,7 @@ Json summary_json(const Simulation& sim, const FrameOutput& frames, double wall_
     pressure.set("mean_iterations", r.steps > 0 ? static_cast<double>(r.total_iterations) / static_cast<double>(r.steps) : 0.0)
         .set("max_iterations", r.max_iterations)
         .set("unconverged_solves", r.unconverged)
-        .set("preconditioner", scene.mps.preconditioner)
+        .set("preconditioner", std::string(name_of(scene.mps.preconditioner)))
         .set("tolerance", scene.mps.solver_tolerance);
     summary.set("pressure_solver", pressure);
   }
@@ -137,7 +137,7 @@ int run_case(const RunOptions& options) {
     std::filesystem::remove(out_dir / stale, ec);
 
   sim.prepare();
-  FrameOutput frames(out_dir, {params.method, params.dimension, params.spacing, resolved_scene_toml(sim.scene()), RINGFLOW_VERSION},
+  FrameOutput frames(out_dir, {std::string(name_of(params.method)), params.dimension, params.spacing, resolved_scene_toml(sim.scene()), RINGFLOW_VERSION},
                      params.output_interval);
   TimeSeriesOutput series(out_dir / "timeseries.csv", sim, params.timeseries_interval);
   ProgressReport progress(params.end_time);

@@ -8,7 +8,7 @@
 
 #include "core/bodies.hpp"
 #include "core/particles.hpp"
-#include "io/scene.hpp"
+#include "model/scene.hpp"
 
 namespace ringflow {
 

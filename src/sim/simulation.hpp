@@ -10,7 +10,7 @@
 
 #include "core/particles.hpp"
 #include "core/stage.hpp"
-#include "io/scene.hpp"
+#include "model/scene.hpp"
 #include "sim/coupling.hpp"
 #include "sim/method.hpp"
 #include "sim/modules.hpp"

@@ -25,11 +25,12 @@ mps::MpsSettings mps_settings(const Scene& scene) {
   s.restitution = m.collision_restitution;
   s.clamp_negative_pressure = m.clamp_negative_pressure;
   s.compressibility = m.compressibility;
-  if (m.source == "kondo-koshizuka")
-    s.source = mps::KondoKoshizukaSource{m.source_beta, m.source_gamma};
-  else
-    s.source = mps::StandardSource{m.source_relaxation};
-  s.preconditioner = mps::parse_preconditioner(m.preconditioner);
+  switch (m.source) {
+    case PressureSource::Standard: s.source = mps::StandardSource{m.source_relaxation}; break;
+    case PressureSource::KondoKoshizuka: s.source = mps::KondoKoshizukaSource{m.source_beta, m.source_gamma}; break;
+  }
+  s.preconditioner = m.preconditioner == PreconditionerChoice::IncompleteCholesky ? mps::Preconditioner::IncompleteCholesky
+                                                                                  : mps::Preconditioner::Jacobi;
   s.solver_tolerance = m.solver_tolerance;
   s.solver_max_iterations = m.solver_max_iterations;
   return s;
@@ -54,8 +55,9 @@ sph::SphSettings sph_settings(const Scene& scene, Real expected_max_speed) {
   s.tait_b = s.sound_speed * s.sound_speed * s.density / 7.0;
   s.alpha = sp.artificial_viscosity;
   s.delta = sp.density_diffusion;
-  s.diffusion = sp.density_diffusion_term == "molteni" ? sph::DiffusionTerm::Molteni : sph::DiffusionTerm::Fourtakas;
-  s.integrator = sp.integrator == "verlet" ? sph::Integrator::Verlet : sph::Integrator::Symplectic;
+  s.diffusion = sp.density_diffusion_term == DiffusionTermChoice::Molteni ? sph::DiffusionTerm::Molteni
+                                                                         : sph::DiffusionTerm::Fourtakas;
+  s.integrator = sp.integrator == IntegratorChoice::Verlet ? sph::Integrator::Verlet : sph::Integrator::Symplectic;
   s.verlet_steps = sp.verlet_steps;
   s.mass = s.density * std::pow(s.spacing, s.dimension);
   s.skin = sph::kSkinFraction * s.support;

@@ -1,7 +1,7 @@
 #pragma once
 // The solvers' settings from a scene: the only place where the scene's choices become the
 // numerical core's types (mps/ and sph/ never see the scene file).
-#include "io/scene.hpp"
+#include "model/scene.hpp"
 #include "mps/mps_solver.hpp"
 #include "sph/sph_solver.hpp"
 

@@ -1,7 +1,9 @@
 #pragma once
-// The scene file (TOML) as typed structs, with strict validation: unknown keys, wrong types,
-// missing required keys and impossible values raise InputError(FILE, KEY, reason).
-// Keys and defaults: docs/scene-format.md (and ../shared/spec/interfaces.md).
+// The scene file (TOML) as typed structs, parsed once, with strict validation: unknown keys,
+// wrong types, missing required keys and impossible values raise InputError(FILE, KEY, reason).
+// The keys of [simulation], [fluid], [mps] and [sph] are one table each (model/keys.hpp): their
+// defaults are the member initialisers below, and the table drives the parser, the resolved
+// writer and the key tables of docs/scene-format.md.
 #include <filesystem>
 #include <optional>
 #include <algorithm>
@@ -9,12 +11,13 @@
 #include <vector>
 
 #include "core/types.hpp"
+#include "model/choices.hpp"
 
 namespace ringflow {
 
 struct SimulationParams {
-  std::string name;
-  std::string method;  // "mps" | "sph"
+  std::string name;    // default: the scene file's stem
+  Method method = Method::Mps;
   int dimension = 2;
   Real spacing = 0.0;
   Real end_time = 0.0;
@@ -36,7 +39,7 @@ struct MpsParams {
   Real radius_density = 2.1;    // in l0
   Real radius_gradient = 2.1;   // in l0
   Real radius_laplacian = 3.1;  // in l0
-  std::string source = "standard";
+  PressureSource source = PressureSource::Standard;
   Real source_beta = 0.5;
   Real source_gamma = 0.05;
   Real source_relaxation = 1.0;  // scales the standard source (Eq. 10); 1 = Eq. 10 as printed
@@ -46,7 +49,7 @@ struct MpsParams {
   Real collision_restitution = 0.2;
   bool clamp_negative_pressure = true;
   Real compressibility = 0.0;    // [1/Pa]
-  std::string preconditioner = "jacobi";
+  PreconditionerChoice preconditioner = PreconditionerChoice::Jacobi;
   Real solver_tolerance = 1.0e-8;
   int solver_max_iterations = 2000;
 
@@ -70,8 +73,8 @@ struct SphParams {
   Real sound_speed = 0.0;         // c0 [m/s]; 0 = 10 x the expected maximum speed
   Real artificial_viscosity = 0.01;
   Real density_diffusion = 0.1;   // delta; 0 = off
-  std::string density_diffusion_term = "fourtakas";  // "fourtakas" | "molteni"
-  std::string integrator = "symplectic";
+  DiffusionTermChoice density_diffusion_term = DiffusionTermChoice::Fourtakas;
+  IntegratorChoice integrator = IntegratorChoice::Symplectic;
   int verlet_steps = 40;          // Verlet: a first-order step every verlet_steps steps
   // Kernel support in units of l0 (the depth the dummy layers must reach).
   Real support_radius() const;
@@ -195,6 +198,11 @@ struct Scene {
 Scene load_scene(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
 Scene parse_scene_text(const std::string& text, const std::filesystem::path& file_label,
                        const std::vector<std::string>& overrides = {});
+
+// The key tables of [simulation], [fluid], [mps] and [sph] as Markdown (docs/scene-format.md
+// holds them between "<!-- keys: SECTION -->" markers; `ringflow keys` prints them).
+std::vector<std::string> key_table_sections();
+std::string key_table_markdown(const std::string& section);
 
 // The scene with every default filled in, as TOML (stored in particles.h5 and the summary).
 std::string resolved_scene_toml(const Scene& scene);

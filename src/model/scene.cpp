@@ -1,4 +1,4 @@
-#include "io/scene.hpp"
+#include "model/scene.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,10 +10,10 @@
 #include <sstream>
 #include <toml++/toml.h>
 
-#include "io/scene_overrides.hpp"
-#include "kernels/registry.hpp"
 #include "kernels/sph_kernels.hpp"
-#include "mps/pressure_solver.hpp"
+#include "model/keys.hpp"
+#include "model/overrides.hpp"
+#include "model/reader.hpp"
 
 namespace ringflow {
 
@@ -32,7 +32,7 @@ bool BodySpec::moves() const {
   return true;  // free_rotation: the fluid may spin it
 }
 
-Real Scene::operator_radius() const { return simulation.method == "sph" ? sph.support_radius() : mps.largest_radius(); }
+Real Scene::operator_radius() const { return simulation.method == Method::Sph ? sph.support_radius() : mps.largest_radius(); }
 
 Real MpsParams::largest_radius() const {
   return std::max({radius_density, radius_gradient, radius_laplacian});
@@ -40,138 +40,7 @@ Real MpsParams::largest_radius() const {
 
 namespace {
 
-std::string type_name(const toml::node& n) {
-  switch (n.type()) {
-    case toml::node_type::table: return "a table";
-    case toml::node_type::array: return "an array";
-    case toml::node_type::string: return "a string";
-    case toml::node_type::integer: return "an integer";
-    case toml::node_type::floating_point: return "a float";
-    case toml::node_type::boolean: return "a boolean";
-    default: return "a date/time";
-  }
-}
-
-std::string join(const std::vector<std::string>& items) {
-  std::string s;
-  for (const auto& i : items) s += (s.empty() ? "" : ", ") + ("\"" + i + "\"");
-  return s;
-}
-
-// A view of one TOML table that remembers which keys were read, so that the unread ones can be
-// reported as unknown.
-class Reader {
- public:
-  Reader(const toml::table& table, std::string prefix, std::string file)
-      : table_(table), prefix_(std::move(prefix)), file_(std::move(file)) {}
-
-  std::string key(const std::string& k) const { return prefix_.empty() ? k : prefix_ + "." + k; }
-  [[noreturn]] void fail(const std::string& k, const std::string& reason) const { throw InputError(file_, key(k), reason); }
-  bool has(const std::string& k) {
-    used_.insert(k);
-    return table_.contains(k);
-  }
-
-  Real real(const std::string& k, std::optional<Real> fallback = std::nullopt) {
-    const toml::node* n = get(k, fallback.has_value());
-    if (!n) return *fallback;
-    return to_real(*n, k);
-  }
-  std::optional<Real> optional_real(const std::string& k) {
-    const toml::node* n = get(k, true);
-    if (!n) return std::nullopt;
-    return to_real(*n, k);
-  }
-  int integer(const std::string& k, std::optional<int> fallback = std::nullopt) {
-    const toml::node* n = get(k, fallback.has_value());
-    if (!n) return *fallback;
-    if (!n->is_integer()) fail(k, "expected an integer, got " + type_name(*n));
-    const auto v = n->as_integer()->get();
-    if (v < INT32_MIN || v > INT32_MAX) fail(k, "integer out of range");
-    return static_cast<int>(v);
-  }
-  bool boolean(const std::string& k, bool fallback) {
-    const toml::node* n = get(k, true);
-    if (!n) return fallback;
-    if (!n->is_boolean()) fail(k, "expected true or false, got " + type_name(*n));
-    return n->as_boolean()->get();
-  }
-  std::string string(const std::string& k, std::optional<std::string> fallback = std::nullopt) {
-    const toml::node* n = get(k, fallback.has_value());
-    if (!n) return *fallback;
-    if (!n->is_string()) fail(k, "expected a string, got " + type_name(*n));
-    return n->as_string()->get();
-  }
-  std::string choice(const std::string& k, const std::vector<std::string>& allowed,
-                     std::optional<std::string> fallback = std::nullopt) {
-    std::string v = string(k, fallback);
-    if (std::find(allowed.begin(), allowed.end(), v) == allowed.end())
-      fail(k, "\"" + v + "\" is not one of " + join(allowed));
-    return v;
-  }
-  Vec3 vec(const std::string& k, int dimension, std::optional<Vec3> fallback = std::nullopt) {
-    const toml::node* n = get(k, fallback.has_value());
-    if (!n) return *fallback;
-    const toml::array* a = n->as_array();
-    if (!a) fail(k, "expected an array of " + std::to_string(dimension) + " numbers, got " + type_name(*n));
-    if (static_cast<int>(a->size()) != dimension)
-      fail(k, "expected " + std::to_string(dimension) + " components (dimension = " + std::to_string(dimension) +
-                  "), got " + std::to_string(a->size()));
-    Vec3 v{0.0, 0.0, 0.0};
-    for (int i = 0; i < dimension; ++i) {
-      const toml::node& e = *a->get(static_cast<std::size_t>(i));
-      if (!e.is_number()) fail(k, "component " + std::to_string(i) + " is " + type_name(e) + ", expected a number");
-      v[i] = e.value<double>().value();
-      if (!std::isfinite(v[i])) fail(k, "component " + std::to_string(i) + " is not finite");
-    }
-    return v;
-  }
-  const toml::table* subtable(const std::string& k) {
-    const toml::node* n = get(k, true);
-    if (!n) return nullptr;
-    if (!n->is_table()) fail(k, "expected a table, got " + type_name(*n));
-    return n->as_table();
-  }
-
-  void finish() const {
-    for (const auto& [k, v] : table_) {
-      const std::string name(k.str());
-      if (!used_.count(name)) fail(name, "unknown key");
-    }
-  }
-
- private:
-  const toml::node* get(const std::string& k, bool optional) {
-    used_.insert(k);
-    const toml::node* n = table_.get(k);
-    if (!n && !optional) fail(k, "required key is missing");
-    return n;
-  }
-  Real to_real(const toml::node& n, const std::string& k) const {
-    if (!n.is_number()) fail(k, "expected a number, got " + type_name(n));
-    const Real v = n.value<double>().value();
-    if (!std::isfinite(v)) fail(k, "value is not finite");
-    return v;
-  }
-
-  const toml::table& table_;
-  std::string prefix_;
-  std::string file_;
-  std::set<std::string> used_;
-};
-
-void require(bool ok, Reader& r, const std::string& k, const std::string& reason) {
-  if (!ok) r.fail(k, reason);
-}
-
-const toml::array* array_of_tables(Reader& root, const toml::table& t, const std::string& k) {
-  root.has(k);
-  const toml::node* n = t.get(k);
-  if (!n) return nullptr;
-  const toml::array* a = n->as_array();
-  if (!a || !a->is_array_of_tables()) root.fail(k, "expected an array of tables ([[" + k + "]])");
-  return a;
-}
+using namespace model_detail;
 
 std::string format_vec(const Vec3& v, int d) {
   std::ostringstream os;
@@ -179,102 +48,6 @@ std::string format_vec(const Vec3& v, int d) {
   if (d == 3) os << ", " << v[2];
   os << "]";
   return os.str();
-}
-
-void parse_simulation(Reader& r, Scene& s, const std::filesystem::path& file) {
-  auto& sim = s.simulation;
-  sim.method = r.choice("method", {"mps", "sph"});
-  sim.dimension = r.integer("dimension");
-  require(sim.dimension == 2 || sim.dimension == 3, r, "dimension", "must be 2 or 3");
-  sim.name = r.string("name", file.stem().string());
-  require(!sim.name.empty() && sim.name.find('/') == std::string::npos, r, "name",
-          "must be a non-empty name without '/'");
-  sim.spacing = r.real("spacing");
-  require(sim.spacing > 0.0, r, "spacing", "must be positive");
-  sim.end_time = r.real("end_time");
-  require(sim.end_time > 0.0, r, "end_time", "must be positive");
-  sim.cfl = r.real("cfl", 0.2);
-  require(sim.cfl > 0.0 && sim.cfl <= 1.0, r, "cfl", "must be in (0, 1]");
-  sim.dt_max = r.real("dt_max", 1.0e-3);
-  require(sim.dt_max > 0.0, r, "dt_max", "must be positive");
-  sim.output_interval = r.real("output_interval", 0.02);
-  require(sim.output_interval >= 0.0, r, "output_interval", "must be >= 0 (0 = first and last frame only)");
-  sim.timeseries_interval = r.real("timeseries_interval", 0.0);
-  require(sim.timeseries_interval >= 0.0, r, "timeseries_interval", "must be >= 0 (0 = every step)");
-  sim.speed_limit = r.real("speed_limit", 0.0);
-  require(sim.speed_limit >= 0.0, r, "speed_limit", "must be >= 0 (0 = 10 x the expected maximum speed)");
-}
-
-void parse_fluid(Reader& r, Scene& s) {
-  auto& f = s.fluid;
-  const int d = s.simulation.dimension;
-  f.density = r.real("density", 1000.0);
-  require(f.density > 0.0, r, "density", "must be positive");
-  f.kinematic_viscosity = r.real("kinematic_viscosity", 1.0e-6);
-  require(f.kinematic_viscosity >= 0.0, r, "kinematic_viscosity", "must be >= 0");
-  f.gravity = r.vec("gravity", d, d == 2 ? Vec3{0.0, -9.8, 0.0} : Vec3{0.0, -9.8, 0.0});
-}
-
-void parse_mps(Reader& r, Scene& s) {
-  auto& m = s.mps;
-  const auto kernels_known = kernels::mps_weight_names();
-  m.kernel = r.string("kernel", "standard");
-  if (std::find(kernels_known.begin(), kernels_known.end(), m.kernel) == kernels_known.end())
-    r.fail("kernel", "\"" + m.kernel + "\" is not one of " + join(kernels_known));
-  for (auto [key, ptr] : {std::pair{"radius_density", &m.radius_density}, std::pair{"radius_gradient", &m.radius_gradient},
-                          std::pair{"radius_laplacian", &m.radius_laplacian}}) {
-    *ptr = r.real(key, *ptr);
-    require(*ptr > 1.0 && *ptr <= 6.0, r, key, "must be in (1, 6] spacings");
-  }
-  m.source = r.choice("source", {"standard", "kondo-koshizuka"}, "standard");
-  m.source_beta = r.real("source_beta", 0.5);
-  require(m.source_beta >= 0.0, r, "source_beta", "must be >= 0");
-  m.source_gamma = r.real("source_gamma", 0.05);
-  require(m.source_gamma >= 0.0, r, "source_gamma", "must be >= 0");
-  m.source_relaxation = r.real("source_relaxation", 1.0);
-  require(m.source_relaxation > 0.0 && m.source_relaxation <= 1.0, r, "source_relaxation", "must be in (0, 1]");
-  if (m.source != "standard" && m.source_relaxation != 1.0)
-    r.fail("source_relaxation", "applies to the standard source only (source = \"" + m.source + "\")");
-  m.surface_threshold = r.real("surface_threshold", 0.0);
-  require(m.surface_threshold >= 0.0 && m.surface_threshold < 1.0, r, "surface_threshold",
-          "must be in [0, 1) (0 = 0.97 in 2D, 0.98 in 3D)");
-  m.collision_distance = r.real("collision_distance", 0.5);
-  require(m.collision_distance >= 0.0 && m.collision_distance < 1.0, r, "collision_distance",
-          "must be in [0, 1) spacings (0 = no collision model)");
-  m.wall_collision_distance = r.real("wall_collision_distance", -1.0);
-  require(m.wall_collision_distance == -1.0 || (m.wall_collision_distance >= 0.0 && m.wall_collision_distance < 1.0), r,
-          "wall_collision_distance", "must be in [0, 1) spacings, or -1 for the default (collision_distance in 2D, 0.8 in 3D)");
-  if (m.collision_distance == 0.0 && m.wall_collision_distance > 0.0)
-    r.fail("wall_collision_distance", "needs the collision model (collision_distance = 0 turns it off)");
-  m.collision_restitution = r.real("collision_restitution", 0.2);
-  require(m.collision_restitution >= 0.0 && m.collision_restitution <= 1.0, r, "collision_restitution",
-          "must be in [0, 1]");
-  m.clamp_negative_pressure = r.boolean("clamp_negative_pressure", true);
-  m.compressibility = r.real("compressibility", 0.0);
-  require(m.compressibility >= 0.0, r, "compressibility", "must be >= 0 [1/Pa]");
-  m.preconditioner = r.choice("preconditioner", {"jacobi", "incomplete-cholesky"}, "jacobi");
-  m.solver_tolerance = r.real("solver_tolerance", 1.0e-8);
-  require(m.solver_tolerance > 0.0 && m.solver_tolerance < 1.0, r, "solver_tolerance", "must be in (0, 1)");
-  m.solver_max_iterations = r.integer("solver_max_iterations", 2000);
-  require(m.solver_max_iterations >= 1, r, "solver_max_iterations", "must be >= 1");
-}
-
-void parse_sph(Reader& r, Scene& s) {
-  SphParams p;
-  p.kernel = r.choice("kernel", {"gaussian", "cubic-spline", "quintic-spline", "wendland-c2", "hyperbolic"}, p.kernel);
-  p.smoothing_ratio = r.real("smoothing_ratio", p.smoothing_ratio);
-  require(p.smoothing_ratio > 0.0, r, "smoothing_ratio", "must be positive");
-  p.sound_speed = r.real("sound_speed", p.sound_speed);
-  require(p.sound_speed >= 0.0, r, "sound_speed", "must be >= 0");
-  p.artificial_viscosity = r.real("artificial_viscosity", p.artificial_viscosity);
-  require(p.artificial_viscosity >= 0.0, r, "artificial_viscosity", "must be >= 0");
-  p.density_diffusion = r.real("density_diffusion", p.density_diffusion);
-  require(p.density_diffusion >= 0.0, r, "density_diffusion", "must be >= 0");
-  p.density_diffusion_term = r.choice("density_diffusion_term", {"fourtakas", "molteni"}, p.density_diffusion_term);
-  p.integrator = r.choice("integrator", {"symplectic", "verlet"}, p.integrator);
-  p.verlet_steps = r.integer("verlet_steps", p.verlet_steps);
-  require(p.verlet_steps >= 1, r, "verlet_steps", "must be >= 1");
-  s.sph = p;
 }
 
 void parse_box(Reader& r, int d, Vec3& mn, Vec3& mx) {
@@ -492,24 +265,24 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
   const toml::table* sim = top.subtable("simulation");
   if (!sim) top.fail("simulation", "required table is missing");
   Reader sim_r(*sim, "simulation", file);
-  parse_simulation(sim_r, s, file_path);
+  read_simulation(sim_r, s.simulation, file_path.stem().string());
   sim_r.finish();
   const int d = s.simulation.dimension;
 
   toml::table empty;
   const toml::table* fluid = top.subtable("fluid");
   Reader fluid_r(fluid ? *fluid : empty, "fluid", file);
-  parse_fluid(fluid_r, s);
+  read_fluid(fluid_r, s.fluid, d);
   fluid_r.finish();
 
   const toml::table* mps = top.subtable("mps");
   Reader mps_r(mps ? *mps : empty, "mps", file);
-  parse_mps(mps_r, s);
+  read_mps(mps_r, s.mps, d);
   mps_r.finish();
 
   const toml::table* sph = top.subtable("sph");
   Reader sph_r(sph ? *sph : empty, "sph", file);
-  parse_sph(sph_r, s);
+  read_sph(sph_r, s.sph, d);
   sph_r.finish();
 
   if (top.has("pump")) top.fail("pump", "the parametric pump is planned and not available yet");
@@ -694,47 +467,10 @@ std::string resolved_scene_toml(const Scene& s) {
     return a;
   };
   toml::table root;
-  const auto& sim = s.simulation;
-  root.insert("simulation", toml::table{{"name", sim.name},
-                                        {"method", sim.method},
-                                        {"dimension", sim.dimension},
-                                        {"spacing", sim.spacing},
-                                        {"end_time", sim.end_time},
-                                        {"cfl", sim.cfl},
-                                        {"dt_max", sim.dt_max},
-                                        {"output_interval", sim.output_interval},
-                                        {"timeseries_interval", sim.timeseries_interval},
-                                        {"speed_limit", sim.speed_limit}});
-  root.insert("fluid", toml::table{{"density", s.fluid.density},
-                                   {"kinematic_viscosity", s.fluid.kinematic_viscosity},
-                                   {"gravity", vec(s.fluid.gravity)}});
-  const auto& m = s.mps;
-  root.insert("mps", toml::table{{"kernel", m.kernel},
-                                 {"radius_density", m.radius_density},
-                                 {"radius_gradient", m.radius_gradient},
-                                 {"radius_laplacian", m.radius_laplacian},
-                                 {"source", m.source},
-                                 {"source_beta", m.source_beta},
-                                 {"source_gamma", m.source_gamma},
-                                 {"source_relaxation", m.source_relaxation},
-                                 {"surface_threshold", m.surface_threshold},
-                                 {"collision_distance", m.collision_distance},
-                                 {"wall_collision_distance", m.wall_collision_distance},
-                                 {"collision_restitution", m.collision_restitution},
-                                 {"clamp_negative_pressure", m.clamp_negative_pressure},
-                                 {"compressibility", m.compressibility},
-                                 {"preconditioner", m.preconditioner},
-                                 {"solver_tolerance", m.solver_tolerance},
-                                 {"solver_max_iterations", m.solver_max_iterations}});
-  const auto& sp = s.sph;
-  root.insert("sph", toml::table{{"kernel", sp.kernel},
-                                 {"smoothing_ratio", sp.smoothing_ratio},
-                                 {"sound_speed", sp.sound_speed},
-                                 {"artificial_viscosity", sp.artificial_viscosity},
-                                 {"density_diffusion", sp.density_diffusion},
-                                 {"density_diffusion_term", sp.density_diffusion_term},
-                                 {"integrator", sp.integrator},
-                                 {"verlet_steps", sp.verlet_steps}});
+  root.insert("simulation", write_section(simulation_keys(), s.simulation, d));
+  root.insert("fluid", write_section(fluid_keys(), s.fluid, d));
+  root.insert("mps", write_section(mps_keys(), s.mps, d));
+  root.insert("sph", write_section(sph_keys(), s.sph, d));
   auto mesh_table = [&](const MeshShape& ms, bool with_role) {
     toml::table t{{"shape", "mesh"}, {"mesh", ms.file}, {"units", ms.units}, {"scale", ms.scale}, {"translate", vec(ms.translate)}};
     if (ms.rotate_angle != 0.0) {

@@ -1,4 +1,4 @@
-#include "io/scene_overrides.hpp"
+#include "model/overrides.hpp"
 
 #include <algorithm>
 #include <cctype>

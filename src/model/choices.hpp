@@ -1,0 +1,69 @@
+#pragma once
+// The scene's named choices as enums, each with its one list of names (the scene file's words).
+// Parsing, the resolved-scene writer and the generated key tables of docs/scene-format.md all
+// read these lists; sim/solver_settings.cpp maps them onto the solvers' own types.
+#include <array>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+namespace ringflow {
+
+enum class Method { Mps, Sph };
+enum class PressureSource { Standard, KondoKoshizuka };
+enum class PreconditionerChoice { Jacobi, IncompleteCholesky };
+enum class DiffusionTermChoice { Fourtakas, Molteni };
+enum class IntegratorChoice { Symplectic, Verlet };
+
+template <class E>
+struct ChoiceNames;  // static constexpr std::array<std::pair<E, const char*>, N> names
+
+template <>
+struct ChoiceNames<Method> {
+  static constexpr std::array names{std::pair{Method::Mps, "mps"}, std::pair{Method::Sph, "sph"}};
+};
+template <>
+struct ChoiceNames<PressureSource> {
+  static constexpr std::array names{std::pair{PressureSource::Standard, "standard"},
+                                    std::pair{PressureSource::KondoKoshizuka, "kondo-koshizuka"}};
+};
+template <>
+struct ChoiceNames<PreconditionerChoice> {
+  static constexpr std::array names{std::pair{PreconditionerChoice::Jacobi, "jacobi"},
+                                    std::pair{PreconditionerChoice::IncompleteCholesky, "incomplete-cholesky"}};
+};
+template <>
+struct ChoiceNames<DiffusionTermChoice> {
+  static constexpr std::array names{std::pair{DiffusionTermChoice::Fourtakas, "fourtakas"},
+                                    std::pair{DiffusionTermChoice::Molteni, "molteni"}};
+};
+template <>
+struct ChoiceNames<IntegratorChoice> {
+  static constexpr std::array names{std::pair{IntegratorChoice::Symplectic, "symplectic"},
+                                    std::pair{IntegratorChoice::Verlet, "verlet"}};
+};
+
+template <class E>
+constexpr std::string_view name_of(E value) {
+  for (const auto& [v, n] : ChoiceNames<E>::names)
+    if (v == value) return n;
+  return "?";
+}
+
+template <class E>
+std::optional<E> choice_from_name(std::string_view name) {
+  for (const auto& [v, n] : ChoiceNames<E>::names)
+    if (name == n) return v;
+  return std::nullopt;
+}
+
+template <class E>
+std::vector<std::string> choice_names() {
+  std::vector<std::string> out;
+  for (const auto& [v, n] : ChoiceNames<E>::names) out.emplace_back(n);
+  return out;
+}
+
+}  // namespace ringflow

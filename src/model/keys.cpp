@@ -1,0 +1,315 @@
+#include "model/keys.hpp"
+
+#include <cstdio>
+
+#include "kernels/registry.hpp"
+#include "kernels/sph_kernels.hpp"
+
+namespace ringflow::model_detail {
+
+namespace {
+
+std::string number_text(Real v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  std::string text = buf;
+  for (const char* exponent : {"e-0", "e+0"}) {  // 1e-06 -> 1e-6
+    const auto at = text.find(exponent);
+    if (at != std::string::npos) text.erase(at + 2, 1);
+  }
+  return text;
+}
+
+std::string quoted_list(const std::vector<std::string>& names) {
+  std::string out;
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    if (k > 0) out += k + 1 == names.size() ? " or " : ", ";
+    out += "`\"" + names[k] + "\"`";
+  }
+  return out;
+}
+
+// A real key: `ok` says whether a value is valid, `message` why not; `type` is the docs' column.
+struct RealRule {
+  std::function<bool(Real)> ok;
+  std::string message, type;
+};
+RealRule positive(const std::string& unit = "") {
+  return {[](Real v) { return v > 0.0; }, "must be positive" + unit, "real > 0"};
+}
+RealRule non_negative(const std::string& note = "") {
+  return {[](Real v) { return v >= 0.0; }, "must be >= 0" + note, "real ≥ 0"};
+}
+// lo < v (or <=) and v < hi (or <=); the message names the interval as the docs do.
+RealRule interval(Real lo, bool lo_closed, Real hi, bool hi_closed, const std::string& note = "") {
+  const std::string text = std::string(lo_closed ? "[" : "(") + number_text(lo) + ", " + number_text(hi) + (hi_closed ? "]" : ")");
+  return {[=](Real v) { return (lo_closed ? v >= lo : v > lo) && (hi_closed ? v <= hi : v < hi); }, "must be in " + text + note,
+          "real in " + text};
+}
+
+template <class S>
+KeySpec<S> real_key(const std::string& name, Real S::*member, RealRule rule, const std::string& meaning,
+                    bool required = false, const std::string& default_text = "") {
+  KeySpec<S> k;
+  k.name = name;
+  k.type = rule.type;
+  k.default_text = required ? "required" : !default_text.empty() ? default_text : number_text(S{}.*member);
+  k.meaning = meaning;
+  k.read = [=](Reader& r, S& s, int) {
+    s.*member = required ? r.real(name) : r.real(name, s.*member);
+    if (!rule.ok(s.*member)) r.fail(name, rule.message);
+  };
+  k.write = [=](toml::table& t, const S& s, int) { t.insert(name, s.*member); };
+  return k;
+}
+
+template <class S>
+KeySpec<S> integer_key(const std::string& name, int S::*member, int minimum, const std::string& meaning,
+                       bool required = false) {
+  KeySpec<S> k;
+  k.name = name;
+  k.type = "integer ≥ " + std::to_string(minimum);
+  k.default_text = required ? "required" : std::to_string(S{}.*member);
+  k.meaning = meaning;
+  k.read = [=](Reader& r, S& s, int) {
+    s.*member = required ? r.integer(name) : r.integer(name, s.*member);
+    if (s.*member < minimum) r.fail(name, "must be >= " + std::to_string(minimum));
+  };
+  k.write = [=](toml::table& t, const S& s, int) { t.insert(name, s.*member); };
+  return k;
+}
+
+template <class S>
+KeySpec<S> boolean_key(const std::string& name, bool S::*member, const std::string& meaning) {
+  KeySpec<S> k;
+  k.name = name;
+  k.type = "boolean";
+  k.default_text = S{}.*member ? "true" : "false";
+  k.meaning = meaning;
+  k.read = [=](Reader& r, S& s, int) { s.*member = r.boolean(name, s.*member); };
+  k.write = [=](toml::table& t, const S& s, int) { t.insert(name, s.*member); };
+  return k;
+}
+
+// A choice among the names of an enum (model/choices.hpp); "{choices}" in the meaning lists them.
+template <class S, class E>
+KeySpec<S> choice_key(const std::string& name, E S::*member, std::string meaning, bool required = false) {
+  KeySpec<S> k;
+  k.name = name;
+  k.type = "string";
+  k.default_text = required ? "required" : "`\"" + std::string(name_of(S{}.*member)) + "\"`";
+  const auto at = meaning.find("{choices}");
+  if (at != std::string::npos) meaning.replace(at, 9, quoted_list(choice_names<E>()));
+  k.meaning = meaning;
+  k.read = [=](Reader& r, S& s, int) {
+    const std::string v = required ? r.choice(name, choice_names<E>())
+                                   : r.choice(name, choice_names<E>(), std::string(name_of(s.*member)));
+    s.*member = *choice_from_name<E>(v);
+  };
+  k.write = [=](toml::table& t, const S& s, int) { t.insert(name, std::string(name_of(s.*member))); };
+  return k;
+}
+
+// A choice among the names a registry knows (the kernels list their own names).
+template <class S>
+KeySpec<S> name_key(const std::string& name, std::string S::*member, std::function<std::vector<std::string>()> names,
+                    std::string meaning) {
+  KeySpec<S> k;
+  k.name = name;
+  k.type = "string";
+  k.default_text = "`\"" + S{}.*member + "\"`";
+  const auto at = meaning.find("{choices}");
+  if (at != std::string::npos) meaning.replace(at, 9, quoted_list(names()));
+  k.meaning = meaning;
+  k.read = [=](Reader& r, S& s, int) { s.*member = r.choice(name, names(), s.*member); };
+  k.write = [=](toml::table& t, const S& s, int) { t.insert(name, s.*member); };
+  return k;
+}
+
+toml::array vector_array(const Vec3& v, int d) {
+  toml::array a;
+  for (int i = 0; i < d; ++i) a.push_back(v[i]);
+  return a;
+}
+
+}  // namespace
+
+const std::vector<KeySpec<SimulationParams>>& simulation_keys() {
+  using S = SimulationParams;
+  static const std::vector<KeySpec<S>> keys = [] {
+    std::vector<KeySpec<S>> k;
+    k.push_back(choice_key<S>("method", &S::method, "{choices}", true));
+    KeySpec<S> dimension = integer_key<S>("dimension", &S::dimension, 2, "2 or 3", true);
+    dimension.type = "integer";
+    dimension.read = [](Reader& r, S& s, int) {
+      s.dimension = r.integer("dimension");
+      require(s.dimension == 2 || s.dimension == 3, r, "dimension", "must be 2 or 3");
+    };
+    k.push_back(dimension);
+    KeySpec<S> name;
+    name.name = "name";
+    name.type = "string";
+    name.default_text = "file stem";
+    name.meaning = "case name; the default output folder is `out/<name>`";
+    name.read = [](Reader& r, S& s, int) {  // the stem is filled in beforehand
+      s.name = r.string("name", s.name);
+      require(!s.name.empty() && s.name.find('/') == std::string::npos, r, "name", "must be a non-empty name without '/'");
+    };
+    name.write = [](toml::table& t, const S& s, int) { t.insert("name", s.name); };
+    k.push_back(name);
+    k.push_back(real_key<S>("spacing", &S::spacing, positive(), "initial particle spacing l0 [m]", true));
+    k.push_back(real_key<S>("end_time", &S::end_time, positive(), "simulated time [s]", true));
+    k.push_back(real_key<S>("cfl", &S::cfl, interval(0.0, false, 1.0, true), "Δt = cfl·l0/u_max"));
+    k.push_back(real_key<S>("dt_max", &S::dt_max, positive(), "upper bound of Δt [s]"));
+    k.push_back(real_key<S>("output_interval", &S::output_interval, non_negative(" (0 = first and last frame only)"),
+                            "time between frames of `particles.h5` [s]; 0 = first and last only"));
+    k.push_back(real_key<S>("timeseries_interval", &S::timeseries_interval, non_negative(" (0 = every step)"),
+                            "time between rows of `timeseries.csv` [s]; 0 = every step"));
+    k.push_back(real_key<S>("speed_limit", &S::speed_limit, non_negative(" (0 = 10 x the expected maximum speed)"),
+                            "a fluid speed above it is a numerical failure [m/s]; 0 = 10 × √(2gH), H the height of the "
+                            "fluid above its lowest particle (an error when that is 0: set it)"));
+    return k;
+  }();
+  return keys;
+}
+
+const std::vector<KeySpec<FluidParams>>& fluid_keys() {
+  using S = FluidParams;
+  static const std::vector<KeySpec<S>> keys = [] {
+    std::vector<KeySpec<S>> k;
+    k.push_back(real_key<S>("density", &S::density, positive(), "ρ [kg/m³]"));
+    k.push_back(real_key<S>("kinematic_viscosity", &S::kinematic_viscosity, non_negative(),
+                            "ν [m²/s]; 0 = inviscid, the viscous stages are not built"));
+    KeySpec<S> gravity;
+    gravity.name = "gravity";
+    gravity.type = "array of `dimension` reals";
+    gravity.default_text = "[0, -9.8(, 0)]";
+    gravity.meaning = "g [m/s²]";
+    gravity.read = [](Reader& r, S& s, int d) { s.gravity = r.vec("gravity", d, s.gravity); };
+    gravity.write = [](toml::table& t, const S& s, int d) { t.insert("gravity", vector_array(s.gravity, d)); };
+    k.push_back(gravity);
+    return k;
+  }();
+  return keys;
+}
+
+const std::vector<KeySpec<MpsParams>>& mps_keys() {
+  using S = MpsParams;
+  static const std::vector<KeySpec<S>> keys = [] {
+    std::vector<KeySpec<S>> k;
+    k.push_back(name_key<S>("kernel", &S::kernel, [] { return kernels::mps_weight_names(); },
+                            "weight function: {choices} (Eq. 7 is `\"standard\"`; the forms in theory.md)"));
+    const RealRule radius = interval(1.0, false, 6.0, true, " spacings");
+    k.push_back(real_key<S>("radius_density", &S::radius_density, radius, "r_e of the number density, in l0"));
+    k.push_back(real_key<S>("radius_gradient", &S::radius_gradient, radius, "r_e of the gradient, in l0"));
+    k.push_back(real_key<S>("radius_laplacian", &S::radius_laplacian, radius,
+                            "r_e of the Laplacian (viscosity and pressure equation), in l0"));
+    k.push_back(choice_key<S>("source", &S::source, "PPE source: {choices} (Eq. 10 and Eq. 11)"));
+    k.push_back(real_key<S>("source_beta", &S::source_beta, non_negative(), "β of Eq. 11 (used with that source)"));
+    k.push_back(real_key<S>("source_gamma", &S::source_gamma, non_negative(), "γ of Eq. 11 (used with that source)"));
+    k.push_back(real_key<S>("source_relaxation", &S::source_relaxation, interval(0.0, false, 1.0, true),
+                            "*ringflow extension*: factor c on the standard source; 1 = Eq. 10 as printed, 0.2 in the "
+                            "Koshizuka lab's codes and in `cases/dam_break_2d.toml` (see theory.md, \"Stability\"); an "
+                            "error with any other source"));
+    k.push_back(real_key<S>("surface_threshold", &S::surface_threshold,
+                            interval(0.0, true, 1.0, false, " (0 = 0.97 in 2D, 0.98 in 3D)"),
+                            "free surface where n* < threshold·n0; 0 = 0.97 in 2D, 0.98 in 3D"));
+    k.push_back(real_key<S>("collision_distance", &S::collision_distance,
+                            interval(0.0, true, 1.0, false, " spacings (0 = no collision model)"),
+                            "collision model distance, in l0; 0 = no collision model"));
+    RealRule wall = interval(0.0, true, 1.0, false);
+    wall.ok = [](Real v) { return v == -1.0 || (v >= 0.0 && v < 1.0); };
+    wall.message = "must be in [0, 1) spacings, or -1 for the default (collision_distance in 2D, 0.8 in 3D)";
+    wall.type = "real in [0, 1), or -1";
+    k.push_back(real_key<S>("wall_collision_distance", &S::wall_collision_distance, wall,
+                            "the same for fluid–wall/dummy pairs, in l0; -1 = `collision_distance` in 2D, 0.8 in 3D "
+                            "(closes the gaps of a 3D wall lattice, see theory.md)"));
+    k.push_back(real_key<S>("collision_restitution", &S::collision_restitution, interval(0.0, true, 1.0, true),
+                            "restitution coefficient e"));
+    k.push_back(boolean_key<S>("clamp_negative_pressure", &S::clamp_negative_pressure,
+                               "set negative pressures to 0 after the solve"));
+    k.push_back(real_key<S>("compressibility", &S::compressibility, non_negative(" [1/Pa]"),
+                            "α [1/Pa] on the diagonal of the pressure equation; a closed domain (no free surface) needs > 0"));
+    k.push_back(choice_key<S>("preconditioner", &S::preconditioner, "{choices} (IC(0))"));
+    k.push_back(real_key<S>("solver_tolerance", &S::solver_tolerance, interval(0.0, false, 1.0, false),
+                            "relative residual of the pressure solve"));
+    k.push_back(integer_key<S>("solver_max_iterations", &S::solver_max_iterations, 1,
+                               "CG iterations per solve; solves that stop here are counted in `summary.json` "
+                               "(`pressure_solver.unconverged_solves`)"));
+    return k;
+  }();
+  return keys;
+}
+
+const std::vector<KeySpec<SphParams>>& sph_keys() {
+  using S = SphParams;
+  static const std::vector<KeySpec<S>> keys = [] {
+    std::vector<KeySpec<S>> k;
+    k.push_back(name_key<S>("kernel", &S::kernel, [] { return kernels::sph_kernel_names(); },
+                            "{choices} (the Gaussian and the quintic spline reach 3h, the others 2h; docs/theory.md)"));
+    k.push_back(real_key<S>("smoothing_ratio", &S::smoothing_ratio, positive(),
+                            "h / l0; the wall's dummy layers reach the kernel support (2h or 3h)"));
+    k.push_back(real_key<S>("sound_speed", &S::sound_speed, non_negative(),
+                            "c0 of the Tait equation [m/s]; 0 = 10 × the expected maximum speed √(2gH)"));
+    k.push_back(real_key<S>("artificial_viscosity", &S::artificial_viscosity, non_negative(),
+                            "Monaghan's α (the paper's 0.3 in its Table 1 is this α)"));
+    k.push_back(real_key<S>("density_diffusion", &S::density_diffusion, non_negative(), "δ of the δ-SPH term; 0 = off"));
+    k.push_back(choice_key<S>("density_diffusion_term", &S::density_diffusion_term,
+                              "{choices}: Fourtakas et al. 2019 (the hydrostatic part taken out) or Molteni & "
+                              "Colagrossi 2009"));
+    k.push_back(choice_key<S>("integrator", &S::integrator,
+                              "{choices}: two interaction passes a step, or one; with `kernel = \"hyperbolic\"` use "
+                              "`\"symplectic\"` or `cfl` ≤ 0.1 (Verlet at CFL 0.2 blows up in the dam break, "
+                              "docs/validation/sph.md)"));
+    k.push_back(integer_key<S>("verlet_steps", &S::verlet_steps, 1, "Verlet: a first-order step every `verlet_steps` steps"));
+    return k;
+  }();
+  return keys;
+}
+
+void read_simulation(Reader& r, SimulationParams& s, const std::string& file_stem) {
+  s.name = file_stem;
+  for (const auto& k : simulation_keys()) k.read(r, s, 0);
+}
+
+void read_fluid(Reader& r, FluidParams& f, int dimension) {
+  for (const auto& k : fluid_keys()) k.read(r, f, dimension);
+}
+
+void read_mps(Reader& r, MpsParams& m, int dimension) {
+  for (const auto& k : mps_keys()) k.read(r, m, dimension);
+  if (m.source != PressureSource::Standard && m.source_relaxation != 1.0)
+    r.fail("source_relaxation",
+           "applies to the standard source only (source = \"" + std::string(name_of(m.source)) + "\")");
+  if (m.collision_distance == 0.0 && m.wall_collision_distance > 0.0)
+    r.fail("wall_collision_distance", "needs the collision model (collision_distance = 0 turns it off)");
+}
+
+void read_sph(Reader& r, SphParams& p, int dimension) {
+  for (const auto& k : sph_keys()) k.read(r, p, dimension);
+}
+
+}  // namespace ringflow::model_detail
+
+namespace ringflow {
+
+namespace {
+template <class S>
+std::string markdown(const std::vector<model_detail::KeySpec<S>>& keys) {
+  std::string out = "| key | type | default | meaning |\n|---|---|---|---|\n";
+  for (const auto& k : keys) out += "| `" + k.name + "` | " + k.type + " | " + k.default_text + " | " + k.meaning + " |\n";
+  return out;
+}
+}  // namespace
+
+std::vector<std::string> key_table_sections() { return {"simulation", "fluid", "mps", "sph"}; }
+
+std::string key_table_markdown(const std::string& section) {
+  if (section == "simulation") return markdown(model_detail::simulation_keys());
+  if (section == "fluid") return markdown(model_detail::fluid_keys());
+  if (section == "mps") return markdown(model_detail::mps_keys());
+  if (section == "sph") return markdown(model_detail::sph_keys());
+  throw std::invalid_argument("no key table for [" + section + "]");
+}
+
+}  // namespace ringflow

@@ -1,0 +1,46 @@
+#pragma once
+// The key tables of the flat sections ([simulation], [fluid], [mps], [sph]): one entry per key
+// with its name, type, default (the member initialiser of the section's struct), valid range and
+// meaning. The parser reads through them, the resolved-scene writer writes through them and
+// `ringflow keys` prints them as the Markdown tables of docs/scene-format.md (a test keeps the
+// doc current). Adding a key to one of these sections is one entry here. Internal to model/.
+#include <functional>
+#include <string>
+#include <toml++/toml.h>
+#include <vector>
+
+#include "model/reader.hpp"
+#include "model/scene.hpp"
+
+namespace ringflow::model_detail {
+
+template <class S>
+struct KeySpec {
+  std::string name;
+  std::string type;          // for the docs: "real > 0", "string", ...
+  std::string default_text;  // for the docs: "0.2", "required", "file stem"
+  std::string meaning;       // for the docs
+  std::function<void(Reader&, S&, int dimension)> read;
+  std::function<void(toml::table&, const S&, int dimension)> write;
+};
+
+const std::vector<KeySpec<SimulationParams>>& simulation_keys();
+const std::vector<KeySpec<FluidParams>>& fluid_keys();
+const std::vector<KeySpec<MpsParams>>& mps_keys();
+const std::vector<KeySpec<SphParams>>& sph_keys();
+
+// Reads every key of the table into `section` (defaults where absent) and checks the keys that
+// constrain each other; unknown keys are left for Reader::finish().
+void read_simulation(Reader& r, SimulationParams& s, const std::string& file_stem);
+void read_fluid(Reader& r, FluidParams& f, int dimension);
+void read_mps(Reader& r, MpsParams& m, int dimension);
+void read_sph(Reader& r, SphParams& p, int dimension);
+
+template <class S>
+toml::table write_section(const std::vector<KeySpec<S>>& keys, const S& section, int dimension) {
+  toml::table t;
+  for (const auto& k : keys) k.write(t, section, dimension);
+  return t;
+}
+
+}  // namespace ringflow::model_detail
