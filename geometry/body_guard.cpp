@@ -20,22 +20,10 @@ namespace ringflow::geometry {
 
 namespace {
 
-Vec3 add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3 mul(const Vec3& a, Real s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-Real dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3 cross(const Vec3& a, const Vec3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-Real norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
-Vec3 unit(const Vec3& a) {
-  const Real n = norm(a);
-  return n > 0.0 ? mul(a, 1.0 / n) : Vec3{0.0, 0.0, 0.0};
-}
 // A unit vector perpendicular to the unit vector a.
 Vec3 perpendicular(const Vec3& a) {
   const Vec3 e = std::abs(a[0]) < 0.9 ? Vec3{1.0, 0.0, 0.0} : Vec3{0.0, 1.0, 0.0};
-  return unit(sub(e, mul(a, dot(e, a))));
+  return unit(e - a * dot(e, a));
 }
 
 // The material of one body in its reference frame.
@@ -77,7 +65,7 @@ class BoxShape final : public Shape {
       if (q[a] > max_[a]) c[a] = max_[a], outside = true;
     }
     if (!outside) return false;
-    n = unit(sub(c, q));
+    n = unit(c - q);
     return true;
   }
   std::string describe() const override { return std::string("exact box distance (") + (solid_ ? "solid" : "container") + ")"; }
@@ -94,13 +82,13 @@ struct Radial {
   Vec3 u;
 };
 Radial radial(const Vec3& q, const Vec3& center, const Vec3& axis, int d) {
-  Vec3 v = sub(q, center);
+  Vec3 v = q - center;
   Radial out{};
   if (d == 2) v[2] = 0.0;
   out.s = d == 3 ? dot(v, axis) : 0.0;
-  const Vec3 w = d == 3 ? sub(v, mul(axis, out.s)) : v;
+  const Vec3 w = d == 3 ? v - axis * out.s : v;
   out.r = norm(w);
-  out.u = out.r > 0.0 ? mul(w, 1.0 / out.r) : (d == 3 ? perpendicular(axis) : Vec3{1.0, 0.0, 0.0});
+  out.u = out.r > 0.0 ? w * (1.0 / out.r) : (d == 3 ? perpendicular(axis) : Vec3{1.0, 0.0, 0.0});
   return out;
 }
 
@@ -113,17 +101,17 @@ class CylinderShape final : public Shape {
   }
   bool penetration(const Vec3& q, Vec3& c, Vec3& n) const override {
     const Radial p = radial(q, center_, axis_, d_);
-    const Vec3 foot = add(center_, mul(axis_, p.s));  // on the axis, level with q
+    const Vec3 foot = center_ + axis_ * p.s;  // on the axis, level with q
     if (solid_) {
       const Real dr = radius_ - p.r, ds = half_ - std::abs(p.s);
       if (!(dr > 0.0) || (d_ == 3 && !(ds > 0.0))) return false;
       if (d_ == 2 || dr <= ds) {
-        c = add(foot, mul(p.u, radius_));
+        c = foot + p.u * radius_;
         n = p.u;
       } else {
         const Real side = p.s >= 0.0 ? 1.0 : -1.0;
-        c = add(q, mul(axis_, side * half_ - p.s));
-        n = mul(axis_, side);
+        c = q + axis_ * (side * half_ - p.s);
+        n = axis_ * side;
       }
       if (d_ == 2) c[2] = q[2];
       return true;
@@ -131,9 +119,9 @@ class CylinderShape final : public Shape {
     const bool out_r = p.r > radius_, out_s = d_ == 3 && std::abs(p.s) > half_;
     if (!out_r && !out_s) return false;
     const Real s = d_ == 3 ? std::clamp(p.s, -half_, half_) : 0.0;
-    c = add(add(center_, mul(axis_, s)), mul(p.u, std::min(p.r, radius_)));
+    c = center_ + axis_ * s + p.u * std::min(p.r, radius_);
     if (d_ == 2) c[2] = q[2];
-    n = unit(sub(c, q));
+    n = unit(c - q);
     return true;
   }
   std::string describe() const override {
@@ -161,9 +149,9 @@ class AnnulusShape final : public Shape {
     const bool out_s = d_ == 3 && std::abs(p.s) > half_;
     if (!(p.r < inner_ || p.r > outer_ || out_s)) return false;
     const Real s = d_ == 3 ? std::clamp(p.s, -half_, half_) : 0.0;
-    c = add(add(center_, mul(axis_, s)), mul(p.u, std::clamp(p.r, inner_, outer_)));
+    c = center_ + axis_ * s + p.u * std::clamp(p.r, inner_, outer_);
     if (d_ == 2) c[2] = q[2];
-    n = unit(sub(c, q));
+    n = unit(c - q);
     return true;
   }
   std::string describe() const override { return d_ == 3 ? "exact annulus distance (3D: closed at its ends)" : "exact annulus distance"; }
@@ -179,13 +167,13 @@ class AnnulusShape final : public Shape {
 // The nearest point of triangle abc to p (Ericson, Real-Time Collision Detection 5.1.5) and its
 // feature: 0 the face, 1 + i vertex i, 4 + i the edge from vertex i to vertex (i + 1) % 3.
 Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c, int& feature) {
-  const Vec3 ab = sub(b, a), ac = sub(c, a), ap = sub(p, a);
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
   const Real d1 = dot(ab, ap), d2 = dot(ac, ap);
   if (d1 <= 0.0 && d2 <= 0.0) {
     feature = 1;
     return a;
   }
-  const Vec3 bp = sub(p, b);
+  const Vec3 bp = p - b;
   const Real d3 = dot(ab, bp), d4 = dot(ac, bp);
   if (d3 >= 0.0 && d4 <= d3) {
     feature = 2;
@@ -194,9 +182,9 @@ Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3
   const Real vc = d1 * d4 - d3 * d2;
   if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
     feature = 4;
-    return add(a, mul(ab, d1 / (d1 - d3)));
+    return a + ab * (d1 / (d1 - d3));
   }
-  const Vec3 cp = sub(p, c);
+  const Vec3 cp = p - c;
   const Real d5 = dot(ab, cp), d6 = dot(ac, cp);
   if (d6 >= 0.0 && d5 <= d6) {
     feature = 3;
@@ -205,22 +193,22 @@ Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3
   const Real vb = d5 * d2 - d1 * d6;
   if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
     feature = 6;
-    return add(a, mul(ac, d2 / (d2 - d6)));
+    return a + ac * (d2 / (d2 - d6));
   }
   const Real va = d3 * d6 - d5 * d4;
   if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
     feature = 5;
-    return add(b, mul(sub(c, b), (d4 - d3) / ((d4 - d3) + (d5 - d6))));
+    return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
   }
   const Real denom = 1.0 / (va + vb + vc);
   feature = 0;
-  return add(a, add(mul(ab, vb * denom), mul(ac, vc * denom)));
+  return a + (ab * (vb * denom) + ac * (vc * denom));
 }
 
 // Separating-axis test of a triangle against an axis-aligned box (centre, half sizes).
 bool triangle_box_overlap(const Vec3& center, const Vec3& half, const Vec3 (&t)[3]) {
-  const Vec3 v[3] = {sub(t[0], center), sub(t[1], center), sub(t[2], center)};
-  const Vec3 e[3] = {sub(v[1], v[0]), sub(v[2], v[1]), sub(v[0], v[2])};
+  const Vec3 v[3] = {t[0] - center, t[1] - center, t[2] - center};
+  const Vec3 e[3] = {v[1] - v[0], v[2] - v[1], v[0] - v[2]};
   auto separated = [&](const Vec3& axis) {
     const Real p0 = dot(v[0], axis), p1 = dot(v[1], axis), p2 = dot(v[2], axis);
     const Real r = half[0] * std::abs(axis[0]) + half[1] * std::abs(axis[1]) + half[2] * std::abs(axis[2]);
@@ -278,7 +266,7 @@ Outline cut_at_z0(const TriangleMesh& mesh) {
     for (int e = 0; e < 3; ++e)
       if (above[e] != above[(e + 1) % 3]) ends[k++] = weld(crossing(tri[e], tri[(e + 1) % 3]));
     if (ends[0] == ends[1]) continue;
-    const Vec3 normal = cross(sub(*v[1], *v[0]), sub(*v[2], *v[0]));
+    const Vec3 normal = cross(*v[1] - (*v[0]), *v[2] - (*v[0]));
     const auto& a = out.points[ends[0]];
     const auto& b = out.points[ends[1]];
     const Real side = (b[1] - a[1]) * normal[0] - (b[0] - a[0]) * normal[1];
@@ -334,17 +322,17 @@ class MeshShapeGuard final : public Shape {
   }
 
   bool penetration(const Vec3& q, Vec3& c, Vec3& n) const override {
-    if (solid_ && dot(sub(q, sphere_center_), sub(q, sphere_center_)) > sphere_radius2_) return false;
+    if (solid_ && dot(q - sphere_center_, q - sphere_center_) > sphere_radius2_) return false;
     long cell[3];
     const std::uint8_t label = cell_label(q, cell);
     if (label == kFluidCell) return false;
     if (label == kSurfaceCell && lower_bound(q, cell) > 0.0) return false;
     Nearest near = nearest(q);
     if (label == kSurfaceCell && (near.side == 0.0 || (near.side < 0.0) != solid_)) return false;
-    const Vec3 w = sub(near.point, q);  // out of the material
+    const Vec3 w = near.point - q;  // out of the material
     const Real dist = norm(w);
-    const Vec3 outward = mul(near.pseudo, orientation_);  // of the mesh
-    n = dist > 1e-12 * cell_ ? mul(w, 1.0 / dist) : (solid_ ? outward : mul(outward, -1.0));
+    const Vec3 outward = near.pseudo * orientation_;  // of the mesh
+    n = dist > 1e-12 * cell_ ? w * (1.0 / dist) : (solid_ ? outward : outward * -1.0);
     if (d_ == 2) n = unit({n[0], n[1], 0.0});
     c = near.point;
     return true;
@@ -381,7 +369,7 @@ class MeshShapeGuard final : public Shape {
     out.pseudo = feature == 0   ? face_normal_[hit.triangle]
                  : feature <= 3 ? vertex_normal_[t[feature - 1]]
                                 : edge_normal_[3 * hit.triangle + static_cast<std::size_t>(feature - 4)];
-    out.side = dot(sub(q, out.point), out.pseudo) * orientation_;
+    out.side = dot(q - out.point, out.pseudo) * orientation_;
     return out;
   }
   // The signed distance from the material (> 0 in the fluid) is 1-Lipschitz: at least
@@ -395,7 +383,7 @@ class MeshShapeGuard final : public Shape {
         for (long di = 0; di <= 1; ++di) {
           const long i = cell[0] + di, j = cell[1] + dj, k = cell[2] + dk;
           const Vec3 x = node_position(i, j, k);
-          const Vec3 r = sub(q, x);
+          const Vec3 r = q - x;
           best = std::max(best, static_cast<Real>(node_phi_[node_index(i, j, k)]) - norm(r));
         }
     return best - 1e-9 * cell_;
@@ -413,13 +401,13 @@ class MeshShapeGuard final : public Shape {
     for (std::size_t i = 0; i < nt; ++i) {
       const auto& t = mesh_.triangles[i];
       const Vec3 v[3] = {mesh_.vertices[t[0]], mesh_.vertices[t[1]], mesh_.vertices[t[2]]};
-      face_normal_[i] = unit(cross(sub(v[1], v[0]), sub(v[2], v[0])));
+      face_normal_[i] = unit(cross(v[1] - v[0], v[2] - v[0]));
       for (int e = 0; e < 3; ++e) {
         Vec3& sum = edges[edge_key(t[e], t[(e + 1) % 3])];
-        sum = add(sum, face_normal_[i]);
-        const Vec3 a = unit(sub(v[(e + 1) % 3], v[e])), b = unit(sub(v[(e + 2) % 3], v[e]));
+        sum = sum + face_normal_[i];
+        const Vec3 a = unit(v[(e + 1) % 3] - v[e]), b = unit(v[(e + 2) % 3] - v[e]);
         const Real angle = std::acos(std::clamp(dot(a, b), -1.0, 1.0));
-        vertex_normal_[t[e]] = add(vertex_normal_[t[e]], mul(face_normal_[i], angle));
+        vertex_normal_[t[e]] = vertex_normal_[t[e]] + face_normal_[i] * angle;
       }
     }
     for (std::size_t i = 0; i < nt; ++i)
@@ -435,8 +423,8 @@ class MeshShapeGuard final : public Shape {
     for (const auto& v : mesh_.vertices)
       for (int a = 0; a < 3; ++a) mn[a] = std::min(mn[a], v[a]), mx[a] = std::max(mx[a], v[a]);
     if (d_ == 2) mn[2] = mx[2] = 0.0;
-    sphere_center_ = mul(add(mn, mx), 0.5);
-    sphere_radius2_ = dot(sub(mx, sphere_center_), sub(mx, sphere_center_)) * (1.0 + 1e-9) + 1e-18;
+    sphere_center_ = (mn + mx) * 0.5;
+    sphere_radius2_ = dot(mx - sphere_center_, mx - sphere_center_) * (1.0 + 1e-9) + 1e-18;
     // Cells of l0/2 (3D) or l0/4 (2D), at most 2^23 of them.
     cell_ = d_ == 3 ? 0.5 * l0 : 0.25 * l0;
     const Real cells = (mx[0] - mn[0] + 3.0 * cell_) * (mx[1] - mn[1] + 3.0 * cell_) *
@@ -534,7 +522,7 @@ class MeshShapeGuard final : public Shape {
       const long k = static_cast<long>(nid / static_cast<std::size_t>(node_n_[0] * node_n_[1]));
       const Vec3 x = node_position(i, j, k);
       const Nearest near = nearest(x);
-      const Real dist = norm(sub(x, near.point));
+      const Real dist = norm(x - near.point);
       const Real phi_mesh = near.side < 0.0 ? -dist : dist;  // > 0 outside the mesh
       const Real phi = solid_ ? phi_mesh : -phi_mesh;
       float f = static_cast<float>(phi);
@@ -619,9 +607,9 @@ class BodyGuard final : public PenetrationGuard {
         if (d_ == 2) q[2] = 0.0;
         Vec3 c, nr;
         if (!b.shape->penetration(q, c, nr)) continue;
-        const Vec3 depth = sub(q, c);
+        const Vec3 depth = q - c;
         if (dot(depth, depth) <= tolerance2_) continue;  // not yet past the wall layer's mid-line
-        x = st.place(add(c, mul(nr, offset_)));
+        x = st.place(c + nr * offset_);
         if (d_ == 2) x[2] = 0.0;
         const auto& r = st.rotation;
         Vec3 nw{r[0] * nr[0] + r[1] * nr[1] + r[2] * nr[2], r[3] * nr[0] + r[4] * nr[1] + r[5] * nr[2],
@@ -629,8 +617,8 @@ class BodyGuard final : public PenetrationGuard {
         if (d_ == 2) nw[2] = 0.0;
         const Vec3 vb = st.velocity_at(x);
         Vec3 v{ps.vx[u], ps.vy[u], ps.vz[u]};
-        const Real vn = dot(sub(v, vb), nw);
-        v = sub(v, mul(nw, vn));
+        const Real vn = dot(v - vb, nw);
+        v = v - nw * vn;
         ps.vx[u] = v[0];
         ps.vy[u] = v[1];
         ps.vz[u] = d_ == 2 ? ps.vz[u] : v[2];

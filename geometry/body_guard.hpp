@@ -31,7 +31,7 @@
 #include <memory>
 
 #include "core/bodies.hpp"
-#include "io/scene.hpp"
+#include "model/scene.hpp"
 
 namespace ringflow::geometry {
 

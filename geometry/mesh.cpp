@@ -29,12 +29,6 @@ std::string Placement::key() const {
 }
 
 namespace {
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3 cross(const Vec3& a, const Vec3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-Real dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Real norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
 Vec3 midpoint(const Vec3& a, const Vec3& b) { return {(a[0] + b[0]) / 2, (a[1] + b[1]) / 2, (a[2] + b[2]) / 2}; }
 
 struct VecHash {
@@ -76,9 +70,9 @@ std::size_t weld_and_clean(TriangleMesh& mesh) {
       ++dropped;
       continue;
     }
-    const Vec3 n = cross(sub(welded[w[1]], welded[w[0]]), sub(welded[w[2]], welded[w[0]]));
-    const Real longest = std::max({norm(sub(welded[w[1]], welded[w[0]])), norm(sub(welded[w[2]], welded[w[1]])),
-                                   norm(sub(welded[w[0]], welded[w[2]]))});
+    const Vec3 n = cross(welded[w[1]] - welded[w[0]], welded[w[2]] - welded[w[0]]);
+    const Real longest = std::max({norm(welded[w[1]] - welded[w[0]]), norm(welded[w[2]] - welded[w[1]]),
+                                   norm(welded[w[0]] - welded[w[2]])});
     // Zero area, or slivers whose area is at rounding level of their longest edge.
     if (!(norm(n) > 1e-12 * longest * longest)) {
       ++dropped;
@@ -114,7 +108,7 @@ void apply_placement(TriangleMesh& mesh, const Placement& p) {
   for (auto& v : mesh.vertices) {
     Vec3 x{v[0] * p.scale, v[1] * p.scale, v[2] * p.scale};
     if (rotate) {
-      const Vec3 r = sub(x, p.rotate_center);
+      const Vec3 r = x - p.rotate_center;
       for (int i = 0; i < 3; ++i) x[i] = p.rotate_center[i] + R[i][0] * r[0] + R[i][1] * r[1] + R[i][2] * r[2];
     }
     for (int i = 0; i < 3; ++i) v[i] = x[i] + p.translate[i];
@@ -139,11 +133,11 @@ MeshReport analyse(const TriangleMesh& mesh) {
   Real vol6 = 0.0;
   Vec3 moment{0, 0, 0};
   for (const auto& t : mesh.triangles) {
-    const Vec3 a = sub(mesh.vertices[t[0]], o), b = sub(mesh.vertices[t[1]], o), c = sub(mesh.vertices[t[2]], o);
+    const Vec3 a = mesh.vertices[t[0]] - o, b = mesh.vertices[t[1]] - o, c = mesh.vertices[t[2]] - o;
     const Real v = dot(a, cross(b, c));
     vol6 += v;
     for (int i = 0; i < 3; ++i) moment[i] += v * (a[i] + b[i] + c[i]);
-    r.area += 0.5 * norm(cross(sub(b, a), sub(c, a)));
+    r.area += 0.5 * norm(cross(b - a, c - a));
   }
   r.volume = vol6 / 6.0;
   for (int i = 0; i < 3; ++i) r.centroid[i] = o[i] + (vol6 != 0.0 ? moment[i] / (4.0 * vol6) : 0.0);
@@ -202,7 +196,7 @@ void write_or_throw(std::ofstream& out, const std::filesystem::path& file) {
   if (!out) throw std::runtime_error(file.string() + ": cannot write the mesh file");
 }
 Vec3 unit_normal(const TriangleMesh& m, const Triangle& t) {
-  Vec3 n = cross(sub(m.vertices[t[1]], m.vertices[t[0]]), sub(m.vertices[t[2]], m.vertices[t[0]]));
+  Vec3 n = cross(m.vertices[t[1]] - m.vertices[t[0]], m.vertices[t[2]] - m.vertices[t[0]]);
   const Real l = norm(n);
   if (l > 0)
     for (auto& c : n) c /= l;

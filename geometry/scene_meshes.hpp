@@ -3,7 +3,7 @@
 // `[[wall]] shape = "mesh"` and `[[fluid_region]] shape = "mesh"` are voxelised on the scene's
 // lattice (with the voxel cache). The core never links this; the executable hands it to the run.
 #include "geometry/mesh.hpp"
-#include "io/scene.hpp"
+#include "model/scene.hpp"
 #include "sim/scene_builder.hpp"
 
 namespace ringflow::geometry {

@@ -40,11 +40,6 @@ namespace {
 const std::filesystem::path kImpeller = std::filesystem::path(RINGFLOW_SOURCE_DIR) / "meshes" / "impeller.stl";
 constexpr double kTol = 1e-12;
 
-Vec3 add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3 mul(const Vec3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3 unit(const Vec3& a) { return mul(a, 1.0 / std::sqrt(dot(a, a))); }
 
 Scene scene_of(int d, double l0) {
   Scene s;
@@ -131,14 +126,14 @@ void check(PenetrationGuard& guard, const std::vector<Probe>& probes, const Body
       EXPECT_EQ(ps.vz[i], before.vz[i]) << "probe " << i;
       continue;
     }
-    const Vec3 want = st.place(add(p.surface, mul(p.normal, 0.5 * l0)));
+    const Vec3 want = st.place(p.surface + p.normal * (0.5 * l0));
     for (int a = 0; a < 3; ++a) EXPECT_NEAR(x[a], d == 2 && a == 2 ? 0.0 : want[a], kTol) << "probe " << i << " axis " << a;
     const Vec3 n = rotate(st, p.normal);
     const Vec3 vb = st.velocity_at(x);
-    EXPECT_NEAR(dot(sub(v, vb), n), 0.0, kTol) << "probe " << i << ": relative normal velocity";
-    const Vec3 t0 = sub(v0[i], mul(n, dot(v0[i], n))), t1 = sub(v, mul(n, dot(v, n)));
+    EXPECT_NEAR(dot(v - vb, n), 0.0, kTol) << "probe " << i << ": relative normal velocity";
+    const Vec3 t0 = v0[i] - n * dot(v0[i], n), t1 = v - n * dot(v, n);
     for (int a = 0; a < 3; ++a) EXPECT_NEAR(t1[a], t0[a], kTol) << "probe " << i << ": tangential velocity, axis " << a;
-    EXPECT_GT(std::abs(dot(sub(v0[i], vb), n)), 1e-3) << "probe " << i << ": the test needs a normal velocity to remove";
+    EXPECT_GT(std::abs(dot(v0[i] - vb, n)), 1e-3) << "probe " << i << ": the test needs a normal velocity to remove";
   }
   const std::size_t w = probes.size();
   if (ps.size() > w) {
@@ -244,8 +239,8 @@ TEST(BodyGuard, RotatingCylinder2D) {
     const double phi = 0.3 + 1.1 * k;
     const Vec3 u{std::cos(phi), std::sin(phi), 0.0};
     const double r = k % 2 ? R - 0.3 * l0 : R - 1.5 * l0 * (k + 1);
-    probes.push_back({add(c, mul(u, r)), true, add(c, mul(u, R)), u});
-    probes.push_back({add(c, mul(u, R + 0.01 * l0)), false});  // just outside
+    probes.push_back({c + u * r, true, c + u * R, u});
+    probes.push_back({c + u * (R + 0.01 * l0), false});  // just outside
   }
   check(*guard, probes, state_2d(), 0, 2, l0);
 
@@ -258,8 +253,8 @@ TEST(BodyGuard, RotatingCylinder2D) {
   for (int k = 0; k < 5; ++k) {
     const double phi = -0.2 + 1.3 * k;
     const Vec3 u{std::cos(phi), std::sin(phi), 0.0};
-    pc.push_back({add(c, mul(u, R + 0.2 * l0 * (k + 1))), true, add(c, mul(u, R)), mul(u, -1.0)});
-    pc.push_back({add(c, mul(u, R - 0.01 * l0)), false});
+    pc.push_back({c + u * (R + 0.2 * l0 * (k + 1)), true, c + u * R, u * -1.0});
+    pc.push_back({c + u * (R - 0.01 * l0), false});
   }
   check(*g2, pc, state_2d(), 0, 2, l0);
 }
@@ -268,8 +263,8 @@ TEST(BodyGuard, RotatingCylinder3DSideAndCaps) {
   const double l0 = 0.001;
   const Vec3 c{0.01, -0.004, 0.006}, axis = unit({0.2, 1.0, -0.4});
   const double R = 0.015, L = 0.04;
-  const Vec3 u = unit(sub({1, 0, 0}, mul(axis, dot({1, 0, 0}, axis))));
-  const Vec3 u2 = unit(sub({0, 0, 1}, mul(axis, dot({0, 0, 1}, axis))));
+  const Vec3 u = unit(Vec3{1, 0, 0} - axis * dot({1, 0, 0}, axis));
+  const Vec3 u2 = unit(Vec3{0, 0, 1} - axis * dot({0, 0, 1}, axis));
   for (const std::string role : {"solid", "container"}) {
     Scene s = scene_of(3, l0);
     s.bodies.push_back(rotating("static", box({0, 0, 0}, {1, 1, 1}, "solid"), 0.0));
@@ -281,24 +276,24 @@ TEST(BodyGuard, RotatingCylinder3DSideAndCaps) {
     const double sgn = role == "solid" ? 1.0 : -1.0;
     if (role == "solid") {
       // side (nearer than the caps), both caps
-      probes.push_back({add(c, add(mul(u, R - 0.4 * l0), mul(axis, 0.005))), true, add(c, add(mul(u, R), mul(axis, 0.005))), u});
-      probes.push_back({add(c, add(mul(u2, 0.004), mul(axis, 0.5 * L - 0.3 * l0))), true,
-                        add(c, add(mul(u2, 0.004), mul(axis, 0.5 * L))), axis});
-      probes.push_back({add(c, add(mul(u, -0.002), mul(axis, -0.5 * L + 0.7 * l0))), true,
-                        add(c, add(mul(u, -0.002), mul(axis, -0.5 * L))), mul(axis, -1.0)});
-      probes.push_back({add(c, add(mul(u, R + 0.01 * l0), mul(axis, 0.005))), false});
-      probes.push_back({add(c, mul(axis, 0.5 * L + 0.01 * l0)), false});
+      probes.push_back({c + (u * (R - 0.4 * l0) + axis * 0.005), true, c + (u * R + axis * 0.005), u});
+      probes.push_back({c + (u2 * 0.004 + axis * (0.5 * L - 0.3 * l0)), true,
+                        c + (u2 * 0.004 + axis * (0.5 * L)), axis});
+      probes.push_back({c + (u * -0.002 + axis * (-0.5 * L + 0.7 * l0)), true,
+                        c + (u * -0.002 + axis * (-0.5 * L)), axis * -1.0});
+      probes.push_back({c + (u * (R + 0.01 * l0) + axis * 0.005), false});
+      probes.push_back({c + axis * (0.5 * L + 0.01 * l0), false});
     } else {
-      probes.push_back({add(c, add(mul(u2, R + 0.4 * l0), mul(axis, 0.005))), true, add(c, add(mul(u2, R), mul(axis, 0.005))),
-                        mul(u2, sgn)});
-      probes.push_back({add(c, add(mul(u, 0.004), mul(axis, 0.5 * L + 0.3 * l0))), true,
-                        add(c, add(mul(u, 0.004), mul(axis, 0.5 * L))), mul(axis, -1.0)});
+      probes.push_back({c + (u2 * (R + 0.4 * l0) + axis * 0.005), true, c + (u2 * R + axis * 0.005),
+                        u2 * sgn});
+      probes.push_back({c + (u * 0.004 + axis * (0.5 * L + 0.3 * l0)), true,
+                        c + (u * 0.004 + axis * (0.5 * L)), axis * -1.0});
       // beyond the rim: the nearest point is the rim circle
-      const Vec3 rim = add(c, add(mul(u, R), mul(axis, -0.5 * L)));
-      const Vec3 off = add(mul(u, 0.3 * l0), mul(axis, -0.4 * l0));
-      probes.push_back({add(rim, off), true, rim, unit(mul(off, -1.0))});
-      probes.push_back({add(c, add(mul(u, R - 0.01 * l0), mul(axis, 0.005))), false});
-      probes.push_back({add(c, mul(axis, 0.5 * L - 0.01 * l0)), false});
+      const Vec3 rim = c + (u * R + axis * (-0.5 * L));
+      const Vec3 off = u * (0.3 * l0) + axis * (-0.4 * l0);
+      probes.push_back({rim + off, true, rim, unit(off * -1.0)});
+      probes.push_back({c + (u * (R - 0.01 * l0) + axis * 0.005), false});
+      probes.push_back({c + axis * (0.5 * L - 0.01 * l0), false});
     }
     check(*guard, probes, state_3d(), 1, 3, l0);
   }
@@ -334,7 +329,7 @@ TEST(BodyGuard, Box2DAnd3DSolidAndContainer) {
       p.push_back({{0.0, 0.0015, zc}, true, {0.0, 0.002, zc}, {0, 1, 0}});
       const Vec3 corner{-0.01, 0.012, d == 3 ? 0.016 : 0.0};
       const Vec3 off{-0.0006, 0.0008, d == 3 ? 0.0003 : 0.0};
-      p.push_back({add(corner, off), true, corner, unit(mul(off, -1.0))});
+      p.push_back({corner + off, true, corner, unit(off * -1.0)});
       p.push_back({{0.0199, 0.006, zc}, false});
       p.push_back({{0.0, 0.0021, zc}, false});
       check(*guard, p, d == 3 ? state_3d() : state_2d(), 0, d, l0);
@@ -352,20 +347,20 @@ TEST(BodyGuard, AnnulusBothSurfaces2DAnd3D) {
     s.bodies.push_back(rotating("ring", annulus(c, ri, ro, axis, L)));
     auto guard = make_penetration_guard(s, 0.0);
     ASSERT_NE(guard, nullptr);
-    const Vec3 u = unit(sub({1, 0, 0}, mul(axis, dot({1, 0, 0}, axis))));
-    const Vec3 w = unit(sub({0, 1, 0}, mul(axis, dot({0, 1, 0}, axis))));
+    const Vec3 u = unit(Vec3{1, 0, 0} - axis * dot({1, 0, 0}, axis));
+    const Vec3 w = unit(Vec3{0, 1, 0} - axis * dot({0, 1, 0}, axis));
     std::vector<Probe> p;
-    p.push_back({add(c, mul(u, ri - 0.4 * l0)), true, add(c, mul(u, ri)), u});
-    p.push_back({add(c, mul(w, -(ri - 0.2 * l0))), true, add(c, mul(w, -ri)), mul(w, -1.0)});
-    p.push_back({add(c, mul(w, ro + 0.3 * l0)), true, add(c, mul(w, ro)), mul(w, -1.0)});
-    p.push_back({add(c, mul(u, -(ro + 0.6 * l0))), true, add(c, mul(u, -ro)), u});
-    p.push_back({add(c, mul(u, ri + 0.01 * l0)), false});
-    p.push_back({add(c, mul(w, ro - 0.01 * l0)), false});
-    p.push_back({add(c, mul(u, 0.5 * (ri + ro))), false});
+    p.push_back({c + u * (ri - 0.4 * l0), true, c + u * ri, u});
+    p.push_back({c + w * (-(ri - 0.2 * l0)), true, c + w * -ri, w * -1.0});
+    p.push_back({c + w * (ro + 0.3 * l0), true, c + w * ro, w * -1.0});
+    p.push_back({c + u * (-(ro + 0.6 * l0)), true, c + u * -ro, u});
+    p.push_back({c + u * (ri + 0.01 * l0), false});
+    p.push_back({c + w * (ro - 0.01 * l0), false});
+    p.push_back({c + u * (0.5 * (ri + ro)), false});
     if (d == 3) {  // closed at its ends
-      const Vec3 mid = add(c, mul(u, 0.02));
-      p.push_back({add(mid, mul(axis, 0.5 * L + 0.3 * l0)), true, add(mid, mul(axis, 0.5 * L)), mul(axis, -1.0)});
-      p.push_back({add(mid, mul(axis, 0.5 * L - 0.01 * l0)), false});
+      const Vec3 mid = c + u * 0.02;
+      p.push_back({mid + axis * (0.5 * L + 0.3 * l0), true, mid + axis * (0.5 * L), axis * -1.0});
+      p.push_back({mid + axis * (0.5 * L - 0.01 * l0), false});
     }
     check(*guard, p, d == 3 ? state_3d() : state_2d(), 0, d, l0);
   }
@@ -395,7 +390,7 @@ TEST(BodyGuard, MeshBoxExactIn3DSolidAndContainer) {
     p.push_back({{0.001, 0.002, 0.001}, true, {0.001, mx[1], 0.001}, {0, 1, 0}});  // deep: a material cell
     p.push_back({{mx[0] + 0.0001, 0.001, 0.002}, false});
     p.push_back({{0.0, mx[1] + 0.0002, 0.0}, false});
-    p.push_back({add(mx, {0.0005, 0.0005, 0.0005}), false});  // near a corner, outside
+    p.push_back({mx + Vec3{0.0005, 0.0005, 0.0005}, false});  // near a corner, outside
     p.push_back({{0.05, 0.0, 0.0}, false});                  // outside the bounding sphere
     check(*guard, p, state_3d(), 0, 3, l0);
   }
@@ -408,7 +403,7 @@ TEST(BodyGuard, MeshBoxExactIn3DSolidAndContainer) {
     p.push_back({{mx[0] + 0.0004, 0.001, 0.002}, true, {mx[0], 0.001, 0.002}, {-1, 0, 0}});
     p.push_back({{0.003, mn[1] - 0.0003, -0.001}, true, {0.003, mn[1], -0.001}, {0, 1, 0}});
     const Vec3 off{0.0003, 0.0004, 0.0002};
-    p.push_back({add(mx, off), true, mx, unit(mul(off, -1.0))});
+    p.push_back({mx + off, true, mx, unit(off * -1.0)});
     p.push_back({{0.2, 0.001, 0.002}, true, {mx[0], 0.001, 0.002}, {-1, 0, 0}});  // far outside the grid
     p.push_back({{mx[0] - 0.0001, 0.001, 0.002}, false});
     p.push_back({{0.0, 0.0, 0.0}, false});
@@ -442,7 +437,7 @@ TEST(BodyGuard, MeshIn2DIsTheDistanceToTheCut) {
       p.push_back({{0.0, 0.0, 0.0}, true, {0.0, mn[1], 0.0}, {0, -1, 0}});  // deep
     } else {
       const Vec3 corner{mn[0], mx[1], 0.0}, off{-0.0004, 0.0007, 0.0};
-      p.push_back({add(corner, off), true, corner, unit(mul(off, -1.0))});
+      p.push_back({corner + off, true, corner, unit(off * -1.0)});
     }
     check(*guard, p, state_2d(), 0, 2, l0);
   }

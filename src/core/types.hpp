@@ -1,6 +1,7 @@
 #pragma once
 // Basic scalar and vector types shared by every module. SI units everywhere.
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -9,6 +10,30 @@ namespace ringflow {
 
 using Real = double;
 using Vec3 = std::array<Real, 3>;  // z = 0 in 2D
+
+// The usual operations on Vec3 (component-wise, left to right: the same sums as written out).
+inline Vec3 operator+(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+inline Vec3 operator-(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+inline Vec3 operator-(const Vec3& a) { return {-a[0], -a[1], -a[2]}; }
+inline Vec3 operator*(const Vec3& a, Real s) { return {a[0] * s, a[1] * s, a[2] * s}; }
+inline Vec3 operator*(Real s, const Vec3& a) { return {s * a[0], s * a[1], s * a[2]}; }
+inline Vec3& operator+=(Vec3& a, const Vec3& b) {
+  a[0] += b[0];
+  a[1] += b[1];
+  a[2] += b[2];
+  return a;
+}
+inline Real dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+inline Vec3 cross(const Vec3& a, const Vec3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+inline Real norm2(const Vec3& a) { return dot(a, a); }
+inline Real norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
+// a / |a|, or 0 for the zero vector.
+inline Vec3 unit(const Vec3& a) {
+  const Real n = norm(a);
+  return n > 0.0 ? a * (1.0 / n) : Vec3{0.0, 0.0, 0.0};
+}
 
 enum class ParticleKind : std::uint8_t { Fluid = 0, Wall = 1, Dummy = 2 };
 

@@ -9,8 +9,6 @@ namespace ringflow {
 
 namespace {
 
-Vec3 add_scaled(const Vec3& a, Real s, const Vec3& b) { return {a[0] + s * b[0], a[1] + s * b[1], a[2] + s * b[2]}; }
-Vec3 scaled(Real s, const Vec3& v) { return {s * v[0], s * v[1], s * v[2]}; }
 
 // The table's value and slope at t (the interpolation rule in motion.hpp).
 struct TableSample {
@@ -44,7 +42,7 @@ BodyState rotated_state(const MotionSpec& motion, const Vec3& axis, Real angle, 
   state.reference_center = motion.center;
   state.center = motion.center;
   state.rotation = axis_rotation(axis, angle);
-  state.angular_velocity = scaled(rate, axis);
+  state.angular_velocity = rate * axis;
   state.angle = angle;
   return state;
 }
@@ -52,7 +50,7 @@ BodyState rotated_state(const MotionSpec& motion, const Vec3& axis, Real angle, 
 BodyState translated_state(const MotionSpec& motion, const Vec3& displacement, const Vec3& velocity) {
   BodyState state;
   state.reference_center = motion.center;
-  state.center = add_scaled(motion.center, 1.0, displacement);
+  state.center = motion.center + displacement;
   state.velocity = velocity;
   return state;
 }
@@ -65,7 +63,7 @@ Vec3 motion_axis(const MotionSpec& motion, int dimension) {
   const Vec3& a = motion.axis;
   const Real length = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
   if (!(length > 0.0) || !std::isfinite(length)) throw std::invalid_argument("motion axis must be a non-zero vector");
-  return scaled(1.0 / length, a);
+  return (1.0 / length) * a;
 }
 
 Real ramped_rate(const MotionSpec& motion, Real t) {
@@ -99,14 +97,14 @@ BodyState prescribed_state(const MotionSpec& motion, int dimension, Real t) {
     return rotated_state(motion, motion_axis(motion, dimension), motion.angle, motion.omega);
   }
   if (motion.type == "translation") {
-    return translated_state(motion, scaled(t, motion.velocity), motion.velocity);
+    return translated_state(motion, t * motion.velocity, motion.velocity);
   }
   if (motion.type == "oscillation") {
     const Vec3 axis = motion_axis(motion, dimension);
     const Real two_pi_f = 2.0 * std::numbers::pi * motion.frequency;
     const Real phase = two_pi_f * t + motion.phase;
-    return translated_state(motion, scaled(motion.amplitude * std::sin(phase), axis),
-                            scaled(motion.amplitude * two_pi_f * std::cos(phase), axis));
+    return translated_state(motion, (motion.amplitude * std::sin(phase)) * axis,
+                            (motion.amplitude * two_pi_f * std::cos(phase)) * axis);
   }
   if (motion.type == "table") {
     const TableSample sample = sample_table(motion, t);

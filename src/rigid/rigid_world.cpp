@@ -15,11 +15,6 @@ namespace {
 
 btVector3 to_bullet(const Vec3& v) { return {v[0], v[1], v[2]}; }
 Vec3 from_bullet(const btVector3& v) { return {v.x(), v.y(), v.z()}; }
-Vec3 scaled(Real s, const Vec3& v) { return {s * v[0], s * v[1], s * v[2]}; }
-Real dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3 cross(const Vec3& a, const Vec3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
 
 btMatrix3x3 to_bullet(const std::array<Real, 9>& r) {  // both row-major
   return {r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8]};
@@ -192,7 +187,7 @@ void RigidWorld::Impl::add_free(Body& body) {
   body.rigid_body->setFlags(body.rigid_body->getFlags() &
                             ~(BT_ENABLE_GYROSCOPIC_FORCE_EXPLICIT | BT_ENABLE_GYROSCOPIC_FORCE_IMPLICIT_WORLD |
                               BT_ENABLE_GYROSCOPIC_FORCE_IMPLICIT_BODY));
-  body.rigid_body->setAngularVelocity(to_bullet(scaled(motion.omega, body.axis)));
+  body.rigid_body->setAngularVelocity(to_bullet(motion.omega * body.axis));
   world->addRigidBody(body.rigid_body.get(), kBodyGroup, kCollidesWithNothing);
   body.rigid_body->setActivationState(DISABLE_DEACTIVATION);
 
@@ -239,7 +234,7 @@ void RigidWorld::advance(Real t, Real dt, const std::vector<BodyLoad>& loads) {
               << " rad in one step (|omega| dt must stay below pi/4 for Bullet)";
       throw NumericalError(message.str());
     }
-    body.rigid_body->applyTorque(to_bullet(scaled(axial_torque, body.axis)));
+    body.rigid_body->applyTorque(to_bullet(axial_torque * body.axis));
   }
 
   // maxSubSteps = 0: Bullet's variable time step, exactly one internal step of dt and no motion
@@ -265,7 +260,7 @@ void RigidWorld::advance(Real t, Real dt, const std::vector<BodyLoad>& loads) {
     state.center = motion.center;  // the hinge holds the centre
     state.velocity = {0.0, 0.0, 0.0};
     state.rotation = axis_rotation(body.axis, body.free_angle);
-    state.angular_velocity = scaled(rate, body.axis);
+    state.angular_velocity = rate * body.axis;
     state.angle = body.free_angle;
   }
   w.time = t_next;
