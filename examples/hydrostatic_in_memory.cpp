@@ -23,12 +23,12 @@ int main() {
   water.max = {0.2, 0.4, 0.0};
   scene.fluid_regions.push_back(water);
   WallSpec tank;
-  tank.shape = "tank";
+  tank.shape = ShapeKind::Tank;
   tank.min = {0.0, 0.0, 0.0};
   tank.max = {0.2, 0.6, 0.0};
   scene.walls.push_back(tank);
   ProbeSpec bottom;
-  bottom.type = "pressure";
+  bottom.type = ProbeType::Pressure;
   bottom.name = "bottom";
   bottom.position = {0.1, 0.05, 0.0};
   bottom.hydrostatic = true;

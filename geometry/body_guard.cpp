@@ -40,7 +40,7 @@ class Shape {
 
 class BoxShape final : public Shape {
  public:
-  BoxShape(const WallSpec& w, int d) : min_(w.min), max_(w.max), solid_(w.role != "container"), d_(d) {}
+  BoxShape(const WallSpec& w, int d) : min_(w.min), max_(w.max), solid_(w.role != Role::Container), d_(d) {}
   bool penetration(const Vec3& q, Vec3& c, Vec3& n) const override {
     if (solid_) {
       Real best = INFINITY;
@@ -96,7 +96,7 @@ class CylinderShape final : public Shape {
  public:
   CylinderShape(const WallSpec& w, int d)
       : center_(w.center), axis_(d == 3 ? unit(w.axis) : Vec3{0.0, 0.0, 1.0}), radius_(w.radius),
-        half_(0.5 * w.length), solid_(w.role != "container"), d_(d) {
+        half_(0.5 * w.length), solid_(w.role != Role::Container), d_(d) {
     if (d == 2) center_[2] = 0.0;
   }
   bool penetration(const Vec3& q, Vec3& c, Vec3& n) const override {
@@ -663,17 +663,17 @@ std::unique_ptr<PenetrationGuard> make_penetration_guard(const Scene& scene, Rea
     const WallSpec& w = b.geometry;
     const std::string key = "body[" + std::to_string(i) + "]";
     GuardedBody g{i, b.name, nullptr};
-    if (w.shape == "box") {
+    if (w.shape == ShapeKind::Box) {
       g.shape = std::make_unique<BoxShape>(w, d);
-    } else if (w.shape == "cylinder") {
+    } else if (w.shape == ShapeKind::Cylinder) {
       g.shape = std::make_unique<CylinderShape>(w, d);
-    } else if (w.shape == "annulus") {
+    } else if (w.shape == ShapeKind::Annulus) {
       g.shape = std::make_unique<AnnulusShape>(w, d);
-    } else if (w.shape == "mesh" && w.mesh) {
+    } else if (w.shape == ShapeKind::Mesh && w.mesh) {
       const TriangleMesh mesh = load_scene_mesh(*w.mesh, d, key);
-      g.shape = std::make_unique<MeshShapeGuard>(mesh, w.mesh->role != "container", l0, d, w.mesh->path.string(), key);
+      g.shape = std::make_unique<MeshShapeGuard>(mesh, w.mesh->role != Role::Container, l0, d, w.mesh->path.string(), key);
     } else {
-      throw InputError(scene.file_label(), key + ".shape", "\"" + w.shape + "\" cannot be a body");
+      throw InputError(scene.file_label(), key + ".shape", "\"" + std::string(name_of(w.shape)) + "\" cannot be a body");
     }
     bodies.push_back(std::move(g));
   }

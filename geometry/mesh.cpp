@@ -10,13 +10,12 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include "model/choices.hpp"
+
 namespace ringflow::geometry {
 
 Real units_factor(const std::string& units) {
-  if (units == "m") return 1.0;
-  if (units == "cm") return 0.01;
-  if (units == "mm") return 0.001;
-  if (units == "in") return 0.0254;
+  if (const auto u = choice_from_name<LengthUnit>(units)) return metres_per(*u);
   throw std::invalid_argument("unknown units '" + units + "' (expected m, cm, mm or in)");
 }
 

@@ -23,7 +23,7 @@ struct TriangleMesh {
 };
 
 // Units of a mesh file: the factor to metres. "m" | "cm" | "mm" | "in"; throws std::invalid_argument.
-Real units_factor(const std::string& units);
+Real units_factor(const std::string& units);  // "m" | "cm" | "mm" | "in"; throws std::invalid_argument
 
 // How a mesh file is placed in the scene: x' = R (s x) + t, R a rotation by `angle_deg` about
 // `axis` through `center` (the right-hand rule).

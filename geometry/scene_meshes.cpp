@@ -14,7 +14,7 @@ namespace ringflow::geometry {
 
 Placement placement_of(const MeshShape& m, int dimension) {
   Placement p;
-  p.scale = units_factor(m.units) * m.scale;
+  p.scale = metres_per(m.units) * m.scale;
   p.translate = m.translate;
   p.rotate_axis = dimension == 2 ? Vec3{0.0, 0.0, 1.0} : m.rotate_axis;
   p.rotate_angle_deg = m.rotate_angle;
@@ -68,7 +68,7 @@ MeshParticles build_particles(const MeshRequest& q) {
   o.spacing = q.spacing;
   o.dimension = q.dimension;
   o.radius = q.radius;
-  o.role = q.fill ? Role::Container : parse_role(m.role);
+  o.role = q.fill ? Role::Container : m.role;
   o.fill = q.fill;
   const std::filesystem::path cache_dir = default_cache_dir();
   const std::string key = cache_key(m.path, placement_of(m, q.dimension), o) + slice_key(m, q.dimension);
@@ -87,7 +87,7 @@ MeshParticles build_particles(const MeshRequest& q) {
 std::vector<std::uint8_t> build_excluded(const MeshRequest& q, const std::vector<Vec3>& points) {
   const Loaded l = load_closed(q);
   std::vector<std::uint8_t> flags = inside_points(l.mesh, points, l.report.oriented);
-  if (parse_role(q.shape->role) == Role::Container)
+  if (q.shape->role == Role::Container)
     for (auto& f : flags) f = !f;
   return flags;
 }

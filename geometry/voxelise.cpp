@@ -17,17 +17,14 @@
 namespace ringflow::geometry {
 
 Role parse_role(const std::string& role) {
-  if (role == "solid") return Role::Solid;
-  if (role == "container") return Role::Container;
+  if (const auto r = choice_from_name<Role>(role)) return *r;
   throw std::invalid_argument("unknown role '" + role + "' (expected solid or container)");
 }
-
-const char* role_name(Role role) { return role == Role::Solid ? "solid" : "container"; }
 
 std::string VoxelOptions::key() const {
   std::ostringstream os;
   os << std::setprecision(17) << "spacing=" << spacing << " dimension=" << dimension << " radius=" << radius
-     << " role=" << role_name(role) << " fill=" << (fill ? 1 : 0);
+     << " role=" << name_of(role) << " fill=" << (fill ? 1 : 0);
   return os.str();
 }
 

@@ -12,12 +12,12 @@
 
 #include "core/particles.hpp"
 #include "geometry/mesh.hpp"
+#include "model/choices.hpp"
 
 namespace ringflow::geometry {
 
-enum class Role { Solid, Container };
+// Role (solid | container) is the scene's (model/choices.hpp).
 Role parse_role(const std::string& role);  // "solid" | "container"; throws std::invalid_argument
-const char* role_name(Role role);
 
 struct VoxelOptions {
   Real spacing = 0.0;    // l0 [m]

@@ -53,7 +53,7 @@ BodySpec rotating(const std::string& name, const WallSpec& w, double omega = 30.
   BodySpec b;
   b.name = name;
   b.geometry = w;
-  b.motion.type = "rotation";
+  b.motion.type = MotionType::Rotation;
   b.motion.omega = omega;
   return b;
 }
@@ -145,25 +145,25 @@ void check(PenetrationGuard& guard, const std::vector<Probe>& probes, const Body
 
 WallSpec box(const Vec3& mn, const Vec3& mx, const std::string& role) {
   WallSpec w;
-  w.shape = "box";
+  w.shape = ShapeKind::Box;
   w.min = mn;
   w.max = mx;
-  w.role = role;
+  w.role = *choice_from_name<Role>(role);
   return w;
 }
 WallSpec cylinder(const Vec3& c, double r, const std::string& role, const Vec3& axis = {0, 0, 1}, double length = 0.0) {
   WallSpec w;
-  w.shape = "cylinder";
+  w.shape = ShapeKind::Cylinder;
   w.center = c;
   w.radius = r;
-  w.role = role;
+  w.role = *choice_from_name<Role>(role);
   w.axis = axis;
   w.length = length;
   return w;
 }
 WallSpec annulus(const Vec3& c, double ri, double ro, const Vec3& axis = {0, 0, 1}, double length = 0.0) {
   WallSpec w;
-  w.shape = "annulus";
+  w.shape = ShapeKind::Annulus;
   w.center = c;
   w.inner_radius = ri;
   w.outer_radius = ro;
@@ -186,13 +186,13 @@ TriangleMesh box_mesh(const Vec3& mn, const Vec3& mx) {
 
 WallSpec mesh_wall(const std::filesystem::path& file, const std::string& role) {
   WallSpec w;
-  w.shape = "mesh";
+  w.shape = ShapeKind::Mesh;
   MeshShape m;
   m.file = file.string();
   m.path = file;
-  m.role = role;
+  m.role = *choice_from_name<Role>(role);
   w.mesh = m;
-  w.role = role;
+  w.role = *choice_from_name<Role>(role);
   return w;
 }
 }  // namespace
@@ -203,7 +203,7 @@ TEST(BodyGuard, StaticBodiesGetNoGuard) {
   BodySpec t;
   t.name = "parked";
   t.geometry = box({0, 0, 0}, {0.01, 0.01, 0}, "solid");
-  t.motion.type = "translation";
+  t.motion.type = MotionType::Translation;
   s.bodies.push_back(t);
   ASSERT_FALSE(s.bodies[0].moves());
   ASSERT_FALSE(s.bodies[1].moves());

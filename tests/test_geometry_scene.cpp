@@ -75,8 +75,8 @@ TEST(GeometryScene, MeshKeysAreValidated) {
   ASSERT_TRUE(s.walls[0].mesh.has_value());
   const Scene again = parse_scene_text(resolved_scene_toml(s), "case.toml");
   ASSERT_TRUE(again.walls[0].mesh.has_value());
-  EXPECT_EQ(again.walls[0].mesh->units, "mm");
-  EXPECT_EQ(again.walls[0].mesh->role, "container");
+  EXPECT_EQ(again.walls[0].mesh->units, LengthUnit::Millimetre);
+  EXPECT_EQ(again.walls[0].mesh->role, Role::Container);
   EXPECT_DOUBLE_EQ(again.walls[0].mesh->scale, 2.0);
   EXPECT_DOUBLE_EQ(again.walls[0].mesh->rotate_angle, 30.0);
   EXPECT_EQ(again.walls[0].mesh->rotate_axis, (Vec3{1.0, 0.0, 0.0}));
@@ -189,7 +189,7 @@ TEST(GeometryScene, CylinderAndAnnulusFluidRegions) {
     EXPECT_NEAR(std::fmod(b.particles.x[i] / l0 + 1000.0, 1.0), 0.5, 1e-6);
   }
   const Scene again = parse_scene_text(resolved_scene_toml(s), "case.toml");
-  EXPECT_EQ(again.fluid_regions[0].shape, "annulus");
+  EXPECT_EQ(again.fluid_regions[0].shape, ShapeKind::Annulus);
   EXPECT_DOUBLE_EQ(again.fluid_regions[0].inner_radius, 0.1);
   expect_error(header(2, l0) + "[[fluid_region]]\nshape = \"annulus\"\ncenter = [0.3, 0.3]\ninner_radius = 0.2\nouter_radius = 0.1\n" + tank,
                "fluid_region[0].outer_radius", "must exceed inner_radius");

@@ -33,7 +33,7 @@ double max_difference(const std::array<Real, 9>& a, const std::array<Real, 9>& b
 
 MotionSpec rotation(double omega, double ramp, double angle0, Vec3 center, Vec3 axis) {
   MotionSpec m;
-  m.type = "rotation";
+  m.type = MotionType::Rotation;
   m.omega = omega;
   m.ramp_time = ramp;
   m.angle = angle0;
@@ -44,7 +44,7 @@ MotionSpec rotation(double omega, double ramp, double angle0, Vec3 center, Vec3 
 
 MotionSpec free_rotation(double omega0, double inertia, double torque, Vec3 center, Vec3 axis, double angle0 = 0.0) {
   MotionSpec m;
-  m.type = "free_rotation";
+  m.type = MotionType::FreeRotation;
   m.omega = omega0;
   m.inertia = inertia;
   m.torque = torque;
@@ -151,7 +151,7 @@ TEST(RotationLaw, RigidWorldStepsThroughTenThousandRevolutionsWithoutDrift) {
 
 TEST(TranslationLaw, PositionAndVelocityFollowTheFormula) {
   MotionSpec m;
-  m.type = "translation";
+  m.type = MotionType::Translation;
   m.center = {0.5, 0.1, -0.2};
   m.velocity = {0.3, -0.05, 0.02};
   const double h = 1e-6;
@@ -173,7 +173,7 @@ TEST(TranslationLaw, PositionAndVelocityFollowTheFormula) {
 
 TEST(OscillationLaw, PositionAndVelocityFollowTheFormula) {
   MotionSpec m;
-  m.type = "oscillation";
+  m.type = MotionType::Oscillation;
   m.center = {0.2, 0.4, 0.0};
   m.axis = {3.0, 4.0, 0.0};  // normalised by the law: (0.6, 0.8, 0)
   m.amplitude = 0.02;
@@ -198,7 +198,7 @@ TEST(OscillationLaw, PositionAndVelocityFollowTheFormula) {
 
 TEST(TableLaw, AngleTableInterpolatesWithTheSegmentSlopeAndHoldsOutside) {
   MotionSpec m;
-  m.type = "table";
+  m.type = MotionType::Table;
   m.table_is_angle = true;
   m.center = {0.1, 0.0, 0.0};
   m.axis = {0.0, 0.0, 1.0};
@@ -217,7 +217,7 @@ TEST(TableLaw, AngleTableInterpolatesWithTheSegmentSlopeAndHoldsOutside) {
 
 TEST(TableLaw, DisplacementTableInterpolatesWithTheSegmentSlopeAndHoldsOutside) {
   MotionSpec m;
-  m.type = "table";
+  m.type = MotionType::Table;
   m.table_is_angle = false;
   m.center = {1.0, 2.0, 0.0};
   m.table_time = {0.0, 0.2, 0.6};
@@ -294,7 +294,7 @@ TEST(RigidWorldFactory, NoBodiesNoWorld) {
 
 TEST(RigidWorldFactory, StatesStartAtTheLawsAndDescribeNamesEveryBody) {
   MotionSpec slide;
-  slide.type = "translation";
+  slide.type = MotionType::Translation;
   slide.center = {1.0, 0.0, 0.0};
   slide.velocity = {0.1, 0.0, 0.0};
   const Scene scene = scene_with(2, {{"impeller", rotation(2.0 * kPi * 40.0, 0.05, 0.2, {0.1, 0.2, 0}, {0, 0, 1})},
@@ -319,7 +319,7 @@ TEST(RigidWorldFactory, StatesStartAtTheLawsAndDescribeNamesEveryBody) {
 
 TEST(RigidWorld, KinematicBodiesTakeTheLawAtTheEndOfTheStep) {
   MotionSpec wave;
-  wave.type = "oscillation";
+  wave.type = MotionType::Oscillation;
   wave.center = {0.0, 0.3, 0.0};
   wave.axis = {1.0, 0.0, 0.0};
   wave.amplitude = 0.05;
@@ -414,9 +414,8 @@ TEST(RigidWorld, RefusesAStepThatBulletWouldClamp) {
 TEST(RigidWorld, RejectsMotionsItCannotRun) {
   EXPECT_THROW(RigidWorld(scene_with(2, {{"rotor", free_rotation(1.0, 0.0, 0.0, {}, {0, 0, 1})}})), InputError);
   MotionSpec empty_table;
-  empty_table.type = "table";
+  empty_table.type = MotionType::Table;
   EXPECT_THROW(RigidWorld(scene_with(2, {{"flap", empty_table}})), InputError);
-  MotionSpec unknown;
-  unknown.type = "spiral";
-  EXPECT_THROW(RigidWorld(scene_with(2, {{"x", unknown}})), InputError);
+  // An unknown motion type cannot reach the rigid world: the type is an enum, and the scene
+  // parser refuses names it does not know (test_scene.cpp: "motion.type", "is not one of").
 }

@@ -157,10 +157,10 @@ body = "rotor"
   ASSERT_EQ(s.bodies.size(), 1u);
   const BodySpec& b = s.bodies[0];
   EXPECT_EQ(b.name, "rotor");
-  EXPECT_EQ(b.geometry.shape, "cylinder");
-  EXPECT_EQ(b.geometry.placement, "rings");
-  EXPECT_EQ(b.geometry.role, "solid");
-  EXPECT_EQ(b.motion.type, "rotation");
+  EXPECT_EQ(b.geometry.shape, ShapeKind::Cylinder);
+  EXPECT_EQ(b.geometry.placement, ParticlePlacement::Rings);
+  EXPECT_EQ(b.geometry.role, Role::Solid);
+  EXPECT_EQ(b.motion.type, MotionType::Rotation);
   EXPECT_NEAR(b.motion.omega, 120.0 * 2.0 * M_PI / 60.0, 1e-12);  // rpm -> rad/s
   EXPECT_NEAR(b.motion.angle, 0.5 * M_PI, 1e-12);                  // degrees -> radians
   EXPECT_DOUBLE_EQ(b.motion.center[1], 0.52);
@@ -172,7 +172,7 @@ body = "rotor"
   ASSERT_EQ(again.bodies.size(), 1u);
   EXPECT_NEAR(again.bodies[0].motion.omega, b.motion.omega, 1e-12);
   EXPECT_NEAR(again.bodies[0].motion.angle, b.motion.angle, 1e-12);
-  EXPECT_EQ(again.bodies[0].geometry.placement, "rings");
+  EXPECT_EQ(again.bodies[0].geometry.placement, ParticlePlacement::Rings);
 
   expect_error(rotor, "body[0].motion.omega", "not both", {"body[0].motion.omega=3.0"});
   expect_error(rotor, "body[0].motion.type", "is not one of", {"body[0].motion.type=\"spin\""});
@@ -191,7 +191,7 @@ outer_radius = 0.1
 motion = { type = "free_rotation", center = [0.5, 0.5], inertia = 0.01, torque = -0.5 }
 )";
   const Scene f = parse(free);
-  EXPECT_EQ(f.bodies[0].geometry.role, "container");  // an annulus holds the fluid between its surfaces
+  EXPECT_EQ(f.bodies[0].geometry.role, Role::Container);  // an annulus holds the fluid between its surfaces
   EXPECT_DOUBLE_EQ(f.bodies[0].motion.inertia, 0.01);
   EXPECT_DOUBLE_EQ(f.bodies[0].motion.torque, -0.5);
   expect_error(free, "body[0].motion.inertia", "must be positive", {"body[0].motion.inertia=0"});

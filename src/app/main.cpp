@@ -253,7 +253,7 @@ int command_voxelise(const std::vector<std::string>& args) {
   }
   if (mesh_file.empty()) return usage_error("voxelise: missing the mesh file");
   if (!have_spacing) throw ringflow::InputError("(command line)", "--spacing", "required option is missing");
-  if (options.fill && options.role != g::Role::Container)
+  if (options.fill && options.role != ringflow::Role::Container)
     throw ringflow::InputError("(command line)", "--fill", "only a container (--role container) can be filled");
   if (sliced && options.dimension != 2)
     throw ringflow::InputError("(command line)", "--slice-normal", "a slice needs --dimension 2");
@@ -287,7 +287,7 @@ int command_voxelise(const std::vector<std::string>& args) {
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const auto& st = voxels->stats;
-  std::printf("voxelised as %s at spacing %g m (%dD, radius %g, layers %.3g m deep)%s\n", g::role_name(options.role),
+  std::printf("voxelised as %s at spacing %g m (%dD, radius %g, layers %.3g m deep)%s\n", std::string(ringflow::name_of(options.role)).c_str(),
               options.spacing, options.dimension, options.radius, options.layer_depth(),
               st.from_cache ? " from the cache" : "");
   if (!st.from_cache)

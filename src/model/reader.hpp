@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/types.hpp"
+#include "model/choices.hpp"
 
 namespace ringflow::model_detail {
 
@@ -147,5 +148,22 @@ inline const toml::array* array_of_tables(Reader& root, const toml::table& t, co
   if (!a || !a->is_array_of_tables()) root.fail(k, "expected an array of tables ([[" + k + "]])");
   return a;
 }
+
+// A choice among the names of an enum (all of them, or `allowed`); `hint` follows the list in
+// the message for a name that is not allowed.
+template <class E>
+E choose(Reader& r, const std::string& k, std::optional<E> fallback = std::nullopt, std::vector<E> allowed = {},
+         const std::string& hint = "") {
+  if (allowed.empty())
+    for (const auto& [v, n] : ChoiceNames<E>::names) allowed.push_back(v);
+  std::vector<std::string> names;
+  for (E v : allowed) names.emplace_back(name_of(v));
+  const std::string v = fallback ? r.string(k, std::string(name_of(*fallback))) : r.string(k);
+  for (E e : allowed)
+    if (name_of(e) == v) return e;
+  r.fail(k, "\"" + v + "\" is not one of " + join(names) + hint);
+}
+
+inline std::string str(std::string_view s) { return std::string(s); }
 
 }  // namespace ringflow::model_detail

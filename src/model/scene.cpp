@@ -21,10 +21,10 @@ Real SphParams::support_radius() const { return kernels::sph_support_ratio(kerne
 
 bool BodySpec::moves() const {
   const MotionSpec& m = motion;
-  if (m.type == "rotation") return m.omega != 0.0;
-  if (m.type == "translation") return m.velocity[0] != 0.0 || m.velocity[1] != 0.0 || m.velocity[2] != 0.0;
-  if (m.type == "oscillation") return m.amplitude != 0.0 && m.frequency != 0.0;
-  if (m.type == "table") {
+  if (m.type == MotionType::Rotation) return m.omega != 0.0;
+  if (m.type == MotionType::Translation) return m.velocity[0] != 0.0 || m.velocity[1] != 0.0 || m.velocity[2] != 0.0;
+  if (m.type == MotionType::Oscillation) return m.amplitude != 0.0 && m.frequency != 0.0;
+  if (m.type == MotionType::Table) {
     for (const Vec3& v : m.table_value)
       if (v != m.table_value.front()) return true;
     return false;
@@ -71,7 +71,7 @@ MeshShape parse_mesh_shape(Reader& r, int d, const std::filesystem::path& file_p
   m.file = r.string("mesh");
   m.path = file_path.parent_path() / m.file;
   if (!std::filesystem::is_regular_file(m.path)) r.fail("mesh", "mesh file not found: " + m.path.string());
-  m.units = r.choice("units", {"m", "cm", "mm", "in"}, m.units);
+  m.units = choose<LengthUnit>(r, "units", m.units);
   m.scale = r.real("scale", m.scale);
   if (!(m.scale > 0.0)) r.fail("scale", "must be positive");
   m.translate = r.vec("translate", d, m.translate);
@@ -85,7 +85,7 @@ MeshShape parse_mesh_shape(Reader& r, int d, const std::filesystem::path& file_p
     m.rotate_center = rr.vec("center", d, m.rotate_center);
     rr.finish();
   }
-  if (with_role) m.role = r.choice("role", {"solid", "container"}, m.role);
+  if (with_role) m.role = choose<Role>(r, "role", m.role);
   if (d == 2) {
     if (const toml::table* sl = r.subtable("slice")) {
       Reader sr(*sl, r.key("slice"), file);
@@ -110,36 +110,38 @@ Vec3 unit_axis(Reader& r, const std::string& k, std::optional<Vec3> fallback) {
 
 // The shape keys of a [[wall]] or a [[body]] (interfaces.md: Shapes).
 void parse_solid_shape(Reader& r, int d, const std::filesystem::path& file_path, WallSpec& w, bool body) {
-  w.shape = body ? r.string("shape") : r.string("shape", "tank");
-  const std::vector<std::string> shapes = body ? std::vector<std::string>{"box", "cylinder", "annulus", "mesh"}
-                                               : std::vector<std::string>{"tank", "box", "cylinder", "annulus", "mesh"};
-  if (std::find(shapes.begin(), shapes.end(), w.shape) == shapes.end())
-    r.fail("shape", "\"" + w.shape + "\" is not one of " + join(shapes) + (body && w.shape == "tank" ? " (a tank is a static wall)" : ""));
-  if (w.shape == "mesh") {
+  if (body) {
+    const std::string hint = r.string("shape") == "tank" ? " (a tank is a static wall)" : "";
+    w.shape = choose<ShapeKind>(r, "shape", std::nullopt, {ShapeKind::Box, ShapeKind::Cylinder, ShapeKind::Annulus, ShapeKind::Mesh},
+                                hint);
+  } else {
+    w.shape = choose<ShapeKind>(r, "shape", ShapeKind::Tank);
+  }
+  if (w.shape == ShapeKind::Mesh) {
     w.mesh = parse_mesh_shape(r, d, file_path, true);
     w.role = w.mesh->role;
-  } else if (w.shape == "cylinder" || w.shape == "annulus") {
-    if (w.shape == "cylinder") {
-      w.role = r.choice("role", {"solid", "container"}, w.role);
+  } else if (w.shape == ShapeKind::Cylinder || w.shape == ShapeKind::Annulus) {
+    if (w.shape == ShapeKind::Cylinder) {
+      w.role = choose<Role>(r, "role", w.role);
       w.radius = r.real("radius");
       if (!(w.radius > 0.0)) r.fail("radius", "must be positive");
     } else {
-      w.role = "container";  // the annulus is the fluid's region; its material lies outside it
+      w.role = Role::Container;  // the annulus is the fluid's region; its material lies outside it
       w.inner_radius = r.real("inner_radius");
       w.outer_radius = r.real("outer_radius");
       if (!(w.inner_radius > 0.0)) r.fail("inner_radius", "must be positive (a cylinder container has no inner surface)");
       if (!(w.outer_radius > w.inner_radius)) r.fail("outer_radius", "must exceed inner_radius");
     }
     w.center = r.vec("center", d);
-    w.placement = r.choice("placement", {"lattice", "rings"}, w.placement);
+    w.placement = choose<ParticlePlacement>(r, "placement", w.placement);
     if (d == 3) {
-      if (w.placement == "rings") r.fail("placement", "\"rings\" is available in 2D only");
+      if (w.placement == ParticlePlacement::Rings) r.fail("placement", "\"rings\" is available in 2D only");
       w.axis = unit_axis(r, "axis", w.axis);
       w.length = r.real("length");
       if (!(w.length > 0.0)) r.fail("length", "must be positive");
     }
   } else {
-    if (w.shape == "box") w.role = r.choice("role", {"solid", "container"}, w.role);
+    if (w.shape == ShapeKind::Box) w.role = choose<Role>(r, "role", w.role);
     parse_box(r, d, w.min, w.max);
   }
 }
@@ -198,7 +200,7 @@ void read_motion_table(Reader& r, int d, MotionSpec& m) {
 // stored in radians and rad/s.
 MotionSpec parse_motion(Reader& r, int d, const std::filesystem::path& file_path) {
   MotionSpec m;
-  m.type = r.choice("type", {"rotation", "translation", "oscillation", "table", "free_rotation"});
+  m.type = choose<MotionType>(r, "type");
   const Real deg = std::numbers::pi / 180.0;
   auto rate = [&](bool required) {
     const auto rpm = r.optional_real("rpm");
@@ -207,23 +209,23 @@ MotionSpec parse_motion(Reader& r, int d, const std::filesystem::path& file_path
     if (!rpm && !omega && required) r.fail("rpm", "required key is missing (or omega [rad/s])");
     return rpm ? *rpm * 2.0 * std::numbers::pi / 60.0 : omega.value_or(0.0);
   };
-  const bool rotates = m.type == "rotation" || m.type == "free_rotation" || m.type == "table";
-  m.center = r.vec("center", d, rotates && m.type != "table" ? std::nullopt : std::optional<Vec3>(Vec3{0.0, 0.0, 0.0}));
+  const bool rotates = m.type == MotionType::Rotation || m.type == MotionType::FreeRotation || m.type == MotionType::Table;
+  m.center = r.vec("center", d, rotates && m.type != MotionType::Table ? std::nullopt : std::optional<Vec3>(Vec3{0.0, 0.0, 0.0}));
   if (rotates && d == 3) m.axis = unit_axis(r, "axis", m.axis);
-  if (m.type == "rotation") {
+  if (m.type == MotionType::Rotation) {
     m.omega = rate(true);
     m.ramp_time = r.real("ramp_time", 0.0);
     require(m.ramp_time >= 0.0, r, "ramp_time", "must be >= 0 [s]");
     m.angle = r.real("angle", 0.0) * deg;
-  } else if (m.type == "free_rotation") {
+  } else if (m.type == MotionType::FreeRotation) {
     m.omega = rate(false);
     m.inertia = r.real("inertia");
     require(m.inertia > 0.0, r, "inertia", d == 2 ? "must be positive [kg m^2 per metre of depth]" : "must be positive [kg m^2]");
     m.torque = r.real("torque", 0.0);
     m.angle = r.real("angle", 0.0) * deg;
-  } else if (m.type == "translation") {
+  } else if (m.type == MotionType::Translation) {
     m.velocity = r.vec("velocity", d);
-  } else if (m.type == "oscillation") {
+  } else if (m.type == MotionType::Oscillation) {
     Vec3 axis = r.vec("axis", d);
     const Real n = std::sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
     if (!(n > 0.0)) r.fail("axis", "must not be zero");
@@ -294,14 +296,13 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
     for (std::size_t i = 0; i < regions->size(); ++i) {
       Reader r(*regions->get(i)->as_table(), "fluid_region[" + std::to_string(i) + "]", file);
       FluidRegion fr;
-      fr.shape = r.string("shape", "box");
-      if (fr.shape != "box" && fr.shape != "mesh" && fr.shape != "cylinder" && fr.shape != "annulus")
-        r.fail("shape", "\"" + fr.shape + "\" is not one of \"box\", \"cylinder\", \"annulus\", \"mesh\"");
-      if (fr.shape == "mesh") {
+      fr.shape = choose<ShapeKind>(r, "shape", ShapeKind::Box,
+                                   {ShapeKind::Box, ShapeKind::Cylinder, ShapeKind::Annulus, ShapeKind::Mesh});
+      if (fr.shape == ShapeKind::Mesh) {
         fr.mesh = parse_mesh_shape(r, d, file_path, false);
-      } else if (fr.shape == "cylinder" || fr.shape == "annulus") {
+      } else if (fr.shape == ShapeKind::Cylinder || fr.shape == ShapeKind::Annulus) {
         fr.center = r.vec("center", d);
-        if (fr.shape == "cylinder") {
+        if (fr.shape == ShapeKind::Cylinder) {
           fr.outer_radius = r.real("radius");
           if (!(fr.outer_radius > 0.0)) r.fail("radius", "must be positive");
         } else {
@@ -310,8 +311,8 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
           if (!(fr.inner_radius >= 0.0)) r.fail("inner_radius", "must not be negative");
           if (!(fr.outer_radius > fr.inner_radius)) r.fail("outer_radius", "must exceed inner_radius");
         }
-        fr.placement = r.choice("placement", {"lattice", "rings"}, fr.placement);
-        if (d == 3 && fr.placement == "rings") r.fail("placement", "\"rings\" is available in 2D only");
+        fr.placement = choose<ParticlePlacement>(r, "placement", fr.placement);
+        if (d == 3 && fr.placement == ParticlePlacement::Rings) r.fail("placement", "\"rings\" is available in 2D only");
         if (d == 3) {
           fr.axis = r.vec("axis", 3, fr.axis);
           const Real n = std::sqrt(fr.axis[0] * fr.axis[0] + fr.axis[1] * fr.axis[1] + fr.axis[2] * fr.axis[2]);
@@ -377,7 +378,7 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
     const std::string key = "fluid_region[" + std::to_string(i) + "]";
     for (std::size_t k = 0; k < s.walls.size(); ++k) {
       const auto& w = s.walls[k];
-      if (fr.mesh || w.shape != "tank") continue;  // other walls: the builder removes fluid in and outside them
+      if (fr.mesh || w.shape != ShapeKind::Tank) continue;  // other walls: the builder removes fluid in and outside them
       bool inside = true;
       for (int a = 0; a < d; ++a)
         if (fr.min[a] < w.min[a] - tol || fr.max[a] > w.max[a] + tol) inside = false;
@@ -391,7 +392,7 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
     }
     for (std::size_t j = 0; j < i; ++j) {
       const auto& other = s.fluid_regions[j];
-      if (fr.shape != "box" || other.shape != "box") continue;  // the builder drops fluid points that coincide
+      if (fr.shape != ShapeKind::Box || other.shape != ShapeKind::Box) continue;  // the builder drops fluid points that coincide
       if (boxes_overlap(fr.min, fr.max, other.min, other.max, d, tol))
         throw InputError(file, key + ".min", "region overlaps fluid_region[" + std::to_string(j) + "]");
     }
@@ -403,21 +404,21 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
     for (std::size_t i = 0; i < probes->size(); ++i) {
       Reader r(*probes->get(i)->as_table(), "probe[" + std::to_string(i) + "]", file);
       ProbeSpec p;
-      p.type = r.string("type");
-      if (p.type == "water_level" || p.type == "water_ring")
-        r.fail("type", "\"" + p.type + "\" probes are planned and not available yet");
-      if (p.type != "surge_front" && p.type != "pressure" && p.type != "body_load")
-        r.fail("type", "\"" + p.type + "\" is not one of \"surge_front\", \"pressure\", \"body_load\"");
-      const int k = per_type[p.type]++;
-      p.name = r.string("name", p.type + std::to_string(k));
+      const std::string type = r.string("type");
+      if (type == "water_level" || type == "water_ring")
+        r.fail("type", "\"" + type + "\" probes are planned and not available yet");
+      p.type = choose<ProbeType>(r, "type");
+      const std::string type_name = str(name_of(p.type));
+      const int k = per_type[type_name]++;
+      p.name = r.string("name", type_name + std::to_string(k));
       require(!p.name.empty() && p.name.find(',') == std::string::npos, r, "name", "must be non-empty without commas");
-      if (!names.insert(p.type + ":" + p.name).second) r.fail("name", "duplicate probe name \"" + p.name + "\"");
-      if (p.type == "body_load") {
+      if (!names.insert(type_name + ":" + p.name).second) r.fail("name", "duplicate probe name \"" + p.name + "\"");
+      if (p.type == ProbeType::BodyLoad) {
         p.body = r.string("body");
         const bool known = std::any_of(s.bodies.begin(), s.bodies.end(), [&](const BodySpec& b) { return b.name == p.body; });
         if (!known) r.fail("body", "no [[body]] is named \"" + p.body + "\"");
         if (!r.has("name")) p.name = p.body;
-      } else if (p.type == "surge_front") {
+      } else if (p.type == ProbeType::SurgeFront) {
         p.wall = r.optional_real("wall");
         p.direction = r.integer("direction", 1);
         require(p.direction == 1 || p.direction == -1, r, "direction", "must be +1 or -1");
@@ -472,7 +473,7 @@ std::string resolved_scene_toml(const Scene& s) {
   root.insert("mps", write_section(mps_keys(), s.mps, d));
   root.insert("sph", write_section(sph_keys(), s.sph, d));
   auto mesh_table = [&](const MeshShape& ms, bool with_role) {
-    toml::table t{{"shape", "mesh"}, {"mesh", ms.file}, {"units", ms.units}, {"scale", ms.scale}, {"translate", vec(ms.translate)}};
+    toml::table t{{"shape", "mesh"}, {"mesh", ms.file}, {"units", str(name_of(ms.units))}, {"scale", ms.scale}, {"translate", vec(ms.translate)}};
     if (ms.rotate_angle != 0.0) {
       toml::table rot{{"angle", ms.rotate_angle}, {"center", vec(ms.rotate_center)}};
       if (d == 3) {
@@ -482,7 +483,7 @@ std::string resolved_scene_toml(const Scene& s) {
       }
       t.insert("rotate", rot);
     }
-    if (with_role) t.insert("role", ms.role);
+    if (with_role) t.insert("role", str(name_of(ms.role)));
     if (d == 2) {
       toml::array normal;
       for (Real c : ms.slice_normal) normal.push_back(c);
@@ -494,9 +495,9 @@ std::string resolved_scene_toml(const Scene& s) {
   for (const auto& fr : s.fluid_regions)
     if (fr.mesh) {
       regions.push_back(mesh_table(*fr.mesh, false));
-    } else if (fr.shape == "cylinder" || fr.shape == "annulus") {
-      toml::table t{{"shape", fr.shape}, {"center", vec(fr.center)}, {"placement", fr.placement}};
-      if (fr.shape == "cylinder") t.insert("radius", fr.outer_radius);
+    } else if (fr.shape == ShapeKind::Cylinder || fr.shape == ShapeKind::Annulus) {
+      toml::table t{{"shape", str(name_of(fr.shape))}, {"center", vec(fr.center)}, {"placement", str(name_of(fr.placement))}};
+      if (fr.shape == ShapeKind::Cylinder) t.insert("radius", fr.outer_radius);
       else {
         t.insert("inner_radius", fr.inner_radius);
         t.insert("outer_radius", fr.outer_radius);
@@ -509,7 +510,7 @@ std::string resolved_scene_toml(const Scene& s) {
       }
       regions.push_back(t);
     } else {
-      regions.push_back(toml::table{{"shape", fr.shape}, {"min", vec(fr.min)}, {"max", vec(fr.max)}});
+      regions.push_back(toml::table{{"shape", str(name_of(fr.shape))}, {"min", vec(fr.min)}, {"max", vec(fr.max)}});
     }
   root.insert("fluid_region", regions);
   auto axis_array = [](const Vec3& a) {
@@ -519,10 +520,10 @@ std::string resolved_scene_toml(const Scene& s) {
   };
   auto solid_table = [&](const WallSpec& w) {
     if (w.mesh) return mesh_table(*w.mesh, true);
-    if (w.shape == "cylinder" || w.shape == "annulus") {
-      toml::table t{{"shape", w.shape}, {"center", vec(w.center)}, {"placement", w.placement}};
-      if (w.shape == "cylinder") {
-        t.insert("role", w.role);
+    if (w.shape == ShapeKind::Cylinder || w.shape == ShapeKind::Annulus) {
+      toml::table t{{"shape", str(name_of(w.shape))}, {"center", vec(w.center)}, {"placement", str(name_of(w.placement))}};
+      if (w.shape == ShapeKind::Cylinder) {
+        t.insert("role", str(name_of(w.role)));
         t.insert("radius", w.radius);
       } else {
         t.insert("inner_radius", w.inner_radius);
@@ -534,8 +535,9 @@ std::string resolved_scene_toml(const Scene& s) {
       }
       return t;
     }
-    if (w.shape == "box") return toml::table{{"shape", w.shape}, {"role", w.role}, {"min", vec(w.min)}, {"max", vec(w.max)}};
-    return toml::table{{"shape", w.shape}, {"min", vec(w.min)}, {"max", vec(w.max)}};
+    if (w.shape == ShapeKind::Box)
+      return toml::table{{"shape", "box"}, {"role", str(name_of(w.role))}, {"min", vec(w.min)}, {"max", vec(w.max)}};
+    return toml::table{{"shape", str(name_of(w.shape))}, {"min", vec(w.min)}, {"max", vec(w.max)}};
   };
   if (!s.walls.empty()) {
     toml::array walls;
@@ -549,21 +551,21 @@ std::string resolved_scene_toml(const Scene& s) {
       toml::table t = solid_table(b.geometry);
       t.insert("name", b.name);
       const MotionSpec& mo = b.motion;
-      toml::table mt{{"type", mo.type}, {"center", vec(mo.center)}};
-      if (d == 3 && mo.type != "translation") mt.insert("axis", axis_array(mo.axis));
-      if (mo.type == "oscillation") mt.insert_or_assign("axis", vec(mo.axis));
-      if (mo.type == "rotation") {
+      toml::table mt{{"type", str(name_of(mo.type))}, {"center", vec(mo.center)}};
+      if (d == 3 && mo.type != MotionType::Translation) mt.insert("axis", axis_array(mo.axis));
+      if (mo.type == MotionType::Oscillation) mt.insert_or_assign("axis", vec(mo.axis));
+      if (mo.type == MotionType::Rotation) {
         mt.insert("omega", mo.omega);
         mt.insert("ramp_time", mo.ramp_time);
         mt.insert("angle", mo.angle * deg);
-      } else if (mo.type == "free_rotation") {
+      } else if (mo.type == MotionType::FreeRotation) {
         mt.insert("omega", mo.omega);
         mt.insert("inertia", mo.inertia);
         mt.insert("torque", mo.torque);
         mt.insert("angle", mo.angle * deg);
-      } else if (mo.type == "translation") {
+      } else if (mo.type == MotionType::Translation) {
         mt.insert("velocity", vec(mo.velocity));
-      } else if (mo.type == "oscillation") {
+      } else if (mo.type == MotionType::Oscillation) {
         mt.insert("amplitude", mo.amplitude);
         mt.insert("frequency", mo.frequency);
         mt.insert("phase", mo.phase * deg);
@@ -578,10 +580,10 @@ std::string resolved_scene_toml(const Scene& s) {
   if (!s.probes.empty()) {
     toml::array probes;
     for (const auto& p : s.probes) {
-      toml::table t{{"type", p.type}, {"name", p.name}};
-      if (p.type == "body_load") {
+      toml::table t{{"type", str(name_of(p.type))}, {"name", p.name}};
+      if (p.type == ProbeType::BodyLoad) {
         t.insert("body", p.body);
-      } else if (p.type == "surge_front") {
+      } else if (p.type == ProbeType::SurgeFront) {
         if (p.wall) t.insert("wall", *p.wall);
         t.insert("direction", p.direction);
         if (p.floor) t.insert("floor", *p.floor);

@@ -87,19 +87,19 @@ struct SphParams {
 struct MeshShape {
   std::string file;            // as written in the scene
   std::filesystem::path path;  // resolved
-  std::string units = "m";
+  LengthUnit units = LengthUnit::Metre;
   Real scale = 1.0;
   Vec3 translate{0.0, 0.0, 0.0};
   Vec3 rotate_axis{0.0, 0.0, 1.0};
   Real rotate_angle = 0.0;     // [deg]
   Vec3 rotate_center{0.0, 0.0, 0.0};
-  std::string role = "solid";  // "solid" | "container" (walls; a fluid region fills the inside)
+  Role role = Role::Solid;     // walls; a fluid region fills the inside
   Vec3 slice_normal{0.0, 0.0, 1.0};
   Real slice_offset = 0.0;
 };
 
 struct FluidRegion {
-  std::string shape = "box";
+  ShapeKind shape = ShapeKind::Box;  // box | cylinder | annulus | mesh
   Vec3 min{}, max{};              // box: the faces; cylinder, annulus: the bounding box
   std::optional<MeshShape> mesh;  // shape = "mesh": the inside of the mesh
   // shape = "cylinder" (inner_radius = 0) | "annulus": inner_radius <= r < outer_radius from the
@@ -110,14 +110,14 @@ struct FluidRegion {
   Real length = 0.0;
   // cylinder, annulus: "lattice" (the global lattice) | "rings" (2D: concentric rings at spacing
   // l0 from the outer surface inwards, as ring-placed walls: no gap or overlap at a round wall).
-  std::string placement = "lattice";
+  ParticlePlacement placement = ParticlePlacement::Lattice;
 };
 
 struct WallSpec {
-  std::string shape = "tank";     // "tank" | "box" | "cylinder" | "annulus" | "mesh"
+  ShapeKind shape = ShapeKind::Tank;
   Vec3 min{}, max{};              // tank, box: the faces
   std::optional<MeshShape> mesh;  // shape = "mesh"
-  std::string role = "solid";     // box, cylinder: "solid" | "container"
+  Role role = Role::Solid;        // box, cylinder, mesh
   Vec3 center{0.0, 0.0, 0.0};     // cylinder: a point of the axis, the middle of its length
   Real radius = 0.0;
   Vec3 axis{0.0, 0.0, 1.0};       // 3D (unit); 2D: z
@@ -127,12 +127,12 @@ struct WallSpec {
   Real inner_radius = 0.0, outer_radius = 0.0;
   // cylinder, annulus: "lattice" (the global lattice, as the fluid) | "rings" (2D: concentric
   // rings at spacing l0 behind each round surface, no staircase).
-  std::string placement = "lattice";
+  ParticlePlacement placement = ParticlePlacement::Lattice;
 };
 
 // A body's motion (interfaces: Motions). Angles are stored in radians, speeds in rad/s.
 struct MotionSpec {
-  std::string type;               // "rotation" | "translation" | "oscillation" | "table" | "free_rotation"
+  MotionType type = MotionType::Rotation;
   Vec3 center{0.0, 0.0, 0.0};     // rotation centre (the body frame's origin of rotation) [m]
   Vec3 axis{0.0, 0.0, 1.0};       // rotation / oscillation axis (unit); 2D rotations: z
   Real omega = 0.0;               // rotation: final rate; free_rotation: initial rate [rad/s]
@@ -161,7 +161,7 @@ struct BodySpec {
 };
 
 struct ProbeSpec {
-  std::string type;  // "surge_front" | "pressure" | "body_load"
+  ProbeType type = ProbeType::SurgeFront;
   std::string body;  // body_load: the body's name
   std::string name;
   // surge_front

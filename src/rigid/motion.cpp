@@ -58,7 +58,7 @@ BodyState translated_state(const MotionSpec& motion, const Vec3& displacement, c
 }  // namespace
 
 Vec3 motion_axis(const MotionSpec& motion, int dimension) {
-  const bool rotates = motion.type == "rotation" || motion.type == "free_rotation" || motion.type == "table";
+  const bool rotates = motion.type == MotionType::Rotation || motion.type == MotionType::FreeRotation || motion.type == MotionType::Table;
   if (dimension == 2 && rotates) return {0.0, 0.0, 1.0};
   const Vec3& a = motion.axis;
   const Real length = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
@@ -90,30 +90,30 @@ std::array<Real, 9> axis_rotation(const Vec3& k, Real angle) {
 }
 
 BodyState prescribed_state(const MotionSpec& motion, int dimension, Real t) {
-  if (motion.type == "rotation") {
+  if (motion.type == MotionType::Rotation) {
     return rotated_state(motion, motion_axis(motion, dimension), ramped_angle(motion, t), ramped_rate(motion, t));
   }
-  if (motion.type == "free_rotation") {
+  if (motion.type == MotionType::FreeRotation) {
     return rotated_state(motion, motion_axis(motion, dimension), motion.angle, motion.omega);
   }
-  if (motion.type == "translation") {
+  if (motion.type == MotionType::Translation) {
     return translated_state(motion, t * motion.velocity, motion.velocity);
   }
-  if (motion.type == "oscillation") {
+  if (motion.type == MotionType::Oscillation) {
     const Vec3 axis = motion_axis(motion, dimension);
     const Real two_pi_f = 2.0 * std::numbers::pi * motion.frequency;
     const Real phase = two_pi_f * t + motion.phase;
     return translated_state(motion, (motion.amplitude * std::sin(phase)) * axis,
                             (motion.amplitude * two_pi_f * std::cos(phase)) * axis);
   }
-  if (motion.type == "table") {
+  if (motion.type == MotionType::Table) {
     const TableSample sample = sample_table(motion, t);
     if (motion.table_is_angle) {
       return rotated_state(motion, motion_axis(motion, dimension), sample.value[0], sample.slope[0]);
     }
     return translated_state(motion, sample.value, sample.slope);
   }
-  throw std::invalid_argument("unknown motion type \"" + motion.type + "\"");
+  throw std::invalid_argument("unknown motion type \"" + std::string(name_of(motion.type)) + "\"");
 }
 
 }  // namespace ringflow

@@ -108,19 +108,15 @@ void validate(const Scene& scene, const BodySpec& body) {
   const MotionSpec& m = body.motion;
   const std::string key = "body." + body.name + ".motion";
   const std::string file = scene.file_label();
-  if (m.type != "rotation" && m.type != "translation" && m.type != "oscillation" && m.type != "table" &&
-      m.type != "free_rotation") {
-    throw InputError(file, key + ".type", "unknown motion type \"" + m.type + "\"");
-  }
   try {
     (void)motion_axis(m, scene.simulation.dimension);
   } catch (const std::invalid_argument&) {
     throw InputError(file, key + ".axis", "must be a non-zero vector");
   }
-  if (m.type == "free_rotation" && !(m.inertia > 0.0)) {
+  if (m.type == MotionType::FreeRotation && !(m.inertia > 0.0)) {
     throw InputError(file, key + ".inertia", "a free rotation needs a positive moment of inertia");
   }
-  if (m.type == "table") {
+  if (m.type == MotionType::Table) {
     if (m.table_time.empty() || m.table_time.size() != m.table_value.size()) {
       throw InputError(file, key + ".file", "the motion table is empty or its columns differ in length");
     }
@@ -150,7 +146,7 @@ RigidWorld::Impl::Impl(const Scene& scene_in) : scene(scene_in), dimension(scene
     Body& body = bodies[i];
     body.spec = &scene.bodies[i];
     body.axis = motion_axis(body.spec->motion, dimension);
-    body.free = body.spec->motion.type == "free_rotation";
+    body.free = body.spec->motion.type == MotionType::FreeRotation;
     if (body.free) add_free(body);
     else add_kinematic(body);
     states.push_back(prescribed_state(body.spec->motion, dimension, 0.0));
@@ -291,20 +287,20 @@ std::vector<std::string> RigidWorld::describe() const {
     const int d = w.dimension;
     std::ostringstream line;
     line << spec.name << ": ";
-    if (m.type == "rotation") {
+    if (m.type == MotionType::Rotation) {
       line << "rotation about " << format_vector(m.center, d) << " axis " << format_vector(body.axis, 3) << ", "
            << rpm(m.omega) << " rpm, ";
       if (m.ramp_time > 0.0) line << "ramp " << m.ramp_time << " s";
       else line << "no ramp";
       line << " (kinematic Bullet body)";
-    } else if (m.type == "translation") {
+    } else if (m.type == MotionType::Translation) {
       line << "translation from " << format_vector(m.center, d) << " at " << format_vector(m.velocity, d)
            << " m/s (kinematic Bullet body)";
-    } else if (m.type == "oscillation") {
+    } else if (m.type == MotionType::Oscillation) {
       line << "oscillation about " << format_vector(m.center, d) << " along " << format_vector(body.axis, d)
            << ", amplitude " << m.amplitude << " m, " << m.frequency << " Hz, phase " << m.phase
            << " rad (kinematic Bullet body)";
-    } else if (m.type == "table") {
+    } else if (m.type == MotionType::Table) {
       line << "table motion " << (m.file.empty() ? std::string("(in memory)") : m.file) << ", "
            << m.table_time.size() << " rows over [" << m.table_time.front() << ", " << m.table_time.back()
            << "] s, ";

@@ -123,9 +123,9 @@ ProbeSet make_probes(const Scene& scene, const Vec3& fluid_min, const Vec3& flui
   ProbeSet set;
   const Real l0 = scene.simulation.spacing;
   std::size_t fronts = 0;
-  for (const auto& p : scene.probes) fronts += p.type == "surge_front";
+  for (const auto& p : scene.probes) fronts += p.type == ProbeType::SurgeFront;
   for (const auto& p : scene.probes) {
-    if (p.type == "surge_front") {
+    if (p.type == ProbeType::SurgeFront) {
       SurgeFrontProbe s;
       // A single unnamed surge-front probe gives the plain column name of the interfaces file.
       const bool plain = fronts == 1 && p.name == "surge_front0";
@@ -137,7 +137,7 @@ ProbeSet make_probes(const Scene& scene, const Vec3& fluid_min, const Vec3& flui
       s.column_width = p.column_width.value_or(fluid_max[0] - fluid_min[0]);
       s.reference = p.reference;
       set.surge_fronts.push_back(s);
-    } else if (p.type == "pressure") {  // body_load probes are the runner's (they read the loads)
+    } else if (p.type == ProbeType::Pressure) {  // body_load probes are the runner's (they read the loads)
       PressureProbe q;
       q.name = p.name;
       q.column = "pressure:" + p.name;

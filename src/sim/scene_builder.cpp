@@ -124,7 +124,7 @@ void add_fluid_rings(ParticleSet& ps, const FluidRegion& fr, Real l0) {
 // Signed distance (negative inside) of a box, cylinder or annulus (interfaces: Shapes), exact.
 Real primitive_sdf(const WallSpec& w, int d, const Vec3& p) {
   Real q[2];
-  if (w.shape == "box") {
+  if (w.shape == ShapeKind::Box) {
     Real outside = 0.0, inside = -INFINITY;
     for (int a = 0; a < d; ++a) {
       const Real e = std::max(w.min[a] - p[a], p[a] - w.max[a]);
@@ -138,7 +138,7 @@ Real primitive_sdf(const WallSpec& w, int d, const Vec3& p) {
   for (int a = 0; a < 3; ++a) v[a] -= d == 3 ? along * w.axis[a] : 0.0;
   const Real r = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
   // An annulus is the fluid's region (its material lies outside it, as a container's).
-  q[0] = w.shape == "annulus" ? std::max(w.inner_radius - r, r - w.outer_radius) : r - w.radius;
+  q[0] = w.shape == ShapeKind::Annulus ? std::max(w.inner_radius - r, r - w.outer_radius) : r - w.radius;
   if (d == 2) return q[0];
   q[1] = std::abs(along) - 0.5 * w.length;
   const Real ox = std::max(q[0], 0.0), oy = std::max(q[1], 0.0);
@@ -147,12 +147,12 @@ Real primitive_sdf(const WallSpec& w, int d, const Vec3& p) {
 
 // The bounding box of a box or cylinder wall.
 void primitive_bounds(const WallSpec& w, int d, Vec3& mn, Vec3& mx) {
-  if (w.shape == "box") {
+  if (w.shape == ShapeKind::Box) {
     mn = w.min;
     mx = w.max;
     return;
   }
-  const Real radius = w.shape == "annulus" ? w.outer_radius : w.radius;
+  const Real radius = w.shape == ShapeKind::Annulus ? w.outer_radius : w.radius;
   for (int a = 0; a < 3; ++a) {
     const Real half = a >= d ? 0.0
                       : d == 2 ? radius
@@ -167,7 +167,7 @@ void primitive_bounds(const WallSpec& w, int d, Vec3& mn, Vec3& mx) {
 void add_primitive_wall(ParticleSet& ps, const WallSpec& w, Real l0, int d, Real depth_max, std::int32_t body) {
   Vec3 mn, mx;
   primitive_bounds(w, d, mn, mx);
-  const bool solid = w.role == "solid";
+  const bool solid = w.role == Role::Solid;
   const Real margin = solid ? 0.0 : depth_max;
   long lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
   for (int a = 0; a < d; ++a) {
@@ -199,8 +199,8 @@ void add_ring_wall(ParticleSet& ps, const WallSpec& w, Real l0, Real depth_max, 
     int side;  // +1: material outside (a container's wall), -1: inside (a solid)
   };
   std::vector<Surface> surfaces;
-  if (w.shape == "annulus") surfaces = {{w.inner_radius, -1}, {w.outer_radius, +1}};
-  else surfaces = {{w.radius, w.role == "solid" ? -1 : +1}};
+  if (w.shape == ShapeKind::Annulus) surfaces = {{w.inner_radius, -1}, {w.outer_radius, +1}};
+  else surfaces = {{w.radius, w.role == Role::Solid ? -1 : +1}};
   for (const Surface& sf : surfaces)
     for (int k = 0;; ++k) {
       const Real depth = (k + 0.5) * l0;
@@ -280,10 +280,10 @@ BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_st
       for (std::size_t i = 0; i < mp.position.size(); ++i)
         if (mp.kind[i] == static_cast<std::uint8_t>(ParticleKind::Fluid)) out.particles.add(mp.position[i], ParticleKind::Fluid);
       meshes = true;
-    } else if ((fr.shape == "cylinder" || fr.shape == "annulus") && fr.placement == "rings") {
+    } else if ((fr.shape == ShapeKind::Cylinder || fr.shape == ShapeKind::Annulus) && fr.placement == ParticlePlacement::Rings) {
       add_fluid_rings(out.particles, fr, l0);
       meshes = true;
-    } else if (fr.shape == "cylinder" || fr.shape == "annulus") {
+    } else if (fr.shape == ShapeKind::Cylinder || fr.shape == ShapeKind::Annulus) {
       add_fluid_round(out.particles, fr, l0, d);
       meshes = true;  // on the global lattice: drop points that coincide with other regions
     } else {
@@ -293,7 +293,7 @@ BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_st
   // Fluid in walls and bodies: region points inside a solid or outside a container are no fluid.
   // Bodies are tested in their reference frame, at their initial pose.
   auto remove_fluid_in = [&](const WallSpec& w, const std::string& key, const BodyState* pose) {
-    if (w.shape == "tank") return;
+    if (w.shape == ShapeKind::Tank) return;
     const ParticleSet& ps = out.particles;
     auto reference_point = [&](std::size_t i) {
       const Vec3 p{ps.x[i], ps.y[i], ps.z[i]};
@@ -310,7 +310,7 @@ BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_st
     std::vector<std::uint8_t> excluded(ps.size(), 0);
     for (std::size_t i = 0; i < ps.size(); ++i) {
       const Real sd = primitive_sdf(w, d, reference_point(i));
-      excluded[i] = w.role == "solid" ? sd < 0.0 : sd > 0.0;
+      excluded[i] = w.role == Role::Solid ? sd < 0.0 : sd > 0.0;
     }
     out.particles.remove_flagged(excluded);
   };
@@ -330,8 +330,8 @@ BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_st
       for (std::size_t i = 0; i < mp.position.size(); ++i)
         out.particles.add(mp.position[i], static_cast<ParticleKind>(mp.kind[i]), body);
       meshes = true;
-    } else if (w.shape == "box" || w.shape == "cylinder" || w.shape == "annulus") {
-      if (w.placement == "rings" && w.shape != "box") add_ring_wall(out.particles, w, l0, (1.0 + operator_radius) * l0, body);
+    } else if (w.shape == ShapeKind::Box || w.shape == ShapeKind::Cylinder || w.shape == ShapeKind::Annulus) {
+      if (w.placement == ParticlePlacement::Rings && w.shape != ShapeKind::Box) add_ring_wall(out.particles, w, l0, (1.0 + operator_radius) * l0, body);
       else add_primitive_wall(out.particles, w, l0, d, (1.0 + operator_radius) * l0, body);
       meshes = true;
     } else {
@@ -373,7 +373,7 @@ BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_st
   out.fluid_min = {INFINITY, INFINITY, INFINITY};
   out.fluid_max = {-INFINITY, -INFINITY, -INFINITY};
   for (const auto& fr : scene.fluid_regions)
-    if (fr.shape == "box")
+    if (fr.shape == ShapeKind::Box)
       for (int a = 0; a < 3; ++a) {
         out.fluid_min[a] = std::min(out.fluid_min[a], fr.min[a]);
         out.fluid_max[a] = std::max(out.fluid_max[a], fr.max[a]);
@@ -409,10 +409,10 @@ BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_st
     const MotionSpec& m = scene.bodies[b].motion;
     const Real r = out.bodies[b].max_radius;
     Real speed = 0.0;
-    if (m.type == "rotation" || m.type == "free_rotation") speed = std::abs(m.omega) * r;
-    else if (m.type == "translation") speed = std::sqrt(m.velocity[0] * m.velocity[0] + m.velocity[1] * m.velocity[1] + m.velocity[2] * m.velocity[2]);
-    else if (m.type == "oscillation") speed = 2.0 * std::numbers::pi * m.frequency * m.amplitude;
-    else if (m.type == "table")
+    if (m.type == MotionType::Rotation || m.type == MotionType::FreeRotation) speed = std::abs(m.omega) * r;
+    else if (m.type == MotionType::Translation) speed = std::sqrt(m.velocity[0] * m.velocity[0] + m.velocity[1] * m.velocity[1] + m.velocity[2] * m.velocity[2]);
+    else if (m.type == MotionType::Oscillation) speed = 2.0 * std::numbers::pi * m.frequency * m.amplitude;
+    else if (m.type == MotionType::Table)
       for (std::size_t k = 1; k < m.table_time.size(); ++k) {
         const Vec3& a = m.table_value[k - 1];
         const Vec3& e = m.table_value[k];

@@ -39,7 +39,7 @@ Simulation::Simulation(Scene scene, const Modules& modules)
   std::vector<std::string> columns = probe_set_.columns();
   std::vector<std::uint8_t> keep(columns.size(), 1);  // fronts and pressures: the validation reads them
   for (const auto& p : scene_.probes) {
-    if (p.type != "body_load") continue;
+    if (p.type != ProbeType::BodyLoad) continue;
     std::size_t b = 0;
     while (scene_.bodies[b].name != p.body) ++b;
     load_probe_body_.push_back(b);
@@ -219,7 +219,7 @@ const RunResult& Simulation::run(const std::vector<Observer*>& observers) {
   for (std::size_t b = 0; b < scene_.bodies.size(); ++b) {
     BodyResult r;
     r.name = scene_.bodies[b].name;
-    r.motion = scene_.bodies[b].motion.type;
+    r.motion = std::string(name_of(scene_.bodies[b].motion.type));
     r.particles = built_.bodies[b].count;
     r.wall_particles = built_.bodies[b].walls;
     r.state = coupling_.states()[b];
