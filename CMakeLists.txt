@@ -40,6 +40,7 @@ add_library(ringflow_core
   src/sph/sph_solver.cpp
   src/model/scene.cpp
   src/model/keys.cpp
+  src/model/shapes.cpp
   src/model/overrides.cpp
   src/io/hdf5_writer.cpp
   src/io/text_output.cpp

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <unordered_map>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include "core/particles.hpp"
@@ -15,16 +16,11 @@
 #include "geometry/inside.hpp"
 #include "geometry/mesh.hpp"
 #include "geometry/scene_meshes.hpp"
+#include "model/shapes.hpp"
 
 namespace ringflow::geometry {
 
 namespace {
-
-// A unit vector perpendicular to the unit vector a.
-Vec3 perpendicular(const Vec3& a) {
-  const Vec3 e = std::abs(a[0]) < 0.9 ? Vec3{1.0, 0.0, 0.0} : Vec3{0.0, 1.0, 0.0};
-  return unit(e - a * dot(e, a));
-}
 
 // The material of one body in its reference frame.
 class Shape {
@@ -36,130 +32,20 @@ class Shape {
   virtual std::string describe() const = 0;
 };
 
-// ---- primitives: exact ---------------------------------------------------------------------
+// ---- primitives: exact (model/shapes.hpp) ----------------------------------------------------
 
-class BoxShape final : public Shape {
+class PrimitiveShape final : public Shape {
  public:
-  BoxShape(const WallSpec& w, int d) : min_(w.min), max_(w.max), solid_(w.role != Role::Container), d_(d) {}
+  explicit PrimitiveShape(PrimitiveGeometry g) : g_(std::move(g)) {}
   bool penetration(const Vec3& q, Vec3& c, Vec3& n) const override {
-    if (solid_) {
-      Real best = INFINITY;
-      int axis = -1;
-      Real side = 0.0;
-      for (int a = 0; a < d_; ++a) {
-        const Real lo = q[a] - min_[a], hi = max_[a] - q[a];
-        if (!(lo > 0.0 && hi > 0.0)) return false;
-        if (lo < best) best = lo, axis = a, side = -1.0;
-        if (hi < best) best = hi, axis = a, side = 1.0;
-      }
-      c = q;
-      c[axis] = side > 0.0 ? max_[axis] : min_[axis];
-      n = {0.0, 0.0, 0.0};
-      n[axis] = side;
-      return true;
-    }
-    bool outside = false;
-    c = q;
-    for (int a = 0; a < d_; ++a) {
-      if (q[a] < min_[a]) c[a] = min_[a], outside = true;
-      if (q[a] > max_[a]) c[a] = max_[a], outside = true;
-    }
-    if (!outside) return false;
-    n = unit(c - q);
-    return true;
-  }
-  std::string describe() const override { return std::string("exact box distance (") + (solid_ ? "solid" : "container") + ")"; }
-
- private:
-  Vec3 min_, max_;
-  bool solid_;
-  int d_;
-};
-
-// Cylindrical coordinates about an axis: s along it, r from it, u the radial unit vector.
-struct Radial {
-  Real s, r;
-  Vec3 u;
-};
-Radial radial(const Vec3& q, const Vec3& center, const Vec3& axis, int d) {
-  Vec3 v = q - center;
-  Radial out{};
-  if (d == 2) v[2] = 0.0;
-  out.s = d == 3 ? dot(v, axis) : 0.0;
-  const Vec3 w = d == 3 ? v - axis * out.s : v;
-  out.r = norm(w);
-  out.u = out.r > 0.0 ? w * (1.0 / out.r) : (d == 3 ? perpendicular(axis) : Vec3{1.0, 0.0, 0.0});
-  return out;
-}
-
-class CylinderShape final : public Shape {
- public:
-  CylinderShape(const WallSpec& w, int d)
-      : center_(w.center), axis_(d == 3 ? unit(w.axis) : Vec3{0.0, 0.0, 1.0}), radius_(w.radius),
-        half_(0.5 * w.length), solid_(w.role != Role::Container), d_(d) {
-    if (d == 2) center_[2] = 0.0;
-  }
-  bool penetration(const Vec3& q, Vec3& c, Vec3& n) const override {
-    const Radial p = radial(q, center_, axis_, d_);
-    const Vec3 foot = center_ + axis_ * p.s;  // on the axis, level with q
-    if (solid_) {
-      const Real dr = radius_ - p.r, ds = half_ - std::abs(p.s);
-      if (!(dr > 0.0) || (d_ == 3 && !(ds > 0.0))) return false;
-      if (d_ == 2 || dr <= ds) {
-        c = foot + p.u * radius_;
-        n = p.u;
-      } else {
-        const Real side = p.s >= 0.0 ? 1.0 : -1.0;
-        c = q + axis_ * (side * half_ - p.s);
-        n = axis_ * side;
-      }
-      if (d_ == 2) c[2] = q[2];
-      return true;
-    }
-    const bool out_r = p.r > radius_, out_s = d_ == 3 && std::abs(p.s) > half_;
-    if (!out_r && !out_s) return false;
-    const Real s = d_ == 3 ? std::clamp(p.s, -half_, half_) : 0.0;
-    c = center_ + axis_ * s + p.u * std::min(p.r, radius_);
-    if (d_ == 2) c[2] = q[2];
-    n = unit(c - q);
-    return true;
+    return std::visit([&](const auto& g) { return g.penetration(q, c, n); }, g_);
   }
   std::string describe() const override {
-    return std::string("exact cylinder distance (") + (solid_ ? "solid" : "container") + (d_ == 3 ? ", with caps" : "") + ")";
+    return std::visit([](const auto& g) { return g.describe(); }, g_);
   }
 
  private:
-  Vec3 center_, axis_;
-  Real radius_, half_;
-  bool solid_;
-  int d_;
-};
-
-class AnnulusShape final : public Shape {
- public:
-  AnnulusShape(const WallSpec& w, int d)
-      : center_(w.center), axis_(d == 3 ? unit(w.axis) : Vec3{0.0, 0.0, 1.0}), inner_(w.inner_radius),
-        outer_(w.outer_radius), half_(0.5 * w.length), d_(d) {
-    if (d == 2) center_[2] = 0.0;
-  }
-  // The fluid is inner <= r <= outer (3D: |s| <= length / 2): the nearest point of it clamps r
-  // (and s) in the (r, s) half-plane.
-  bool penetration(const Vec3& q, Vec3& c, Vec3& n) const override {
-    const Radial p = radial(q, center_, axis_, d_);
-    const bool out_s = d_ == 3 && std::abs(p.s) > half_;
-    if (!(p.r < inner_ || p.r > outer_ || out_s)) return false;
-    const Real s = d_ == 3 ? std::clamp(p.s, -half_, half_) : 0.0;
-    c = center_ + axis_ * s + p.u * std::clamp(p.r, inner_, outer_);
-    if (d_ == 2) c[2] = q[2];
-    n = unit(c - q);
-    return true;
-  }
-  std::string describe() const override { return d_ == 3 ? "exact annulus distance (3D: closed at its ends)" : "exact annulus distance"; }
-
- private:
-  Vec3 center_, axis_;
-  Real inner_, outer_, half_;
-  int d_;
+  PrimitiveGeometry g_;
 };
 
 // ---- meshes: FCL + pseudo-normals + a static grid --------------------------------------------
@@ -663,12 +549,8 @@ std::unique_ptr<PenetrationGuard> make_penetration_guard(const Scene& scene, Rea
     const WallSpec& w = b.geometry;
     const std::string key = "body[" + std::to_string(i) + "]";
     GuardedBody g{i, b.name, nullptr};
-    if (w.shape == ShapeKind::Box) {
-      g.shape = std::make_unique<BoxShape>(w, d);
-    } else if (w.shape == ShapeKind::Cylinder) {
-      g.shape = std::make_unique<CylinderShape>(w, d);
-    } else if (w.shape == ShapeKind::Annulus) {
-      g.shape = std::make_unique<AnnulusShape>(w, d);
+    if (w.shape == ShapeKind::Box || w.shape == ShapeKind::Cylinder || w.shape == ShapeKind::Annulus) {
+      g.shape = std::make_unique<PrimitiveShape>(primitive_geometry(w, d));
     } else if (w.shape == ShapeKind::Mesh && w.mesh) {
       const TriangleMesh mesh = load_scene_mesh(*w.mesh, d, key);
       g.shape = std::make_unique<MeshShapeGuard>(mesh, w.mesh->role != Role::Container, l0, d, w.mesh->path.string(), key);

@@ -14,6 +14,7 @@
 #include "model/keys.hpp"
 #include "model/overrides.hpp"
 #include "model/reader.hpp"
+#include "model/shapes.hpp"
 
 namespace ringflow {
 
@@ -321,14 +322,7 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
           fr.length = r.real("length");
           if (!(fr.length > 0.0)) r.fail("length", "must be positive");
         }
-        for (int a = 0; a < 3; ++a) {  // bounding box
-          const Real half = a >= d ? 0.0
-                            : d == 2 ? fr.outer_radius
-                                     : fr.outer_radius * std::sqrt(std::max(0.0, 1.0 - fr.axis[a] * fr.axis[a])) +
-                                           0.5 * fr.length * std::abs(fr.axis[a]);
-          fr.min[a] = fr.center[a] - half;
-          fr.max[a] = fr.center[a] + half;
-        }
+        round_bounds(fr.center, fr.axis, fr.outer_radius, fr.length, d, fr.min, fr.max);
       } else {
         parse_box(r, d, fr.min, fr.max);
         for (int a = 0; a < d; ++a)

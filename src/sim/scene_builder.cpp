@@ -5,7 +5,10 @@
 #include <cmath>
 #include <numbers>
 #include <unordered_map>
+#include <variant>
 #include <vector>
+
+#include "model/shapes.hpp"
 
 namespace ringflow {
 
@@ -82,6 +85,7 @@ void add_fluid_box(ParticleSet& ps, const FluidRegion& fr, Real l0, int d) {
 // A cylinder or annulus of fluid on the global lattice (i + 1/2) l0 (where mesh walls lie):
 // inner_radius <= r < outer_radius from the axis, within length / 2 along it (3D).
 void add_fluid_round(ParticleSet& ps, const FluidRegion& fr, Real l0, int d) {
+  const AnnulusGeometry region = round_region_geometry(fr, d);
   long lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
   for (int a = 0; a < d; ++a) {
     lo[a] = static_cast<long>(std::ceil(fr.min[a] / l0 - 0.5));
@@ -92,12 +96,7 @@ void add_fluid_round(ParticleSet& ps, const FluidRegion& fr, Real l0, int d) {
       for (long i = lo[0]; i <= hi[0]; ++i) {
         const Vec3 p{(static_cast<Real>(i) + 0.5) * l0, (static_cast<Real>(j) + 0.5) * l0,
                      d == 3 ? (static_cast<Real>(k) + 0.5) * l0 : 0.0};
-        Vec3 v{p[0] - fr.center[0], p[1] - fr.center[1], d == 3 ? p[2] - fr.center[2] : 0.0};
-        const Real along = d == 3 ? v[0] * fr.axis[0] + v[1] * fr.axis[1] + v[2] * fr.axis[2] : 0.0;
-        if (d == 3 && !(std::abs(along) < 0.5 * fr.length)) continue;
-        for (int a = 0; a < 3; ++a) v[a] -= along * (d == 3 ? fr.axis[a] : 0.0);
-        const Real r = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-        if (r >= fr.inner_radius && r < fr.outer_radius) ps.add(p, ParticleKind::Fluid);
+        if (region.holds(p)) ps.add(p, ParticleKind::Fluid);
       }
 }
 
@@ -121,52 +120,12 @@ void add_fluid_rings(ParticleSet& ps, const FluidRegion& fr, Real l0) {
   }
 }
 
-// Signed distance (negative inside) of a box, cylinder or annulus (interfaces: Shapes), exact.
-Real primitive_sdf(const WallSpec& w, int d, const Vec3& p) {
-  Real q[2];
-  if (w.shape == ShapeKind::Box) {
-    Real outside = 0.0, inside = -INFINITY;
-    for (int a = 0; a < d; ++a) {
-      const Real e = std::max(w.min[a] - p[a], p[a] - w.max[a]);
-      outside += e > 0.0 ? e * e : 0.0;
-      inside = std::max(inside, e);
-    }
-    return outside > 0.0 ? std::sqrt(outside) : inside;
-  }
-  Vec3 v{p[0] - w.center[0], p[1] - w.center[1], d == 3 ? p[2] - w.center[2] : 0.0};
-  const Real along = d == 3 ? v[0] * w.axis[0] + v[1] * w.axis[1] + v[2] * w.axis[2] : 0.0;
-  for (int a = 0; a < 3; ++a) v[a] -= d == 3 ? along * w.axis[a] : 0.0;
-  const Real r = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-  // An annulus is the fluid's region (its material lies outside it, as a container's).
-  q[0] = w.shape == ShapeKind::Annulus ? std::max(w.inner_radius - r, r - w.outer_radius) : r - w.radius;
-  if (d == 2) return q[0];
-  q[1] = std::abs(along) - 0.5 * w.length;
-  const Real ox = std::max(q[0], 0.0), oy = std::max(q[1], 0.0);
-  return std::sqrt(ox * ox + oy * oy) + std::min(std::max(q[0], q[1]), 0.0);
-}
-
-// The bounding box of a box or cylinder wall.
-void primitive_bounds(const WallSpec& w, int d, Vec3& mn, Vec3& mx) {
-  if (w.shape == ShapeKind::Box) {
-    mn = w.min;
-    mx = w.max;
-    return;
-  }
-  const Real radius = w.shape == ShapeKind::Annulus ? w.outer_radius : w.radius;
-  for (int a = 0; a < 3; ++a) {
-    const Real half = a >= d ? 0.0
-                      : d == 2 ? radius
-                               : radius * std::sqrt(std::max(0.0, 1.0 - w.axis[a] * w.axis[a])) + 0.5 * w.length * std::abs(w.axis[a]);
-    mn[a] = w.center[a] - half;
-    mx[a] = w.center[a] + half;
-  }
-}
-
 // A box or cylinder wall on the global lattice, as a mesh wall: a solid gets the wall layer
 // (depth < l0) and dummies (depth < depth_max) inside, a container outside.
 void add_primitive_wall(ParticleSet& ps, const WallSpec& w, Real l0, int d, Real depth_max, std::int32_t body) {
+  const PrimitiveGeometry shape = primitive_geometry(w, d);
   Vec3 mn, mx;
-  primitive_bounds(w, d, mn, mx);
+  std::visit([&](const auto& g) { g.bounds(mn, mx); }, shape);
   const bool solid = w.role == Role::Solid;
   const Real margin = solid ? 0.0 : depth_max;
   long lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
@@ -179,7 +138,7 @@ void add_primitive_wall(ParticleSet& ps, const WallSpec& w, Real l0, int d, Real
       for (long i = lo[0]; i <= hi[0]; ++i) {
         const Vec3 p{(static_cast<Real>(i) + 0.5) * l0, (static_cast<Real>(j) + 0.5) * l0,
                      d == 3 ? (static_cast<Real>(k) + 0.5) * l0 : 0.0};
-        const Real s = primitive_sdf(w, d, p);
+        const Real s = std::visit([&](const auto& g) { return g.signed_distance(p); }, shape);
         const Real depth = solid ? -s : s;
         // A point on the surface (a face on the lattice) is wall: without it that face would
         // have only dummies, which carry no pressure, and the fluid would go through.
@@ -308,8 +267,10 @@ BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_st
       return;
     }
     std::vector<std::uint8_t> excluded(ps.size(), 0);
+    const PrimitiveGeometry shape = primitive_geometry(w, d);
     for (std::size_t i = 0; i < ps.size(); ++i) {
-      const Real sd = primitive_sdf(w, d, reference_point(i));
+      const Vec3 q = reference_point(i);
+      const Real sd = std::visit([&](const auto& g) { return g.signed_distance(q); }, shape);
       excluded[i] = w.role == Role::Solid ? sd < 0.0 : sd > 0.0;
     }
     out.particles.remove_flagged(excluded);
