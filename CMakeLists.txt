@@ -41,6 +41,7 @@ add_library(ringflow_core
   src/model/scene.cpp
   src/model/keys.cpp
   src/model/shapes.cpp
+  src/model/motions.cpp
   src/model/overrides.cpp
   src/io/hdf5_writer.cpp
   src/io/text_output.cpp

@@ -13,7 +13,7 @@
 #include "geometry/body_guard.hpp"
 #include "geometry/scene_meshes.hpp"
 #include "io/hdf5_writer.hpp"
-#include "rigid/motion.hpp"
+#include "model/motions.hpp"
 #include "rigid/rigid_world.hpp"
 
 using namespace ringflow;

@@ -9,7 +9,7 @@
 
 #include "core/bodies.hpp"
 #include "model/scene.hpp"
-#include "rigid/motion.hpp"
+#include "model/motions.hpp"
 #include "rigid/rigid_world.hpp"
 
 using namespace ringflow;

@@ -126,12 +126,6 @@ KeySpec<S> name_key(const std::string& name, std::string S::*member, std::functi
   return k;
 }
 
-toml::array vector_array(const Vec3& v, int d) {
-  toml::array a;
-  for (int i = 0; i < d; ++i) a.push_back(v[i]);
-  return a;
-}
-
 }  // namespace
 
 const std::vector<KeySpec<SimulationParams>>& simulation_keys() {

@@ -166,4 +166,20 @@ E choose(Reader& r, const std::string& k, std::optional<E> fallback = std::nullo
 
 inline std::string str(std::string_view s) { return std::string(s); }
 
+// A direction, normalised; zero is an error.
+inline Vec3 unit_axis(Reader& r, const std::string& k, std::optional<Vec3> fallback) {
+  Vec3 a = r.vec(k, 3, fallback);
+  const Real n = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+  if (!(n > 0.0)) r.fail(k, "must not be zero");
+  for (auto& c : a) c /= n;
+  return a;
+}
+
+// The TOML array of the first `d` components.
+inline toml::array vector_array(const Vec3& v, int d) {
+  toml::array a;
+  for (int i = 0; i < d; ++i) a.push_back(v[i]);
+  return a;
+}
+
 }  // namespace ringflow::model_detail

@@ -14,24 +14,14 @@
 #include "model/keys.hpp"
 #include "model/overrides.hpp"
 #include "model/reader.hpp"
+#include "model/motions.hpp"
 #include "model/shapes.hpp"
 
 namespace ringflow {
 
 Real SphParams::support_radius() const { return kernels::sph_support_ratio(kernel) * smoothing_ratio; }
 
-bool BodySpec::moves() const {
-  const MotionSpec& m = motion;
-  if (m.type == MotionType::Rotation) return m.omega != 0.0;
-  if (m.type == MotionType::Translation) return m.velocity[0] != 0.0 || m.velocity[1] != 0.0 || m.velocity[2] != 0.0;
-  if (m.type == MotionType::Oscillation) return m.amplitude != 0.0 && m.frequency != 0.0;
-  if (m.type == MotionType::Table) {
-    for (const Vec3& v : m.table_value)
-      if (v != m.table_value.front()) return true;
-    return false;
-  }
-  return true;  // free_rotation: the fluid may spin it
-}
+bool BodySpec::moves() const { return ringflow::moves(motion); }
 
 Real Scene::operator_radius() const { return simulation.method == Method::Sph ? sph.support_radius() : mps.largest_radius(); }
 
@@ -101,13 +91,6 @@ MeshShape parse_mesh_shape(Reader& r, int d, const std::filesystem::path& file_p
   return m;
 }
 
-Vec3 unit_axis(Reader& r, const std::string& k, std::optional<Vec3> fallback) {
-  Vec3 a = r.vec(k, 3, fallback);
-  const Real n = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
-  if (!(n > 0.0)) r.fail(k, "must not be zero");
-  for (auto& c : a) c /= n;
-  return a;
-}
 
 // The shape keys of a [[wall]] or a [[body]] (interfaces.md: Shapes).
 void parse_solid_shape(Reader& r, int d, const std::filesystem::path& file_path, WallSpec& w, bool body) {
@@ -149,103 +132,6 @@ void parse_solid_shape(Reader& r, int d, const std::filesystem::path& file_path,
 
 // A motion table: a header `time,angle` (degrees) or `time,x,y[,z]` (metres), then rows with
 // strictly increasing times.
-void read_motion_table(Reader& r, int d, MotionSpec& m) {
-  std::ifstream in(m.path);
-  if (!in) r.fail("file", "cannot open the motion table " + m.path.string());
-  std::string line;
-  std::vector<std::string> header;
-  std::size_t line_no = 0;
-  auto split = [](const std::string& text) {
-    std::vector<std::string> cells;
-    std::string cell;
-    std::istringstream is(text);
-    while (std::getline(is, cell, ',')) {
-      const auto b = cell.find_first_not_of(" \t\r"), e = cell.find_last_not_of(" \t\r");
-      cells.push_back(b == std::string::npos ? "" : cell.substr(b, e - b + 1));
-    }
-    return cells;
-  };
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (line.find_first_not_of(" \t\r") == std::string::npos || line[line.find_first_not_of(" \t\r")] == '#') continue;
-    const auto cells = split(line);
-    const std::string where = m.path.string() + " line " + std::to_string(line_no);
-    if (header.empty()) {
-      header = cells;
-      const bool angle = header == std::vector<std::string>{"time", "angle"};
-      const bool displacement = header.size() == static_cast<std::size_t>(d) + 1 && header[0] == "time" && header[1] == "x" &&
-                                header[2] == "y" && (d == 2 || header[3] == "z");
-      if (!angle && !displacement)
-        r.fail("file", where + ": the header must be \"time,angle\" or \"time,x,y" + std::string(d == 3 ? ",z" : "") + "\"");
-      m.table_is_angle = angle;
-      continue;
-    }
-    if (cells.size() != header.size()) r.fail("file", where + ": expected " + std::to_string(header.size()) + " values");
-    Real values[4] = {0, 0, 0, 0};
-    for (std::size_t c = 0; c < cells.size(); ++c) {
-      char* end = nullptr;
-      values[c] = std::strtod(cells[c].c_str(), &end);
-      if (cells[c].empty() || *end != '\0' || !std::isfinite(values[c]))
-        r.fail("file", where + ": \"" + cells[c] + "\" is not a number");
-    }
-    if (!m.table_time.empty() && !(values[0] > m.table_time.back()))
-      r.fail("file", where + ": times must increase strictly");
-    m.table_time.push_back(values[0]);
-    m.table_value.push_back(m.table_is_angle ? Vec3{values[1] * std::numbers::pi / 180.0, 0.0, 0.0}
-                                             : Vec3{values[1], values[2], d == 3 ? values[3] : 0.0});
-  }
-  if (m.table_time.size() < 2) r.fail("file", m.path.string() + ": a motion table needs at least two rows");
-}
-
-// motion = { type = ..., ... } (interfaces.md: Motions). Angles in degrees, rates in rpm or rad/s;
-// stored in radians and rad/s.
-MotionSpec parse_motion(Reader& r, int d, const std::filesystem::path& file_path) {
-  MotionSpec m;
-  m.type = choose<MotionType>(r, "type");
-  const Real deg = std::numbers::pi / 180.0;
-  auto rate = [&](bool required) {
-    const auto rpm = r.optional_real("rpm");
-    const auto omega = r.optional_real("omega");
-    if (rpm && omega) r.fail("omega", "give rpm or omega, not both");
-    if (!rpm && !omega && required) r.fail("rpm", "required key is missing (or omega [rad/s])");
-    return rpm ? *rpm * 2.0 * std::numbers::pi / 60.0 : omega.value_or(0.0);
-  };
-  const bool rotates = m.type == MotionType::Rotation || m.type == MotionType::FreeRotation || m.type == MotionType::Table;
-  m.center = r.vec("center", d, rotates && m.type != MotionType::Table ? std::nullopt : std::optional<Vec3>(Vec3{0.0, 0.0, 0.0}));
-  if (rotates && d == 3) m.axis = unit_axis(r, "axis", m.axis);
-  if (m.type == MotionType::Rotation) {
-    m.omega = rate(true);
-    m.ramp_time = r.real("ramp_time", 0.0);
-    require(m.ramp_time >= 0.0, r, "ramp_time", "must be >= 0 [s]");
-    m.angle = r.real("angle", 0.0) * deg;
-  } else if (m.type == MotionType::FreeRotation) {
-    m.omega = rate(false);
-    m.inertia = r.real("inertia");
-    require(m.inertia > 0.0, r, "inertia", d == 2 ? "must be positive [kg m^2 per metre of depth]" : "must be positive [kg m^2]");
-    m.torque = r.real("torque", 0.0);
-    m.angle = r.real("angle", 0.0) * deg;
-  } else if (m.type == MotionType::Translation) {
-    m.velocity = r.vec("velocity", d);
-  } else if (m.type == MotionType::Oscillation) {
-    Vec3 axis = r.vec("axis", d);
-    const Real n = std::sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
-    if (!(n > 0.0)) r.fail("axis", "must not be zero");
-    for (auto& c : axis) c /= n;
-    m.axis = axis;
-    m.amplitude = r.real("amplitude");
-    require(m.amplitude >= 0.0, r, "amplitude", "must be >= 0 [m]");
-    m.frequency = r.real("frequency");
-    require(m.frequency > 0.0, r, "frequency", "must be positive [Hz]");
-    m.phase = r.real("phase", 0.0) * deg;
-  } else {  // table
-    m.file = r.string("file");
-    m.path = file_path.parent_path() / m.file;
-    if (!std::filesystem::is_regular_file(m.path)) r.fail("file", "motion table not found: " + m.path.string());
-    read_motion_table(r, d, m);
-  }
-  return m;
-}
-
 }  // namespace
 
 Scene parse_scene_text(const std::string& text, const std::filesystem::path& file_path,
@@ -540,33 +426,10 @@ std::string resolved_scene_toml(const Scene& s) {
   }
   if (!s.bodies.empty()) {
     toml::array bodies;
-    const Real deg = 180.0 / std::numbers::pi;
     for (const auto& b : s.bodies) {
       toml::table t = solid_table(b.geometry);
       t.insert("name", b.name);
-      const MotionSpec& mo = b.motion;
-      toml::table mt{{"type", str(name_of(mo.type))}, {"center", vec(mo.center)}};
-      if (d == 3 && mo.type != MotionType::Translation) mt.insert("axis", axis_array(mo.axis));
-      if (mo.type == MotionType::Oscillation) mt.insert_or_assign("axis", vec(mo.axis));
-      if (mo.type == MotionType::Rotation) {
-        mt.insert("omega", mo.omega);
-        mt.insert("ramp_time", mo.ramp_time);
-        mt.insert("angle", mo.angle * deg);
-      } else if (mo.type == MotionType::FreeRotation) {
-        mt.insert("omega", mo.omega);
-        mt.insert("inertia", mo.inertia);
-        mt.insert("torque", mo.torque);
-        mt.insert("angle", mo.angle * deg);
-      } else if (mo.type == MotionType::Translation) {
-        mt.insert("velocity", vec(mo.velocity));
-      } else if (mo.type == MotionType::Oscillation) {
-        mt.insert("amplitude", mo.amplitude);
-        mt.insert("frequency", mo.frequency);
-        mt.insert("phase", mo.phase * deg);
-      } else {
-        mt.insert("file", mo.path.string());
-      }
-      t.insert("motion", mt);
+      t.insert("motion", write_motion(b.motion, d));
       bodies.push_back(t);
     }
     root.insert("body", bodies);

@@ -15,7 +15,6 @@ foreach(bullet_part RINGFLOW_BULLET_INCLUDE_DIR RINGFLOW_BULLET_LINEARMATH RINGF
 endforeach()
 
 add_library(ringflow_rigid
-  motion.cpp
   rigid_world.cpp
 )
 target_link_libraries(ringflow_rigid

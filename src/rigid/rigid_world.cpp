@@ -7,7 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "rigid/motion.hpp"
+#include "model/motions.hpp"
 
 namespace ringflow {
 
@@ -37,15 +37,7 @@ btMatrix3x3 frame_with_z_along(const Vec3& axis) {
   return {e1[0], e2[0], axis[0], e1[1], e2[1], axis[1], e1[2], e2[2], axis[2]};
 }
 
-std::string format_vector(const Vec3& v, int dimension) {
-  std::ostringstream out;
-  out << "(" << v[0] << ", " << v[1];
-  if (dimension == 3) out << ", " << v[2];
-  out << ")";
-  return out.str();
-}
 
-Real rpm(Real omega) { return omega * 60.0 / (2.0 * std::numbers::pi); }
 
 // Hands Bullet the pose of a prescribed law at the time set before each step (Bullet reads it in
 // btDiscreteDynamicsWorld::saveKinematicState, at the start of stepSimulation).
@@ -279,42 +271,10 @@ BodyState RigidWorld::bullet_state(std::size_t index) const {
 }
 
 std::vector<std::string> RigidWorld::describe() const {
-  const Impl& w = *impl_;
   std::vector<std::string> lines;
-  for (const Impl::Body& body : w.bodies) {
-    const BodySpec& spec = *body.spec;
-    const MotionSpec& m = spec.motion;
-    const int d = w.dimension;
-    std::ostringstream line;
-    line << spec.name << ": ";
-    if (m.type == MotionType::Rotation) {
-      line << "rotation about " << format_vector(m.center, d) << " axis " << format_vector(body.axis, 3) << ", "
-           << rpm(m.omega) << " rpm, ";
-      if (m.ramp_time > 0.0) line << "ramp " << m.ramp_time << " s";
-      else line << "no ramp";
-      line << " (kinematic Bullet body)";
-    } else if (m.type == MotionType::Translation) {
-      line << "translation from " << format_vector(m.center, d) << " at " << format_vector(m.velocity, d)
-           << " m/s (kinematic Bullet body)";
-    } else if (m.type == MotionType::Oscillation) {
-      line << "oscillation about " << format_vector(m.center, d) << " along " << format_vector(body.axis, d)
-           << ", amplitude " << m.amplitude << " m, " << m.frequency << " Hz, phase " << m.phase
-           << " rad (kinematic Bullet body)";
-    } else if (m.type == MotionType::Table) {
-      line << "table motion " << (m.file.empty() ? std::string("(in memory)") : m.file) << ", "
-           << m.table_time.size() << " rows over [" << m.table_time.front() << ", " << m.table_time.back()
-           << "] s, ";
-      if (m.table_is_angle) line << "angle about " << format_vector(m.center, d) << " axis " << format_vector(body.axis, 3);
-      else line << "displacement of " << format_vector(m.center, d);
-      line << " (kinematic Bullet body)";
-    } else {  // free_rotation
-      const char* per_depth = d == 2 ? " per metre of depth" : "";
-      line << "free rotation about " << format_vector(m.center, d) << " axis " << format_vector(body.axis, 3)
-           << ", I = " << m.inertia << " kg m^2" << per_depth << ", motor torque " << m.torque << " N m" << per_depth
-           << ", start " << rpm(m.omega) << " rpm (dynamic Bullet body on a hinge)";
-    }
-    lines.push_back(line.str());
-  }
+  for (const Impl::Body& body : impl_->bodies)
+    lines.push_back(body.spec->name + ": " + ringflow::describe(body.spec->motion, impl_->dimension) +
+                    (body.free ? " (dynamic Bullet body on a hinge)" : " (kinematic Bullet body)"));
   return lines;
 }
 

@@ -8,6 +8,7 @@
 #include <variant>
 #include <vector>
 
+#include "model/motions.hpp"
 #include "model/shapes.hpp"
 
 namespace ringflow {
@@ -366,22 +367,9 @@ BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_st
     out.expected_max_speed = std::sqrt(2.0 * g_norm * height);
   }
   // ... or the fastest body surface (interfaces: the expected maximum speed).
-  for (std::size_t b = 0; b < scene.bodies.size(); ++b) {
-    const MotionSpec& m = scene.bodies[b].motion;
-    const Real r = out.bodies[b].max_radius;
-    Real speed = 0.0;
-    if (m.type == MotionType::Rotation || m.type == MotionType::FreeRotation) speed = std::abs(m.omega) * r;
-    else if (m.type == MotionType::Translation) speed = std::sqrt(m.velocity[0] * m.velocity[0] + m.velocity[1] * m.velocity[1] + m.velocity[2] * m.velocity[2]);
-    else if (m.type == MotionType::Oscillation) speed = 2.0 * std::numbers::pi * m.frequency * m.amplitude;
-    else if (m.type == MotionType::Table)
-      for (std::size_t k = 1; k < m.table_time.size(); ++k) {
-        const Vec3& a = m.table_value[k - 1];
-        const Vec3& e = m.table_value[k];
-        const Real dv = std::sqrt((e[0] - a[0]) * (e[0] - a[0]) + (e[1] - a[1]) * (e[1] - a[1]) + (e[2] - a[2]) * (e[2] - a[2]));
-        speed = std::max(speed, dv / (m.table_time[k] - m.table_time[k - 1]) * (m.table_is_angle ? r : 1.0));
-      }
-    out.expected_max_speed = std::max(out.expected_max_speed, speed);
-  }
+  for (std::size_t b = 0; b < scene.bodies.size(); ++b)
+    out.expected_max_speed =
+        std::max(out.expected_max_speed, max_surface_speed(scene.bodies[b].motion, out.bodies[b].max_radius));
   return out;
 }
 

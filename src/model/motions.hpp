@@ -1,6 +1,11 @@
 #pragma once
-// Prescribed body motions (docs/scene-format.md, [[body]] motion) as pure functions of time, in
-// double. The rigid world hands these states to the core as they are: a prescribed pose is
+// Body motions (docs/scene-format.md, [[body]] motion), one home: the laws below as pure
+// functions of time in double, whether a motion moves at all, the fastest speed of a point at a
+// given radius, the description, and the keys (parse and write, model/scene.cpp calls them).
+// Adding a prescribed motion type: its name in model/choices.hpp and its law, keys and
+// description here; the rigid module (src/rigid) runs every prescribed law as a kinematic body.
+//
+// The laws, in double. The rigid world hands these states to the core as they are: a prescribed pose is
 // evaluated at t, never integrated, so thousands of revolutions do not drift.
 //
 //   rotation       about `center` and the unit `axis` (2D: z). With T = ramp_time > 0 the rate
@@ -23,11 +28,23 @@
 // reference_center is motion.center for every law; R maps the reference frame to the world
 // (BodyState in core/bodies.hpp).
 #include <array>
+#include <string>
 
 #include "core/bodies.hpp"
 #include "model/scene.hpp"
 
 namespace ringflow {
+
+// False for a motion that never moves its body (a rotation or translation at zero speed, a
+// constant table): such a body is a static wall.
+bool moves(const MotionSpec& motion);
+
+// The fastest speed of a body point at distance `radius` from the motion's centre, over the
+// whole motion [m/s] (free rotation: its initial rate).
+Real max_surface_speed(const MotionSpec& motion, Real radius);
+
+// One line: the law and its parameters (the rigid module adds how it drives the body).
+std::string describe(const MotionSpec& motion, int dimension);
 
 // The state of a body that follows `motion` at time t [s]. `dimension` 2 rotates about z.
 BodyState prescribed_state(const MotionSpec& motion, int dimension, Real t);
