@@ -42,6 +42,7 @@ add_library(ringflow_core
   src/model/keys.cpp
   src/model/shapes.cpp
   src/model/motions.cpp
+  src/model/probes.cpp
   src/model/overrides.cpp
   src/io/hdf5_writer.cpp
   src/io/text_output.cpp

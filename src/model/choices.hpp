@@ -1,7 +1,9 @@
 #pragma once
-// The scene's named choices as enums, each with its one list of names (the scene file's words).
-// Parsing, the resolved-scene writer and the generated key tables of docs/scene-format.md all
-// read these lists; sim/solver_settings.cpp maps them onto the solvers' own types.
+// The scene's named choices as enums, each with its one list of names (the scene file's words):
+// the solver options and length units here, shapes in model/shapes.hpp, motions in
+// model/motions.hpp, probes in model/probes.hpp. Parsing, the resolved-scene writer and the
+// generated key tables of docs/scene-format.md read these lists; sim/solver_settings.cpp maps
+// the solver options onto the solvers' own types.
 #include <array>
 #include <optional>
 #include <string>
@@ -16,14 +18,6 @@ enum class PressureSource { Standard, KondoKoshizuka };
 enum class PreconditionerChoice { Jacobi, IncompleteCholesky };
 enum class DiffusionTermChoice { Fourtakas, Molteni };
 enum class IntegratorChoice { Symplectic, Verlet };
-enum class ShapeKind { Tank, Box, Cylinder, Annulus, Mesh };
-// A solid gets its wall and dummy layers inside its surface, a container outside (the inside is
-// fluid domain).
-enum class Role { Solid, Container };
-// Round shapes: on the global lattice, or (2D) on concentric rings.
-enum class ParticlePlacement { Lattice, Rings };
-enum class MotionType { Rotation, Translation, Oscillation, Table, FreeRotation };
-enum class ProbeType { SurgeFront, Pressure, BodyLoad };
 enum class LengthUnit { Metre, Centimetre, Millimetre, Inch };
 
 template <class E>
@@ -54,32 +48,6 @@ struct ChoiceNames<IntegratorChoice> {
                                     std::pair{IntegratorChoice::Verlet, "verlet"}};
 };
 
-template <>
-struct ChoiceNames<ShapeKind> {
-  static constexpr std::array names{std::pair{ShapeKind::Tank, "tank"}, std::pair{ShapeKind::Box, "box"},
-                                    std::pair{ShapeKind::Cylinder, "cylinder"}, std::pair{ShapeKind::Annulus, "annulus"},
-                                    std::pair{ShapeKind::Mesh, "mesh"}};
-};
-template <>
-struct ChoiceNames<Role> {
-  static constexpr std::array names{std::pair{Role::Solid, "solid"}, std::pair{Role::Container, "container"}};
-};
-template <>
-struct ChoiceNames<ParticlePlacement> {
-  static constexpr std::array names{std::pair{ParticlePlacement::Lattice, "lattice"},
-                                    std::pair{ParticlePlacement::Rings, "rings"}};
-};
-template <>
-struct ChoiceNames<MotionType> {
-  static constexpr std::array names{std::pair{MotionType::Rotation, "rotation"}, std::pair{MotionType::Translation, "translation"},
-                                    std::pair{MotionType::Oscillation, "oscillation"}, std::pair{MotionType::Table, "table"},
-                                    std::pair{MotionType::FreeRotation, "free_rotation"}};
-};
-template <>
-struct ChoiceNames<ProbeType> {
-  static constexpr std::array names{std::pair{ProbeType::SurgeFront, "surge_front"}, std::pair{ProbeType::Pressure, "pressure"},
-                                    std::pair{ProbeType::BodyLoad, "body_load"}};
-};
 template <>
 struct ChoiceNames<LengthUnit> {
   static constexpr std::array names{std::pair{LengthUnit::Metre, "m"}, std::pair{LengthUnit::Centimetre, "cm"},

@@ -5,6 +5,8 @@
 // `ringflow keys` prints them as the Markdown tables of docs/scene-format.md (a test keeps the
 // doc current). Adding a key to one of these sections is one entry here. Internal to model/.
 #include <functional>
+#include <map>
+#include <set>
 #include <string>
 #include <toml++/toml.h>
 #include <vector>
@@ -40,6 +42,21 @@ void read_sph(Reader& r, SphParams& p, int dimension);
 // rates in rpm or rad/s in the file, radians and rad/s in MotionSpec.
 MotionSpec parse_motion(Reader& r, int dimension, const std::filesystem::path& scene_file);
 toml::table write_motion(const MotionSpec& motion, int dimension);
+
+// Shapes (model/shapes.cpp): the keys of a [[fluid_region]], of a [[wall]] or [[body]] (`body`:
+// no tank), of a mesh shape, and a box's min/max.
+void parse_box(Reader& r, int d, Vec3& mn, Vec3& mx);
+MeshShape parse_mesh_shape(Reader& r, int d, const std::filesystem::path& file_path, bool with_role);
+void parse_solid_shape(Reader& r, int d, const std::filesystem::path& file_path, WallSpec& w, bool body);
+FluidRegion parse_fluid_region(Reader& r, int d, const std::filesystem::path& file_path, Real l0);
+toml::table write_mesh_shape(const MeshShape& ms, bool with_role, int d);
+toml::table write_fluid_region(const FluidRegion& fr, int d);
+toml::table write_solid_shape(const WallSpec& w, int d);
+
+// Probes (model/probes.cpp); per_type and names count and check the names over the scene.
+ProbeSpec parse_probe(Reader& r, const Scene& s, const std::filesystem::path& file_path, std::map<std::string, int>& per_type,
+                      std::set<std::string>& names);
+toml::table write_probe(const ProbeSpec& p, int d);
 
 template <class S>
 toml::table write_section(const std::vector<KeySpec<S>>& keys, const S& section, int dimension) {

@@ -28,12 +28,45 @@
 // reference_center is motion.center for every law; R maps the reference frame to the world
 // (BodyState in core/bodies.hpp).
 #include <array>
+#include <filesystem>
 #include <string>
+#include <vector>
 
 #include "core/bodies.hpp"
-#include "model/scene.hpp"
+#include "model/choices.hpp"
 
 namespace ringflow {
+
+enum class MotionType { Rotation, Translation, Oscillation, Table, FreeRotation };
+template <>
+struct ChoiceNames<MotionType> {
+  static constexpr std::array names{std::pair{MotionType::Rotation, "rotation"}, std::pair{MotionType::Translation, "translation"},
+                                    std::pair{MotionType::Oscillation, "oscillation"}, std::pair{MotionType::Table, "table"},
+                                    std::pair{MotionType::FreeRotation, "free_rotation"}};
+};
+
+// A body's motion (interfaces: Motions). Angles are stored in radians, speeds in rad/s.
+struct MotionSpec {
+  MotionType type = MotionType::Rotation;
+  Vec3 center{0.0, 0.0, 0.0};     // rotation centre (the body frame's origin of rotation) [m]
+  Vec3 axis{0.0, 0.0, 1.0};       // rotation / oscillation axis (unit); 2D rotations: z
+  Real omega = 0.0;               // rotation: final rate; free_rotation: initial rate [rad/s]
+  Real ramp_time = 0.0;           // rotation: omega (1 - cos(pi t / ramp)) / 2 until ramp [s]
+  Real angle = 0.0;               // initial angle [rad]
+  Vec3 velocity{0.0, 0.0, 0.0};   // translation [m/s]
+  Real amplitude = 0.0;           // oscillation [m]
+  Real frequency = 0.0;           // oscillation [Hz]
+  Real phase = 0.0;               // oscillation [rad]: x = c + A sin(2 pi f t + phase) axis
+  // table: the CSV (time, angle [deg]) about center/axis, or (time, x, y[, z]) displacements [m]
+  std::string file;
+  std::filesystem::path path;
+  bool table_is_angle = true;
+  std::vector<Real> table_time;
+  std::vector<Vec3> table_value;  // angle (radians) in [0], or the displacement
+  Real inertia = 0.0;             // free_rotation [kg m^2] (per metre of depth in 2D)
+  Real torque = 0.0;              // free_rotation: motor (+) or brake (-) torque about axis [N m]
+};
+
 
 // False for a motion that never moves its body (a rotation or translation at zero speed, a
 // constant table): such a body is a static wall.

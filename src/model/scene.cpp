@@ -2,10 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <fstream>
 #include <map>
-#include <numbers>
 #include <set>
 #include <sstream>
 #include <toml++/toml.h>
@@ -41,97 +39,12 @@ std::string format_vec(const Vec3& v, int d) {
   return os.str();
 }
 
-void parse_box(Reader& r, int d, Vec3& mn, Vec3& mx) {
-  mn = r.vec("min", d);
-  mx = r.vec("max", d);
-  for (int a = 0; a < d; ++a)
-    if (!(mx[a] > mn[a])) r.fail("max", "must exceed min along every axis (axis " + std::to_string(a) + ")");
-}
-
 bool boxes_overlap(const Vec3& amin, const Vec3& amax, const Vec3& bmin, const Vec3& bmax, int d, Real tol) {
   for (int a = 0; a < d; ++a)
     if (amax[a] <= bmin[a] + tol || bmax[a] <= amin[a] + tol) return false;
   return true;
 }
 
-// shape = "mesh" keys (interfaces.md: Shapes). The file must exist; reading and voxelising it is
-// the geometry library's work when the scene is built.
-MeshShape parse_mesh_shape(Reader& r, int d, const std::filesystem::path& file_path, bool with_role) {
-  const std::string file = file_path.string();
-  MeshShape m;
-  m.file = r.string("mesh");
-  m.path = file_path.parent_path() / m.file;
-  if (!std::filesystem::is_regular_file(m.path)) r.fail("mesh", "mesh file not found: " + m.path.string());
-  m.units = choose<LengthUnit>(r, "units", m.units);
-  m.scale = r.real("scale", m.scale);
-  if (!(m.scale > 0.0)) r.fail("scale", "must be positive");
-  m.translate = r.vec("translate", d, m.translate);
-  if (const toml::table* rot = r.subtable("rotate")) {
-    Reader rr(*rot, r.key("rotate"), file);
-    if (d == 3) {
-      m.rotate_axis = rr.vec("axis", 3);
-      if (m.rotate_axis[0] == 0.0 && m.rotate_axis[1] == 0.0 && m.rotate_axis[2] == 0.0) rr.fail("axis", "must not be zero");
-    }
-    m.rotate_angle = rr.real("angle");
-    m.rotate_center = rr.vec("center", d, m.rotate_center);
-    rr.finish();
-  }
-  if (with_role) m.role = choose<Role>(r, "role", m.role);
-  if (d == 2) {
-    if (const toml::table* sl = r.subtable("slice")) {
-      Reader sr(*sl, r.key("slice"), file);
-      m.slice_normal = sr.vec("normal", 3, m.slice_normal);
-      if (m.slice_normal[0] == 0.0 && m.slice_normal[1] == 0.0 && m.slice_normal[2] == 0.0) sr.fail("normal", "must not be zero");
-      m.slice_offset = sr.real("offset", m.slice_offset);
-      sr.finish();
-    }
-  } else if (r.has("slice")) {
-    r.fail("slice", "only a 2D scene cuts a mesh by a plane");
-  }
-  return m;
-}
-
-
-// The shape keys of a [[wall]] or a [[body]] (interfaces.md: Shapes).
-void parse_solid_shape(Reader& r, int d, const std::filesystem::path& file_path, WallSpec& w, bool body) {
-  if (body) {
-    const std::string hint = r.string("shape") == "tank" ? " (a tank is a static wall)" : "";
-    w.shape = choose<ShapeKind>(r, "shape", std::nullopt, {ShapeKind::Box, ShapeKind::Cylinder, ShapeKind::Annulus, ShapeKind::Mesh},
-                                hint);
-  } else {
-    w.shape = choose<ShapeKind>(r, "shape", ShapeKind::Tank);
-  }
-  if (w.shape == ShapeKind::Mesh) {
-    w.mesh = parse_mesh_shape(r, d, file_path, true);
-    w.role = w.mesh->role;
-  } else if (w.shape == ShapeKind::Cylinder || w.shape == ShapeKind::Annulus) {
-    if (w.shape == ShapeKind::Cylinder) {
-      w.role = choose<Role>(r, "role", w.role);
-      w.radius = r.real("radius");
-      if (!(w.radius > 0.0)) r.fail("radius", "must be positive");
-    } else {
-      w.role = Role::Container;  // the annulus is the fluid's region; its material lies outside it
-      w.inner_radius = r.real("inner_radius");
-      w.outer_radius = r.real("outer_radius");
-      if (!(w.inner_radius > 0.0)) r.fail("inner_radius", "must be positive (a cylinder container has no inner surface)");
-      if (!(w.outer_radius > w.inner_radius)) r.fail("outer_radius", "must exceed inner_radius");
-    }
-    w.center = r.vec("center", d);
-    w.placement = choose<ParticlePlacement>(r, "placement", w.placement);
-    if (d == 3) {
-      if (w.placement == ParticlePlacement::Rings) r.fail("placement", "\"rings\" is available in 2D only");
-      w.axis = unit_axis(r, "axis", w.axis);
-      w.length = r.real("length");
-      if (!(w.length > 0.0)) r.fail("length", "must be positive");
-    }
-  } else {
-    if (w.shape == ShapeKind::Box) w.role = choose<Role>(r, "role", w.role);
-    parse_box(r, d, w.min, w.max);
-  }
-}
-
-// A motion table: a header `time,angle` (degrees) or `time,x,y[,z]` (metres), then rows with
-// strictly increasing times.
 }  // namespace
 
 Scene parse_scene_text(const std::string& text, const std::filesystem::path& file_path,
@@ -182,39 +95,7 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
   if (const toml::array* regions = array_of_tables(top, root, "fluid_region")) {
     for (std::size_t i = 0; i < regions->size(); ++i) {
       Reader r(*regions->get(i)->as_table(), "fluid_region[" + std::to_string(i) + "]", file);
-      FluidRegion fr;
-      fr.shape = choose<ShapeKind>(r, "shape", ShapeKind::Box,
-                                   {ShapeKind::Box, ShapeKind::Cylinder, ShapeKind::Annulus, ShapeKind::Mesh});
-      if (fr.shape == ShapeKind::Mesh) {
-        fr.mesh = parse_mesh_shape(r, d, file_path, false);
-      } else if (fr.shape == ShapeKind::Cylinder || fr.shape == ShapeKind::Annulus) {
-        fr.center = r.vec("center", d);
-        if (fr.shape == ShapeKind::Cylinder) {
-          fr.outer_radius = r.real("radius");
-          if (!(fr.outer_radius > 0.0)) r.fail("radius", "must be positive");
-        } else {
-          fr.inner_radius = r.real("inner_radius");
-          fr.outer_radius = r.real("outer_radius");
-          if (!(fr.inner_radius >= 0.0)) r.fail("inner_radius", "must not be negative");
-          if (!(fr.outer_radius > fr.inner_radius)) r.fail("outer_radius", "must exceed inner_radius");
-        }
-        fr.placement = choose<ParticlePlacement>(r, "placement", fr.placement);
-        if (d == 3 && fr.placement == ParticlePlacement::Rings) r.fail("placement", "\"rings\" is available in 2D only");
-        if (d == 3) {
-          fr.axis = r.vec("axis", 3, fr.axis);
-          const Real n = std::sqrt(fr.axis[0] * fr.axis[0] + fr.axis[1] * fr.axis[1] + fr.axis[2] * fr.axis[2]);
-          if (!(n > 0.0)) r.fail("axis", "must not be zero");
-          for (auto& c : fr.axis) c /= n;
-          fr.length = r.real("length");
-          if (!(fr.length > 0.0)) r.fail("length", "must be positive");
-        }
-        round_bounds(fr.center, fr.axis, fr.outer_radius, fr.length, d, fr.min, fr.max);
-      } else {
-        parse_box(r, d, fr.min, fr.max);
-        for (int a = 0; a < d; ++a)
-          if (fr.max[a] - fr.min[a] < l0 * (1.0 - 1e-9))
-            r.fail("max", "region thinner than one spacing along axis " + std::to_string(a) + ": it holds no particle");
-      }
+      FluidRegion fr = parse_fluid_region(r, d, file_path, l0);
       r.finish();
       s.fluid_regions.push_back(fr);
     }
@@ -283,47 +164,7 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
     std::set<std::string> names;
     for (std::size_t i = 0; i < probes->size(); ++i) {
       Reader r(*probes->get(i)->as_table(), "probe[" + std::to_string(i) + "]", file);
-      ProbeSpec p;
-      const std::string type = r.string("type");
-      if (type == "water_level" || type == "water_ring")
-        r.fail("type", "\"" + type + "\" probes are planned and not available yet");
-      p.type = choose<ProbeType>(r, "type");
-      const std::string type_name = str(name_of(p.type));
-      const int k = per_type[type_name]++;
-      p.name = r.string("name", type_name + std::to_string(k));
-      require(!p.name.empty() && p.name.find(',') == std::string::npos, r, "name", "must be non-empty without commas");
-      if (!names.insert(type_name + ":" + p.name).second) r.fail("name", "duplicate probe name \"" + p.name + "\"");
-      if (p.type == ProbeType::BodyLoad) {
-        p.body = r.string("body");
-        const bool known = std::any_of(s.bodies.begin(), s.bodies.end(), [&](const BodySpec& b) { return b.name == p.body; });
-        if (!known) r.fail("body", "no [[body]] is named \"" + p.body + "\"");
-        if (!r.has("name")) p.name = p.body;
-      } else if (p.type == ProbeType::SurgeFront) {
-        p.wall = r.optional_real("wall");
-        p.direction = r.integer("direction", 1);
-        require(p.direction == 1 || p.direction == -1, r, "direction", "must be +1 or -1");
-        p.floor = r.optional_real("floor");
-        p.column_width = r.optional_real("column_width");
-        if (p.column_width) require(*p.column_width > 0.0, r, "column_width", "must be positive");
-        p.reference = r.string("reference", "");
-        if (!p.reference.empty()) {
-          std::filesystem::path ref = file_path.parent_path() / p.reference;
-          if (!std::filesystem::is_regular_file(ref)) r.fail("reference", "file not found: " + ref.string());
-          p.reference = ref.string();
-        }
-      } else {
-        p.position = r.vec("position", d);
-        p.radius = r.optional_real("radius");
-        if (p.radius) require(*p.radius > 0.0, r, "radius", "must be positive");
-        const std::string expected = r.choice("expected", {"none", "hydrostatic"}, "none");
-        p.hydrostatic = expected == "hydrostatic";
-        p.settle_time = r.optional_real("settle_time");
-        if (p.settle_time)
-          require(*p.settle_time >= 0.0 && *p.settle_time < s.simulation.end_time, r, "settle_time",
-                  "must be in [0, end_time)");
-        p.noise_window = r.real("noise_window", 0.05);
-        require(p.noise_window > 0.0, r, "noise_window", "must be positive");
-      }
+      ProbeSpec p = parse_probe(r, s, file_path, per_type, names);
       r.finish();
       s.probes.push_back(p);
     }
@@ -342,92 +183,23 @@ Scene load_scene(const std::filesystem::path& file, const std::vector<std::strin
 
 std::string resolved_scene_toml(const Scene& s) {
   const int d = s.simulation.dimension;
-  auto vec = [d](const Vec3& v) {
-    toml::array a;
-    for (int i = 0; i < d; ++i) a.push_back(v[i]);
-    return a;
-  };
   toml::table root;
   root.insert("simulation", write_section(simulation_keys(), s.simulation, d));
   root.insert("fluid", write_section(fluid_keys(), s.fluid, d));
   root.insert("mps", write_section(mps_keys(), s.mps, d));
   root.insert("sph", write_section(sph_keys(), s.sph, d));
-  auto mesh_table = [&](const MeshShape& ms, bool with_role) {
-    toml::table t{{"shape", "mesh"}, {"mesh", ms.file}, {"units", str(name_of(ms.units))}, {"scale", ms.scale}, {"translate", vec(ms.translate)}};
-    if (ms.rotate_angle != 0.0) {
-      toml::table rot{{"angle", ms.rotate_angle}, {"center", vec(ms.rotate_center)}};
-      if (d == 3) {
-        toml::array axis;
-        for (Real c : ms.rotate_axis) axis.push_back(c);
-        rot.insert("axis", axis);
-      }
-      t.insert("rotate", rot);
-    }
-    if (with_role) t.insert("role", str(name_of(ms.role)));
-    if (d == 2) {
-      toml::array normal;
-      for (Real c : ms.slice_normal) normal.push_back(c);
-      t.insert("slice", toml::table{{"normal", normal}, {"offset", ms.slice_offset}});
-    }
-    return t;
-  };
   toml::array regions;
-  for (const auto& fr : s.fluid_regions)
-    if (fr.mesh) {
-      regions.push_back(mesh_table(*fr.mesh, false));
-    } else if (fr.shape == ShapeKind::Cylinder || fr.shape == ShapeKind::Annulus) {
-      toml::table t{{"shape", str(name_of(fr.shape))}, {"center", vec(fr.center)}, {"placement", str(name_of(fr.placement))}};
-      if (fr.shape == ShapeKind::Cylinder) t.insert("radius", fr.outer_radius);
-      else {
-        t.insert("inner_radius", fr.inner_radius);
-        t.insert("outer_radius", fr.outer_radius);
-      }
-      if (d == 3) {
-        toml::array axis;
-        for (Real c : fr.axis) axis.push_back(c);
-        t.insert("axis", axis);
-        t.insert("length", fr.length);
-      }
-      regions.push_back(t);
-    } else {
-      regions.push_back(toml::table{{"shape", str(name_of(fr.shape))}, {"min", vec(fr.min)}, {"max", vec(fr.max)}});
-    }
+  for (const auto& fr : s.fluid_regions) regions.push_back(write_fluid_region(fr, d));
   root.insert("fluid_region", regions);
-  auto axis_array = [](const Vec3& a) {
-    toml::array t;
-    for (Real c : a) t.push_back(c);
-    return t;
-  };
-  auto solid_table = [&](const WallSpec& w) {
-    if (w.mesh) return mesh_table(*w.mesh, true);
-    if (w.shape == ShapeKind::Cylinder || w.shape == ShapeKind::Annulus) {
-      toml::table t{{"shape", str(name_of(w.shape))}, {"center", vec(w.center)}, {"placement", str(name_of(w.placement))}};
-      if (w.shape == ShapeKind::Cylinder) {
-        t.insert("role", str(name_of(w.role)));
-        t.insert("radius", w.radius);
-      } else {
-        t.insert("inner_radius", w.inner_radius);
-        t.insert("outer_radius", w.outer_radius);
-      }
-      if (d == 3) {
-        t.insert("axis", axis_array(w.axis));
-        t.insert("length", w.length);
-      }
-      return t;
-    }
-    if (w.shape == ShapeKind::Box)
-      return toml::table{{"shape", "box"}, {"role", str(name_of(w.role))}, {"min", vec(w.min)}, {"max", vec(w.max)}};
-    return toml::table{{"shape", str(name_of(w.shape))}, {"min", vec(w.min)}, {"max", vec(w.max)}};
-  };
   if (!s.walls.empty()) {
     toml::array walls;
-    for (const auto& w : s.walls) walls.push_back(solid_table(w));
+    for (const auto& w : s.walls) walls.push_back(write_solid_shape(w, d));
     root.insert("wall", walls);
   }
   if (!s.bodies.empty()) {
     toml::array bodies;
     for (const auto& b : s.bodies) {
-      toml::table t = solid_table(b.geometry);
+      toml::table t = write_solid_shape(b.geometry, d);
       t.insert("name", b.name);
       t.insert("motion", write_motion(b.motion, d));
       bodies.push_back(t);
@@ -437,23 +209,7 @@ std::string resolved_scene_toml(const Scene& s) {
   if (!s.probes.empty()) {
     toml::array probes;
     for (const auto& p : s.probes) {
-      toml::table t{{"type", str(name_of(p.type))}, {"name", p.name}};
-      if (p.type == ProbeType::BodyLoad) {
-        t.insert("body", p.body);
-      } else if (p.type == ProbeType::SurgeFront) {
-        if (p.wall) t.insert("wall", *p.wall);
-        t.insert("direction", p.direction);
-        if (p.floor) t.insert("floor", *p.floor);
-        if (p.column_width) t.insert("column_width", *p.column_width);
-        if (!p.reference.empty()) t.insert("reference", p.reference);
-      } else {
-        t.insert("position", vec(p.position));
-        if (p.radius) t.insert("radius", *p.radius);
-        t.insert("expected", p.hydrostatic ? "hydrostatic" : "none");
-        if (p.settle_time) t.insert("settle_time", *p.settle_time);
-        t.insert("noise_window", p.noise_window);
-      }
-      probes.push_back(t);
+      probes.push_back(write_probe(p, d));
     }
     root.insert("probe", probes);
   }

@@ -12,6 +12,9 @@
 
 #include "core/types.hpp"
 #include "model/choices.hpp"
+#include "model/motions.hpp"
+#include "model/probes.hpp"
+#include "model/shape_specs.hpp"
 
 namespace ringflow {
 
@@ -80,77 +83,8 @@ struct SphParams {
   Real support_radius() const;
 };
 
-// A mesh shape (shape = "mesh"), voxelised on the global lattice by the geometry library:
-// the file (resolved against the scene file's folder), its units and placement
-// x' = R (units * scale * x) + translate (R: `rotate.angle` degrees about `rotate.axis` through
-// `rotate.center`), the role, and in 2D the plane that cuts it (the cut is laid into z = 0).
-struct MeshShape {
-  std::string file;            // as written in the scene
-  std::filesystem::path path;  // resolved
-  LengthUnit units = LengthUnit::Metre;
-  Real scale = 1.0;
-  Vec3 translate{0.0, 0.0, 0.0};
-  Vec3 rotate_axis{0.0, 0.0, 1.0};
-  Real rotate_angle = 0.0;     // [deg]
-  Vec3 rotate_center{0.0, 0.0, 0.0};
-  Role role = Role::Solid;     // walls; a fluid region fills the inside
-  Vec3 slice_normal{0.0, 0.0, 1.0};
-  Real slice_offset = 0.0;
-};
 
-struct FluidRegion {
-  ShapeKind shape = ShapeKind::Box;  // box | cylinder | annulus | mesh
-  Vec3 min{}, max{};              // box: the faces; cylinder, annulus: the bounding box
-  std::optional<MeshShape> mesh;  // shape = "mesh": the inside of the mesh
-  // shape = "cylinder" (inner_radius = 0) | "annulus": inner_radius <= r < outer_radius from the
-  // axis through `center` (2D: z; 3D: `axis`, within length / 2 of the centre along it).
-  Vec3 center{0.0, 0.0, 0.0};
-  Real inner_radius = 0.0, outer_radius = 0.0;
-  Vec3 axis{0.0, 0.0, 1.0};
-  Real length = 0.0;
-  // cylinder, annulus: "lattice" (the global lattice) | "rings" (2D: concentric rings at spacing
-  // l0 from the outer surface inwards, as ring-placed walls: no gap or overlap at a round wall).
-  ParticlePlacement placement = ParticlePlacement::Lattice;
-};
 
-struct WallSpec {
-  ShapeKind shape = ShapeKind::Tank;
-  Vec3 min{}, max{};              // tank, box: the faces
-  std::optional<MeshShape> mesh;  // shape = "mesh"
-  Role role = Role::Solid;        // box, cylinder, mesh
-  Vec3 center{0.0, 0.0, 0.0};     // cylinder: a point of the axis, the middle of its length
-  Real radius = 0.0;
-  Vec3 axis{0.0, 0.0, 1.0};       // 3D (unit); 2D: z
-  Real length = 0.0;              // 3D
-  // annulus: the fluid lies between inner_radius and outer_radius; layers inside the inner
-  // surface and outside the outer one (a solid core in a container).
-  Real inner_radius = 0.0, outer_radius = 0.0;
-  // cylinder, annulus: "lattice" (the global lattice, as the fluid) | "rings" (2D: concentric
-  // rings at spacing l0 behind each round surface, no staircase).
-  ParticlePlacement placement = ParticlePlacement::Lattice;
-};
-
-// A body's motion (interfaces: Motions). Angles are stored in radians, speeds in rad/s.
-struct MotionSpec {
-  MotionType type = MotionType::Rotation;
-  Vec3 center{0.0, 0.0, 0.0};     // rotation centre (the body frame's origin of rotation) [m]
-  Vec3 axis{0.0, 0.0, 1.0};       // rotation / oscillation axis (unit); 2D rotations: z
-  Real omega = 0.0;               // rotation: final rate; free_rotation: initial rate [rad/s]
-  Real ramp_time = 0.0;           // rotation: omega (1 - cos(pi t / ramp)) / 2 until ramp [s]
-  Real angle = 0.0;               // initial angle [rad]
-  Vec3 velocity{0.0, 0.0, 0.0};   // translation [m/s]
-  Real amplitude = 0.0;           // oscillation [m]
-  Real frequency = 0.0;           // oscillation [Hz]
-  Real phase = 0.0;               // oscillation [rad]: x = c + A sin(2 pi f t + phase) axis
-  // table: the CSV (time, angle [deg]) about center/axis, or (time, x, y[, z]) displacements [m]
-  std::string file;
-  std::filesystem::path path;
-  bool table_is_angle = true;
-  std::vector<Real> table_time;
-  std::vector<Vec3> table_value;  // angle (radians) in [0], or the displacement
-  Real inertia = 0.0;             // free_rotation [kg m^2] (per metre of depth in 2D)
-  Real torque = 0.0;              // free_rotation: motor (+) or brake (-) torque about axis [N m]
-};
 
 struct BodySpec {
   std::string name;
@@ -160,23 +94,6 @@ struct BodySpec {
   bool moves() const;
 };
 
-struct ProbeSpec {
-  ProbeType type = ProbeType::SurgeFront;
-  std::string body;  // body_load: the body's name
-  std::string name;
-  // surge_front
-  std::optional<Real> wall;       // x of the face the column stands against
-  int direction = 1;
-  std::optional<Real> floor;      // y of the floor
-  std::optional<Real> column_width;  // L of Martin & Moyce; default: the fluid's extent along x
-  std::string reference;          // CSV (T, Z) to validate against, resolved to an absolute path
-  // pressure
-  Vec3 position{};
-  std::optional<Real> radius;     // [m]; default r_e of the number density
-  bool hydrostatic = false;       // expected = "hydrostatic": compare the mean with rho g (H - y)
-  std::optional<Real> settle_time;  // statistics from this time on [s]; default end_time / 2
-  Real noise_window = 0.05;       // width of the moving average the noise is measured about [s]
-};
 
 struct Scene {
   std::filesystem::path file;  // the scene file as given

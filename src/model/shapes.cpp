@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "model/keys.hpp"
+
 namespace ringflow {
 
 namespace {
@@ -208,5 +210,190 @@ PrimitiveGeometry primitive_geometry(const WallSpec& w, int d) {
 AnnulusGeometry round_region_geometry(const FluidRegion& r, int d) {
   return AnnulusGeometry(r.center, r.axis, r.inner_radius, r.outer_radius, r.length, d);
 }
+
+// ---- keys -----------------------------------------------------------------------------------
+
+namespace model_detail {
+
+void parse_box(Reader& r, int d, Vec3& mn, Vec3& mx) {
+  mn = r.vec("min", d);
+  mx = r.vec("max", d);
+  for (int a = 0; a < d; ++a)
+    if (!(mx[a] > mn[a])) r.fail("max", "must exceed min along every axis (axis " + std::to_string(a) + ")");
+}
+
+// shape = "mesh" keys (interfaces.md: Shapes). The file must exist; reading and voxelising it is
+// the geometry library's work when the scene is built.
+MeshShape parse_mesh_shape(Reader& r, int d, const std::filesystem::path& file_path, bool with_role) {
+  const std::string file = file_path.string();
+  MeshShape m;
+  m.file = r.string("mesh");
+  m.path = file_path.parent_path() / m.file;
+  if (!std::filesystem::is_regular_file(m.path)) r.fail("mesh", "mesh file not found: " + m.path.string());
+  m.units = choose<LengthUnit>(r, "units", m.units);
+  m.scale = r.real("scale", m.scale);
+  if (!(m.scale > 0.0)) r.fail("scale", "must be positive");
+  m.translate = r.vec("translate", d, m.translate);
+  if (const toml::table* rot = r.subtable("rotate")) {
+    Reader rr(*rot, r.key("rotate"), file);
+    if (d == 3) {
+      m.rotate_axis = rr.vec("axis", 3);
+      if (m.rotate_axis[0] == 0.0 && m.rotate_axis[1] == 0.0 && m.rotate_axis[2] == 0.0) rr.fail("axis", "must not be zero");
+    }
+    m.rotate_angle = rr.real("angle");
+    m.rotate_center = rr.vec("center", d, m.rotate_center);
+    rr.finish();
+  }
+  if (with_role) m.role = choose<Role>(r, "role", m.role);
+  if (d == 2) {
+    if (const toml::table* sl = r.subtable("slice")) {
+      Reader sr(*sl, r.key("slice"), file);
+      m.slice_normal = sr.vec("normal", 3, m.slice_normal);
+      if (m.slice_normal[0] == 0.0 && m.slice_normal[1] == 0.0 && m.slice_normal[2] == 0.0) sr.fail("normal", "must not be zero");
+      m.slice_offset = sr.real("offset", m.slice_offset);
+      sr.finish();
+    }
+  } else if (r.has("slice")) {
+    r.fail("slice", "only a 2D scene cuts a mesh by a plane");
+  }
+  return m;
+}
+
+// The shape keys of a [[wall]] or a [[body]] (interfaces.md: Shapes).
+void parse_solid_shape(Reader& r, int d, const std::filesystem::path& file_path, WallSpec& w, bool body) {
+  if (body) {
+    const std::string hint = r.string("shape") == "tank" ? " (a tank is a static wall)" : "";
+    w.shape = choose<ShapeKind>(r, "shape", std::nullopt, {ShapeKind::Box, ShapeKind::Cylinder, ShapeKind::Annulus, ShapeKind::Mesh},
+                                hint);
+  } else {
+    w.shape = choose<ShapeKind>(r, "shape", ShapeKind::Tank);
+  }
+  if (w.shape == ShapeKind::Mesh) {
+    w.mesh = parse_mesh_shape(r, d, file_path, true);
+    w.role = w.mesh->role;
+  } else if (w.shape == ShapeKind::Cylinder || w.shape == ShapeKind::Annulus) {
+    if (w.shape == ShapeKind::Cylinder) {
+      w.role = choose<Role>(r, "role", w.role);
+      w.radius = r.real("radius");
+      if (!(w.radius > 0.0)) r.fail("radius", "must be positive");
+    } else {
+      w.role = Role::Container;  // the annulus is the fluid's region; its material lies outside it
+      w.inner_radius = r.real("inner_radius");
+      w.outer_radius = r.real("outer_radius");
+      if (!(w.inner_radius > 0.0)) r.fail("inner_radius", "must be positive (a cylinder container has no inner surface)");
+      if (!(w.outer_radius > w.inner_radius)) r.fail("outer_radius", "must exceed inner_radius");
+    }
+    w.center = r.vec("center", d);
+    w.placement = choose<ParticlePlacement>(r, "placement", w.placement);
+    if (d == 3) {
+      if (w.placement == ParticlePlacement::Rings) r.fail("placement", "\"rings\" is available in 2D only");
+      w.axis = unit_axis(r, "axis", w.axis);
+      w.length = r.real("length");
+      if (!(w.length > 0.0)) r.fail("length", "must be positive");
+    }
+  } else {
+    if (w.shape == ShapeKind::Box) w.role = choose<Role>(r, "role", w.role);
+    parse_box(r, d, w.min, w.max);
+  }
+}
+
+FluidRegion parse_fluid_region(Reader& r, int d, const std::filesystem::path& file_path, Real l0) {
+  FluidRegion fr;
+  fr.shape = choose<ShapeKind>(r, "shape", ShapeKind::Box,
+                               {ShapeKind::Box, ShapeKind::Cylinder, ShapeKind::Annulus, ShapeKind::Mesh});
+  if (fr.shape == ShapeKind::Mesh) {
+    fr.mesh = parse_mesh_shape(r, d, file_path, false);
+  } else if (fr.shape == ShapeKind::Cylinder || fr.shape == ShapeKind::Annulus) {
+    fr.center = r.vec("center", d);
+    if (fr.shape == ShapeKind::Cylinder) {
+      fr.outer_radius = r.real("radius");
+      if (!(fr.outer_radius > 0.0)) r.fail("radius", "must be positive");
+    } else {
+      fr.inner_radius = r.real("inner_radius");
+      fr.outer_radius = r.real("outer_radius");
+      if (!(fr.inner_radius >= 0.0)) r.fail("inner_radius", "must not be negative");
+      if (!(fr.outer_radius > fr.inner_radius)) r.fail("outer_radius", "must exceed inner_radius");
+    }
+    fr.placement = choose<ParticlePlacement>(r, "placement", fr.placement);
+    if (d == 3 && fr.placement == ParticlePlacement::Rings) r.fail("placement", "\"rings\" is available in 2D only");
+    if (d == 3) {
+      fr.axis = r.vec("axis", 3, fr.axis);
+      const Real n = std::sqrt(fr.axis[0] * fr.axis[0] + fr.axis[1] * fr.axis[1] + fr.axis[2] * fr.axis[2]);
+      if (!(n > 0.0)) r.fail("axis", "must not be zero");
+      for (auto& c : fr.axis) c /= n;
+      fr.length = r.real("length");
+      if (!(fr.length > 0.0)) r.fail("length", "must be positive");
+    }
+    round_bounds(fr.center, fr.axis, fr.outer_radius, fr.length, d, fr.min, fr.max);
+  } else {
+    parse_box(r, d, fr.min, fr.max);
+    for (int a = 0; a < d; ++a)
+      if (fr.max[a] - fr.min[a] < l0 * (1.0 - 1e-9))
+        r.fail("max", "region thinner than one spacing along axis " + std::to_string(a) + ": it holds no particle");
+  }
+  return fr;
+}
+
+toml::table write_mesh_shape(const MeshShape& ms, bool with_role, int d) {
+  toml::table t{{"shape", "mesh"}, {"mesh", ms.file}, {"units", str(name_of(ms.units))}, {"scale", ms.scale}, {"translate", vector_array(ms.translate, d)}};
+  if (ms.rotate_angle != 0.0) {
+    toml::table rot{{"angle", ms.rotate_angle}, {"center", vector_array(ms.rotate_center, d)}};
+    if (d == 3) {
+      toml::array axis;
+      for (Real c : ms.rotate_axis) axis.push_back(c);
+      rot.insert("axis", axis);
+    }
+    t.insert("rotate", rot);
+  }
+  if (with_role) t.insert("role", str(name_of(ms.role)));
+  if (d == 2) {
+    toml::array normal;
+    for (Real c : ms.slice_normal) normal.push_back(c);
+    t.insert("slice", toml::table{{"normal", normal}, {"offset", ms.slice_offset}});
+  }
+  return t;
+}
+
+toml::table write_fluid_region(const FluidRegion& fr, int d) {
+  if (fr.mesh) return write_mesh_shape(*fr.mesh, false, d);
+  if (fr.shape == ShapeKind::Cylinder || fr.shape == ShapeKind::Annulus) {
+    toml::table t{{"shape", str(name_of(fr.shape))}, {"center", vector_array(fr.center, d)}, {"placement", str(name_of(fr.placement))}};
+    if (fr.shape == ShapeKind::Cylinder) t.insert("radius", fr.outer_radius);
+    else {
+      t.insert("inner_radius", fr.inner_radius);
+      t.insert("outer_radius", fr.outer_radius);
+    }
+    if (d == 3) {
+      t.insert("axis", vector_array(fr.axis, 3));
+      t.insert("length", fr.length);
+    }
+    return t;
+  }
+  return toml::table{{"shape", str(name_of(fr.shape))}, {"min", vector_array(fr.min, d)}, {"max", vector_array(fr.max, d)}};
+}
+
+toml::table write_solid_shape(const WallSpec& w, int d) {
+  if (w.mesh) return write_mesh_shape(*w.mesh, true, d);
+  if (w.shape == ShapeKind::Cylinder || w.shape == ShapeKind::Annulus) {
+    toml::table t{{"shape", str(name_of(w.shape))}, {"center", vector_array(w.center, d)}, {"placement", str(name_of(w.placement))}};
+    if (w.shape == ShapeKind::Cylinder) {
+      t.insert("role", str(name_of(w.role)));
+      t.insert("radius", w.radius);
+    } else {
+      t.insert("inner_radius", w.inner_radius);
+      t.insert("outer_radius", w.outer_radius);
+    }
+    if (d == 3) {
+      t.insert("axis", vector_array(w.axis, 3));
+      t.insert("length", w.length);
+    }
+    return t;
+  }
+  if (w.shape == ShapeKind::Box)
+    return toml::table{{"shape", "box"}, {"role", str(name_of(w.role))}, {"min", vector_array(w.min, d)}, {"max", vector_array(w.max, d)}};
+  return toml::table{{"shape", str(name_of(w.shape))}, {"min", vector_array(w.min, d)}, {"max", vector_array(w.max, d)}};
+}
+
+}  // namespace model_detail
 
 }  // namespace ringflow
