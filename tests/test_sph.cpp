@@ -313,3 +313,60 @@ TEST(Sph, ResultsDoNotDependOnTheParticleOrder) {
     for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(a[i][c] - b[i][c]) / (c == 2 ? 1000.0 : 0.02));
   EXPECT_LT(worst, 1e-9);
 }
+
+TEST(SphPairTerms, EachTermOnItsOwn) {
+  // One pair, fluid j below fluid i (dx = r_i - r_j = (0, 0.01)), a kernel gradient factor f < 0
+  // as every kernel has; each term of the fused pass evaluated alone.
+  sph::Pair p{};
+  p.dx = 0.0, p.dy = 0.01, p.dz = 0.0, p.r2 = 1e-4, p.f = -50.0;
+  p.inv_r2e = 1.0 / (p.r2 + 1e-7);
+  p.rho_i = 1000.0, p.rho_j = 1000.0, p.inv_rho_i = p.inv_rho_j = 1e-3;
+  p.fluid_j = true;
+  // Continuity: approaching (v_ij . r_ij < 0) compresses both particles.
+  p.dvy = -0.1, p.vdotr = p.dvy * p.dy;
+  EXPECT_GT((sph::Continuity{0.064}.rate(p)), 0.0);
+  // Artificial viscosity: only for approaching pairs, raising the bracket, recording -mu.
+  Real bracket = 0.0, mu_max = 0.0;
+  sph::ArtificialViscosity{0.01 * 30.0, 0.0104}.add(p, bracket, mu_max);
+  EXPECT_GT(bracket, 0.0);
+  EXPECT_GT(mu_max, 0.0);
+  sph::Pair separating = p;
+  separating.dvy = 0.1, separating.vdotr = 0.1 * 0.01;
+  bracket = 0.0;
+  sph::ArtificialViscosity{0.3, 0.0104}.add(separating, bracket, mu_max);
+  EXPECT_EQ(bracket, 0.0);
+  // Density diffusion: with j denser by the hydrostatic difference rho0 g.(r_j - r_i) / c0^2
+  // (g = -9.8 y, c0 = 30 m/s), Fourtakas's term vanishes; Molteni's does not.
+  const Real c0 = 30.0;
+  p.rho_j = 1000.0 + 1000.0 * 9.8 * 0.01 / (c0 * c0);
+  const sph::DensityDiffusion fourtakas{true, true, 2.0 * 0.1 * 0.0104 * c0 * 0.064, 0.0, 1000.0 * -9.8 / (c0 * c0), 0.0};
+  Real rate_i = 0.0, rate_j = 0.0;
+  fourtakas.add(p, rate_i, rate_j);
+  EXPECT_NEAR(rate_i, 0.0, 1e-12);
+  EXPECT_NEAR(rate_j, 0.0, 1e-12);
+  sph::DensityDiffusion molteni = fourtakas;
+  molteni.fourtakas = false;
+  molteni.add(p, rate_i, rate_j);
+  EXPECT_GT(rate_i, 0.0);  // i, the lighter one, gains density
+  EXPECT_LT(rate_j, 0.0);
+  // Off, or against a boundary particle: nothing.
+  rate_i = rate_j = 0.0;
+  sph::DensityDiffusion off = molteni;
+  off.on = false;
+  off.add(p, rate_i, rate_j);
+  sph::Pair wall = p;
+  wall.fluid_j = false;
+  molteni.add(wall, rate_i, rate_j);
+  EXPECT_EQ(rate_i, 0.0);
+  EXPECT_EQ(rate_j, 0.0);
+  // Laminar viscosity: a shear velocity gives a force along it, opposing it; off gives none.
+  sph::Pair shear = p;
+  shear.dvx = 0.1, shear.dvy = 0.0, shear.vdotr = 0.0;
+  Real fx = 0.0, fy = 0.0, fz = 0.0;
+  sph::LaminarViscosity{true, 4.0 * 1e-6 * 0.064}.add(shear, fx, fy, fz);
+  EXPECT_LT(fx, 0.0);
+  EXPECT_EQ(fy, 0.0);
+  Real gx = 0.0, gy = 0.0, gz = 0.0;
+  sph::LaminarViscosity{false, 1.0}.add(shear, gx, gy, gz);
+  EXPECT_EQ(gx, 0.0);
+}

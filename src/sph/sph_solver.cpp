@@ -196,6 +196,24 @@ void SphSolver::interaction_pass() {
   std::visit([&](const auto& k) { interact_with(k); }, s_.kernel);
 }
 
+PairTerms SphSolver::pair_terms() const {
+  const Real m = s_.mass, h = s_.h, c0 = s_.sound_speed;
+  PairTerms t;
+  t.m = m;
+  t.continuity = {m};
+  // delta h c0 x 2 (psi) x m (V_b = m / rho_b); the hydrostatic density gradient rho0 g / c0^2.
+  t.diffusion = {s_.delta > 0.0, s_.diffusion == DiffusionTerm::Fourtakas, 2.0 * s_.delta * h * c0 * m,
+                 s_.density * s_.gravity[0] / (c0 * c0), s_.density * s_.gravity[1] / (c0 * c0),
+                 s_.density * s_.gravity[2] / (c0 * c0)};
+  t.artificial_viscosity = {s_.alpha * c0, h};
+  t.laminar = {s_.viscosity > 0.0, 4.0 * s_.viscosity * m};
+  return t;
+}
+
+// The interaction pass: each pair (i < j, or fluid i and boundary j) once, the terms of
+// pair_terms() applied in turn; both particles' sums go to the thread's own accumulators
+// (density rate, acceleration), added up afterwards in thread order: no races, no atomics, and
+// the same sums at a given thread count.
 template <class K>
 void SphSolver::interact_with(const K& kernel) {
   const std::size_t n = ps_.size();
@@ -211,31 +229,10 @@ void SphSolver::interact_with(const K& kernel) {
   const std::uint8_t* kind = ps_.kind.data();
   const auto& nl = neighbors_;
   const Real support2 = s_.support * s_.support;
-  const Real m = s_.mass;
-  const Real h = s_.h;
-  const Real eta2 = 0.01 * h * h;
-  const Real c0 = s_.sound_speed;
-  const Real alpha_c0 = s_.alpha * c0;
-  const bool diffusion = s_.delta > 0.0;
-  const Real diff_coef = 2.0 * s_.delta * h * c0 * m;  // delta h c0 x 2 (psi) x m (V_b = m / rho_b)
-  const bool fourtakas = s_.diffusion == DiffusionTerm::Fourtakas;
-  // Fourtakas et al. 2019: the hydrostatic part of the density difference, rho^H_b - rho^H_a =
-  // rho0 g.(r_b - r_a) / c0^2 (the Tait equation linearised about rho0), is taken out.
-  const Real hx = s_.density * s_.gravity[0] / (c0 * c0), hy = s_.density * s_.gravity[1] / (c0 * c0),
-             hz = s_.density * s_.gravity[2] / (c0 * c0);
-  const bool laminar = s_.viscosity > 0.0;
-  const Real lam_coef = 4.0 * s_.viscosity * m;
-  const Real gx = s_.gravity[0], gy = s_.gravity[1], gz = s_.gravity[2];
+  const Real eta2 = 0.01 * s_.h * s_.h;
+  const PairTerms terms = pair_terms();
+  const Real m = terms.m;
   Real a_max2 = 0.0, mu_max = 0.0;
-  const auto count = static_cast<std::int64_t>(n);
-  const std::size_t body_count = body_states_ ? body_states_->size() : 0;
-  const bool bodies = body_count > 0;
-  const std::int32_t* body = ps_.body.data();
-  load_sum_.assign(std::max<std::size_t>(6 * body_count, 1), 0.0);  // never empty: the reduction takes its address
-  Real* load = load_sum_.data();
-  const int load_len = static_cast<int>(load_sum_.size());
-  // Each pair (i < j) is computed once; both particles' sums go to the thread's own accumulators
-  // (density rate, acceleration), which are added up afterwards: no races, no atomics.
 #pragma omp parallel reduction(max : a_max2, mu_max)
   {
     const int threads = omp_get_num_threads(), me = omp_get_thread_num();
@@ -261,39 +258,24 @@ void SphSolver::interact_with(const K& kernel) {
       Real drho = 0.0, axi = 0.0, ayi = 0.0, azi = 0.0;
       for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
         const std::uint32_t j = nl.indices[s];  // i is fluid; j a fluid particle after it or a boundary one
-        const Real dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
-        const Real r2 = dx * dx + dy * dy + dz * dz;
-        if (r2 >= support2 || r2 <= 0.0) continue;
-        const Real f = kernel.f(std::sqrt(r2));  // grad_i W_ij = (dx, dy, dz) f = -grad_j W_ji
-        const Real dvx = vxi - vx[j], dvy = vyi - vy[j], dvz = vzi - vz[j];
-        const Real vdotr = dvx * dx + dvy * dy + dvz * dz;
-        // Continuity: d rho_i / dt = sum_j m (v_i - v_j) . grad_i W_ij, the same for j.
-        const Real continuity = m * vdotr * f;
+        Pair p;
+        p.dx = xi - x[j], p.dy = yi - y[j], p.dz = zi - z[j];
+        p.r2 = p.dx * p.dx + p.dy * p.dy + p.dz * p.dz;
+        if (p.r2 >= support2 || p.r2 <= 0.0) continue;
+        p.f = kernel.f(std::sqrt(p.r2));
+        p.dvx = vxi - vx[j], p.dvy = vyi - vy[j], p.dvz = vzi - vz[j];
+        p.vdotr = p.dvx * p.dx + p.dvy * p.dy + p.dvz * p.dz;
+        p.inv_r2e = 1.0 / (p.r2 + eta2);
+        p.rho_i = rhoi, p.rho_j = rho[j], p.inv_rho_i = inv_rhoi, p.inv_rho_j = inv_rho[j];
+        p.fluid_j = is_fluid(kind[j]);
+        const Real continuity = terms.continuity.rate(p);
         drho += continuity;
         a_rho[j] += continuity;
-        const bool fluid_j = is_fluid(kind[j]);
-        const Real inv_r2e = 1.0 / (r2 + eta2);
-        if (diffusion && fluid_j) {
-          Real d_rho = rho[j] - rhoi;
-          if (fourtakas) d_rho += hx * dx + hy * dy + hz * dz;
-          const Real w = -diff_coef * r2 * f * inv_r2e;  // > 0
-          drho += w * d_rho * inv_rho[j];
-          a_rho[j] -= w * d_rho * inv_rhoi;
-        }
-        // Momentum: -sum_j m (p_i/rho_i^2 + p_j/rho_j^2 + Pi_ij) grad_i W_ij; j gets the opposite.
-        Real pij = pti + pt[j];
-        if (vdotr < 0.0) {
-          const Real mu = h * vdotr * inv_r2e;
-          pij -= alpha_c0 * mu * 2.0 / (rhoi + rho[j]);  // Monaghan 1992: Pi = -alpha c mu / rho_bar
-          mu_max = std::max(mu_max, -mu);
-        }
-        Real fx = -m * pij * f * dx, fy = -m * pij * f * dy, fz = -m * pij * f * dz;
-        if (laminar) {  // Lo & Shao 2002: sum_j m 4 nu (r_ij . grad W) / ((rho_i + rho_j)(r^2 + eta^2)) v_ij
-          const Real scale = lam_coef * r2 * f * inv_r2e / (rhoi + rho[j]);
-          fx += scale * dvx;
-          fy += scale * dvy;
-          fz += scale * dvz;
-        }
+        terms.diffusion.add(p, drho, a_rho[j]);
+        Real bracket = terms.pressure.bracket(pti, pt[j]);
+        terms.artificial_viscosity.add(p, bracket, mu_max);
+        Real fx = -m * bracket * p.f * p.dx, fy = -m * bracket * p.f * p.dy, fz = -m * bracket * p.f * p.dz;
+        terms.laminar.add(p, fx, fy, fz);
         axi += fx;
         ayi += fy;
         azi += fz;
@@ -307,79 +289,117 @@ void SphSolver::interact_with(const K& kernel) {
       a_z[i] += azi;
     }
 #pragma omp barrier
-    // The sums over the threads' accumulators, gravity, and the largest acceleration. A body
-    // particle keeps its sum (the fluid's force on it per unit mass; it does not move) for the
-    // loads below; other boundary particles get 0.
-#pragma omp for schedule(static)
-    for (std::int64_t ii = 0; ii < count; ++ii) {
-      const auto i = static_cast<std::size_t>(ii);
-      Real d = 0.0, ax = 0.0, ay = 0.0, az = 0.0;
-      for (const auto& other : accumulators_) {
-        d += other[i];
-        ax += other[n + i];
-        ay += other[2 * n + i];
-        az += other[3 * n + i];
-      }
-      drho_[i] = d;
-      if (!is_fluid(kind[i])) {  // boundary particles do not move
-        const bool keep = bodies && body[i] >= 0;
-        ax_[i] = keep ? ax : 0.0;
-        ay_[i] = keep ? ay : 0.0;
-        az_[i] = keep ? az : 0.0;
-        continue;
-      }
-      ax += gx;
-      ay += gy;
-      az += gz;
-      ax_[i] = ax;
-      ay_[i] = ay;
-      az_[i] = az;
-      a_max2 = std::max(a_max2, ax * ax + ay * ay + az * az);
-    }
+    reduce_accumulators(a_max2);
   }
   a_max_ = std::sqrt(a_max2);
   mu_max_ = mu_max;
-  if (bodies) {  // m times a body particle's sum is its load
+  body_loads_of_pass();
+  if (has_bodies() && terms.laminar.on) laminar_body_loads(kernel, terms.laminar.coef, eta2);
+}
+
+// The sums over the threads' accumulators, gravity, and the largest acceleration (inside the
+// pass's parallel region). A body particle keeps its sum (the fluid's force on it per unit mass;
+// it does not move) for the loads; other boundary particles get 0.
+void SphSolver::reduce_accumulators(Real& a_max2) {
+  const std::size_t n = ps_.size();
+  const auto count = static_cast<std::int64_t>(n);
+  const std::uint8_t* kind = ps_.kind.data();
+  const std::int32_t* body = ps_.body.data();
+  const bool bodies = has_bodies();
+  const Real gx = s_.gravity[0], gy = s_.gravity[1], gz = s_.gravity[2];
+#pragma omp for schedule(static)
+  for (std::int64_t ii = 0; ii < count; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    Real d = 0.0, ax = 0.0, ay = 0.0, az = 0.0;
+    for (const auto& other : accumulators_) {
+      d += other[i];
+      ax += other[n + i];
+      ay += other[2 * n + i];
+      az += other[3 * n + i];
+    }
+    drho_[i] = d;
+    if (!is_fluid(kind[i])) {  // boundary particles do not move
+      const bool keep = bodies && body[i] >= 0;
+      ax_[i] = keep ? ax : 0.0;
+      ay_[i] = keep ? ay : 0.0;
+      az_[i] = keep ? az : 0.0;
+      continue;
+    }
+    ax += gx;
+    ay += gy;
+    az += gz;
+    ax_[i] = ax;
+    ay_[i] = ay;
+    az_[i] = az;
+    a_max2 = std::max(a_max2, ax * ax + ay * ay + az * az);
+  }
+}
+
+// The loads of the pass: m times a body particle's sum (every pair term's reaction on it).
+void SphSolver::body_loads_of_pass() {
+  const std::size_t body_count = body_states_ ? body_states_->size() : 0;
+  load_sum_.assign(std::max<std::size_t>(6 * body_count, 1), 0.0);  // never empty: the reduction takes its address
+  if (body_count > 0) {
+    Real* load = load_sum_.data();
+    const int load_len = static_cast<int>(load_sum_.size());
+    const auto count = static_cast<std::int64_t>(ps_.size());
+    const Real m = s_.mass;
 #pragma omp parallel for schedule(static) reduction(+ : load[:load_len])
     for (std::int64_t ii = 0; ii < count; ++ii) {
       const auto i = static_cast<std::size_t>(ii);
-      if (is_fluid(kind[i]) || body[i] < 0) continue;
-      add_force_and_torque(load + 6 * body[i], (*body_states_)[static_cast<std::size_t>(body[i])].center, {x[i], y[i], z[i]},
-                           {m * ax_[i], m * ay_[i], m * az_[i]});
+      if (is_fluid(ps_.kind[i]) || ps_.body[i] < 0) continue;
+      add_force_and_torque(load + 6 * ps_.body[i], (*body_states_)[static_cast<std::size_t>(ps_.body[i])].center,
+                           {ps_.x[i], ps_.y[i], ps_.z[i]}, {m * ax_[i], m * ay_[i], m * az_[i]});
     }
   }
-  if (bodies && laminar) {
-    // Into zeroed sums, added afterwards: a reduction onto the non-zero sums above would depend
-    // on the order in which the threads finish.
-    laminar_load_.assign(load_sum_.size(), 0.0);
-    Real* lam = laminar_load_.data();
-    // The laminar term's load on a body, as in MPS (MpsSolver::add_viscous_body_loads): with the
-    // velocity of the body's rigid motion at the fluid particle, u_b(x_i), in place of v_j, so
-    // that the grad(u)^T part of the traction is there and a rigidly co-rotating fluid exerts none.
-    const auto& states = *body_states_;
-#pragma omp parallel for schedule(static) reduction(+ : lam[:load_len])
-    for (std::int64_t ii = 0; ii < count; ++ii) {
-      const auto i = static_cast<std::size_t>(ii);
-      const Vec3 xi{x[i], y[i], z[i]};
-      for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
-        const std::uint32_t j = nl.indices[s];
-        if (body[j] < 0) continue;
-        const Real dx = xi[0] - x[j], dy = xi[1] - y[j], dz = xi[2] - z[j];
-        const Real r2 = dx * dx + dy * dy + dz * dz;
-        if (r2 >= support2 || r2 <= 0.0) continue;
-        const Real scale = lam_coef * r2 * kernel.f(std::sqrt(r2)) / (r2 + eta2) / (rho[i] + rho[j]);
-        const BodyState& st = states[static_cast<std::size_t>(body[j])];
-        const Vec3 ub = st.velocity_at(xi);
-        // The body's load changes by -m scale (v_j - u_b(x_i)), at x_j.
-        add_force_and_torque(lam + 6 * body[j], st.center, {x[j], y[j], z[j]},
-                             {-m * scale * (vx[j] - ub[0]), -m * scale * (vy[j] - ub[1]), -m * scale * (vz[j] - ub[2])});
-      }
-    }
-  }
-  if (bodies && laminar)
-    for (std::size_t k = 0; k < load_sum_.size(); ++k) load_sum_[k] += laminar_load_[k];
   loads_.resize(body_count);
   for (std::size_t b = 0; b < body_count; ++b)
+    for (int a = 0; a < 3; ++a) {
+      loads_[b].force[a] = load_sum_[6 * b + a];
+      loads_[b].torque[a] = load_sum_[6 * b + 3 + a];
+    }
+}
+
+// The laminar term's load on a body, as in MPS (MpsSolver::add_viscous_body_loads): with the
+// velocity of the body's rigid motion at the fluid particle, u_b(x_i), in place of v_j, so that
+// the grad(u)^T part of the traction is there and a rigidly co-rotating fluid exerts none. It
+// replaces the laminar part of the pass's reaction: the body's load changes by
+// -m scale (v_j - u_b(x_i)) at x_j. Reduced into zeroed sums, added afterwards: a reduction onto
+// the non-zero sums of the pass would depend on the order in which the threads finish.
+template <class K>
+void SphSolver::laminar_body_loads(const K& kernel, Real lam_coef, Real eta2) {
+  laminar_load_.assign(load_sum_.size(), 0.0);
+  Real* lam = laminar_load_.data();
+  const int load_len = static_cast<int>(load_sum_.size());
+  const auto count = static_cast<std::int64_t>(ps_.size());
+  const Real* x = ps_.x.data();
+  const Real* y = ps_.y.data();
+  const Real* z = ps_.z.data();
+  const Real* rho = ps_.rho.data();
+  const std::int32_t* body = ps_.body.data();
+  const Real support2 = s_.support * s_.support;
+  const Real m = s_.mass;
+  const auto& nl = neighbors_;
+  const auto& states = *body_states_;
+#pragma omp parallel for schedule(static) reduction(+ : lam[:load_len])
+  for (std::int64_t ii = 0; ii < count; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    const Vec3 xi{x[i], y[i], z[i]};
+    for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+      const std::uint32_t j = nl.indices[s];
+      if (body[j] < 0) continue;
+      const Real dx = xi[0] - x[j], dy = xi[1] - y[j], dz = xi[2] - z[j];
+      const Real r2 = dx * dx + dy * dy + dz * dz;
+      if (r2 >= support2 || r2 <= 0.0) continue;
+      const Real scale = lam_coef * r2 * kernel.f(std::sqrt(r2)) / (r2 + eta2) / (rho[i] + rho[j]);
+      const BodyState& st = states[static_cast<std::size_t>(body[j])];
+      const Vec3 ub = st.velocity_at(xi);
+      add_force_and_torque(lam + 6 * body[j], st.center, {x[j], y[j], z[j]},
+                           {-m * scale * (ps_.vx[j] - ub[0]), -m * scale * (ps_.vy[j] - ub[1]), -m * scale * (ps_.vz[j] - ub[2])});
+    }
+  }
+  for (std::size_t k = 0; k < load_sum_.size(); ++k) load_sum_[k] += laminar_load_[k];
+  for (std::size_t b = 0; b < loads_.size(); ++b)
     for (int a = 0; a < 3; ++a) {
       loads_[b].force[a] = load_sum_[6 * b + a];
       loads_[b].torque[a] = load_sum_[6 * b + 3 + a];

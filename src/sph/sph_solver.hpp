@@ -14,6 +14,7 @@
 #include "core/stage.hpp"
 #include "kernels/sph_kernels.hpp"
 #include "neighbor/cell_list.hpp"
+#include "sph/pair_terms.hpp"
 
 namespace ringflow::sph {
 
@@ -86,8 +87,14 @@ class SphSolver {
   void symplectic_corrector(Real dt);
   void verlet_update(Real dt);
   void interaction_pass();
+  PairTerms pair_terms() const;
   template <class K>
   void interact_with(const K& kernel);
+  void reduce_accumulators(Real& a_max2);
+  void body_loads_of_pass();
+  template <class K>
+  void laminar_body_loads(const K& kernel, Real lam_coef, Real eta2);
+  bool has_bodies() const { return body_states_ && !body_states_->empty(); }
   void partition_rows(int threads);
 
   SphSettings s_;
