@@ -15,7 +15,7 @@ Scene dam_break_scene() {
 }
 }  // namespace
 
-static void BM_NeighbourList(benchmark::State& state) {
+static void BM_NeighborList(benchmark::State& state) {
   auto built = build_scene(dam_break_scene());
   auto& ps = built.particles;
   CellList cells;
@@ -27,7 +27,7 @@ static void BM_NeighbourList(benchmark::State& state) {
   }
   state.counters["pairs"] = static_cast<double>(nl.pairs());
 }
-BENCHMARK(BM_NeighbourList);
+BENCHMARK(BM_NeighborList);
 
 // One step from the same state (the collapsing column at t = 0.1 s) every iteration.
 static void BM_MpsStep(benchmark::State& state) {
@@ -50,7 +50,7 @@ static void BM_MpsStep(benchmark::State& state) {
   state.counters["cg_iterations"] = iterations;
   const auto& t = solver.pipeline();
   const double steps = static_cast<double>(state.iterations()) + 200.0;
-  state.counters["neighbours_ms"] = 1e3 * t.seconds("neighbours") / steps;
+  state.counters["neighbors_ms"] = 1e3 * t.seconds("neighbors") / steps;
   state.counters["solve_ms"] = 1e3 * t.seconds("solve") / steps;
 }
 BENCHMARK(BM_MpsStep)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);  // 0 Jacobi, 1 incomplete Cholesky
@@ -79,7 +79,7 @@ static void BM_CellBuild(benchmark::State& state) {
 }
 BENCHMARK(BM_CellBuild);
 
-static void BM_NeighbourListMasked(benchmark::State& state) {
+static void BM_NeighborListMasked(benchmark::State& state) {
   auto built = build_scene(dam_break_scene());
   auto& ps = built.particles;
   CellList cells;
@@ -93,10 +93,10 @@ static void BM_NeighbourListMasked(benchmark::State& state) {
                         state.range(0) ? 2.2 * 0.008 : 0.0);
   }
 }
-BENCHMARK(BM_NeighbourListMasked)->Arg(0)->Arg(1);
+BENCHMARK(BM_NeighborListMasked)->Arg(0)->Arg(1);
 
 
-static void BM_NeighbourListEvolved(benchmark::State& state) {
+static void BM_NeighborListEvolved(benchmark::State& state) {
   const Scene scene = dam_break_scene();
   auto built = build_scene(scene);
   mps::MpsSolver solver(mps_settings(scene), built.particles);
@@ -113,5 +113,5 @@ static void BM_NeighbourListEvolved(benchmark::State& state) {
   }
   state.counters["pairs"] = static_cast<double>(nl.pairs());
 }
-BENCHMARK(BM_NeighbourListEvolved);
+BENCHMARK(BM_NeighborListEvolved);
 BENCHMARK_MAIN();

@@ -317,7 +317,7 @@ def main(argv):
         ps = s["pressure_solver"]
         lines.append(f"| {pc} | {tol:g} | {s['wall_time_s']:.2f} | {s['steps']:,} | {ps['mean_iterations']:.1f} / "
                      f"{ps['max_iterations']} | {share(s, 'solve_s'):.0f} % | {share(s, 'assembly_s'):.0f} % | "
-                     f"{share(s, 'neighbour_search_s'):.0f} % | {front_cell(s.get('validation', {}))} |")
+                     f"{share(s, 'neighbors_s'):.0f} % | {front_cell(s.get('validation', {}))} |")
     lines += ["", "One run each, one after the other; this machine's speed drifts by 10-25 % between periods.", ""]
 
     lines += ["## 4. 3D dam break (`cases/dam_break_3d.toml`)", "",
@@ -329,7 +329,7 @@ def main(argv):
         lines.append(f"| {label} | {n['fluid']:,} / {n['wall']:,} / {n['dummy']:,} | {status_text(s)} | "
                      f"{s['steps']:,} | {s['wall_time_s']:.0f} | {s['particle_steps_per_s']:.3g} | "
                      f"{front_cell(s.get('validation', {}))} | {fmt_pct(s.get('validation', {}), 'martin_moyce_rms', True)} | "
-                     f"{s['lost_particles']} | {share(s, 'solve_s'):.0f} % / {share(s, 'neighbour_search_s'):.0f} % | "
+                     f"{s['lost_particles']} | {share(s, 'solve_s'):.0f} % / {share(s, 'neighbors_s'):.0f} % | "
                      f"{s['pressure_solver']['mean_iterations']:.0f} |")
     lines += [""]
     with open(DOC, "w") as f:

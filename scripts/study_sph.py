@@ -164,8 +164,8 @@ def main(argv):
               "|---|---|---|---|---|---|---|---|",
               f"| {len(speed)} | {statistics.median(walls):.2f} ({min(walls):.2f}-{max(walls):.2f}) | {sp['steps']:,} | "
               f"{statistics.median([s['particle_steps_per_s'] for s in speed]):.3g} | {front(sp.get('validation', {}))} | "
-              f"{front(sp.get('validation', {}), True)} | {t['neighbour_search_s']:.2f} / {t['interaction_s']:.2f} / "
-              f"{t['integration_s']:.2f} | {ns_per_pair(sp, 2):.1f} ns |", "",
+              f"{front(sp.get('validation', {}), True)} | {t['neighbors_s']:.2f} / {t['interaction_s']:.2f} / "
+              f"{sum(t.get(k, 0.0) for k in ('predictor_s', 'corrector_s', 'verlet_s')):.2f} | {ns_per_pair(sp, 2):.1f} ns |", "",
               "The last column divides the interaction time (x 2 cores) by steps x fluid particles x the "
               "lattice neighbour count within 2h (25.1): the cost of one particle-neighbour interaction (each "
               "pair is computed once and serves both particles); the fluid-boundary pairs are not counted.", ""]

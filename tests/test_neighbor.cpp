@@ -132,7 +132,7 @@ TEST(NeighborSearch, RejectsRadiusLargerThanCell) {
   EXPECT_THROW(cells.neighbor_list(c.x.data(), c.y.data(), c.z.data(), 0.6, nl), std::invalid_argument);
 }
 
-TEST(NeighborSearch, NearPartitionPutsCloseNeighboursFirst) {
+TEST(NeighborSearch, NearPartitionPutsCloseNeighborsFirst) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<Real> u(0.0, 1.0);
   Cloud c;

@@ -274,7 +274,7 @@ TEST(Physics, InviscidScenesSkipTheViscousPass) {
   EXPECT_FALSE(solver.pipeline().has("viscosity"));
   EXPECT_FALSE(solver.pipeline().has("density_history"));
   EXPECT_EQ(solver.pipeline().find("explicit")->calls, 1);
-  EXPECT_EQ(solver.pipeline().names(), (std::vector<std::string>{"explicit", "neighbours", "number_density", "assembly",
+  EXPECT_EQ(solver.pipeline().names(), (std::vector<std::string>{"explicit", "neighbors", "number_density", "assembly",
                                                                  "solve", "correction", "collision"}));
   s.viscosity = 1e-6;
   s.source = mps::KondoKoshizukaSource{};

@@ -1,4 +1,4 @@
-// The rigid-body module: the prescribed motion laws (rigid/motion.hpp), the Bullet world behind
+// The rigid-body module: the prescribed motion laws (model/motions.hpp), the Bullet world behind
 // BodyDynamics (rigid/rigid_world.hpp) and the BodyState conventions of core/bodies.hpp.
 #include <gtest/gtest.h>
 

@@ -263,7 +263,7 @@ TEST(Sph, OptionsReachTheSolver) {
   EXPECT_EQ(s.integrator, sph::Integrator::Verlet);
   // Verlet: one interaction a step; the symplectic scheme's two passes and half-step stages are
   // not built.
-  EXPECT_EQ(solver.pipeline().names(), (std::vector<std::string>{"neighbours", "interaction", "verlet"}));
+  EXPECT_EQ(solver.pipeline().names(), (std::vector<std::string>{"neighbors", "interaction", "verlet"}));
   // The automatic sound speed: 10 x the expected maximum speed.
   const auto automatic = sph_settings(parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml"), 2.8);
   EXPECT_DOUBLE_EQ(automatic.sound_speed, 28.0);

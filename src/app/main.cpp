@@ -1,4 +1,4 @@
-// The ringflow command line (interfaces: Command line).
+// The ringflow command line (README.md: Running cases; `ringflow --help`).
 #include <omp.h>
 
 #include <algorithm>

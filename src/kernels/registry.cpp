@@ -1,5 +1,6 @@
 #include "kernels/registry.hpp"
 
+#include <array>
 #include <functional>
 #include <stdexcept>
 #include <utility>
@@ -19,13 +20,12 @@ MpsWeight make_kernel(Real r_min) {
   return k;
 }
 
-constexpr Entry kEntries[] = {
-    {StandardWeight::name, &make_kernel<StandardWeight>},
-    {LogWeight::name, &make_kernel<LogWeight>},
-    {HyperbolicWeight::name, &make_kernel<HyperbolicWeight>},
-    {CubicWeight::name, &make_kernel<CubicWeight>},
-    {KondoWeight::name, &make_kernel<KondoWeight>},
-};
+// One entry per alternative of MpsWeight, in its order: the variant is the list.
+template <std::size_t... I>
+constexpr std::array<Entry, sizeof...(I)> entries(std::index_sequence<I...>) {
+  return {Entry{std::variant_alternative_t<I, MpsWeight>::name, &make_kernel<std::variant_alternative_t<I, MpsWeight>>}...};
+}
+constexpr auto kEntries = entries(std::make_index_sequence<std::variant_size_v<MpsWeight>>{});
 }  // namespace
 
 MpsWeight make_mps_weight(std::string_view name, Real r_min) {

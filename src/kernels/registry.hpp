@@ -1,7 +1,7 @@
 #pragma once
 // Registry of MPS weight functions. Adding a kernel: one header like mps_standard.hpp (a struct
-// with `name`, `description`, `r_min` and `Real operator()(Real r, Real re) const`), one entry
-// in the MpsWeight variant below and one line in registry.cpp. Hot loops are instantiated per
+// with `name`, `description`, `r_min` and `Real operator()(Real r, Real re) const`) and one entry
+// in the MpsWeight variant below; the names, the scene's choices and the docs follow from it. Hot loops are instantiated per
 // kernel through std::visit, so a kernel costs no virtual call inside a neighbour loop.
 #include <string>
 #include <string_view>

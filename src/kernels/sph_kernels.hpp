@@ -6,6 +6,9 @@
 #include <numbers>
 #include <stdexcept>
 #include <string>
+#include <optional>
+#include <string_view>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -17,6 +20,8 @@ namespace ringflow::kernels {
 // exactly 1: sigma = 1 / (pi h^2 (1 - e^-9)) in 2D; in 3D the truncated integral is
 // pi^{3/2} h^3 (erf 3 - (6/sqrt pi) e^-9).
 struct SphGaussian {
+  static constexpr std::string_view name = "gaussian";
+  static constexpr Real support_ratio = 3.0;  // support / h
   static constexpr Real kSupport = 3.0;  // in h
   Real h = 1.0, inv_h = 1.0, sigma = 1.0;
   SphGaussian(Real h_, int d) : h(h_), inv_h(1.0 / h_) {
@@ -36,6 +41,8 @@ struct SphGaussian {
 
 // Cubic B-spline (Monaghan & Lattanzio 1985): sigma = 10/(7 pi h^2), 1/(pi h^3).
 struct SphCubicSpline {
+  static constexpr std::string_view name = "cubic-spline";
+  static constexpr Real support_ratio = 2.0;  // support / h
   static constexpr Real kSupport = 2.0;
   Real h = 1.0, inv_h = 1.0, sigma = 1.0;
   SphCubicSpline(Real h_, int d) : h(h_), inv_h(1.0 / h_) {
@@ -59,6 +66,8 @@ struct SphCubicSpline {
 // Quintic spline (Morris et al. 1997): sigma = 7/(478 pi h^2), 1/(120 pi h^3) (the integral test
 // measures 1.0028 with the 3/(359 pi h^3) found in some texts).
 struct SphQuinticSpline {
+  static constexpr std::string_view name = "quintic-spline";
+  static constexpr Real support_ratio = 3.0;  // support / h
   static constexpr Real kSupport = 3.0;
   Real h = 1.0, inv_h = 1.0, sigma = 1.0;
   SphQuinticSpline(Real h_, int d) : h(h_), inv_h(1.0 / h_) {
@@ -87,6 +96,8 @@ struct SphQuinticSpline {
 // Wendland C2 (Wendland 1995; the quintic Wendland of DualSPHysics):
 // W = sigma (1 - q/2)^4 (2q + 1), sigma = 7/(4 pi h^2), 21/(16 pi h^3).
 struct SphWendlandC2 {
+  static constexpr std::string_view name = "wendland-c2";
+  static constexpr Real support_ratio = 2.0;  // support / h
   static constexpr Real kSupport = 2.0;
   Real h = 1.0, inv_h = 1.0, sigma = 1.0;
   SphWendlandC2(Real h_, int d) : h(h_), inv_h(1.0 / h_) {
@@ -109,6 +120,8 @@ struct SphWendlandC2 {
 // The non-singular hyperbolic-shaped kernel (Yang, Peng & Liu 2014; the seed digest's form):
 // W = sigma (q^3 - 6q + 6) for q < 1, sigma (2 - q)^3 for q < 2, sigma = 1/(3 pi h^2), 15/(62 pi h^3).
 struct SphHyperbolic {
+  static constexpr std::string_view name = "hyperbolic";
+  static constexpr Real support_ratio = 2.0;  // support / h
   static constexpr Real kSupport = 2.0;
   Real h = 1.0, inv_h = 1.0, sigma = 1.0;
   SphHyperbolic(Real h_, int d) : h(h_), inv_h(1.0 / h_) {
@@ -132,25 +145,36 @@ struct SphHyperbolic {
 
 using SphKernel = std::variant<SphGaussian, SphCubicSpline, SphQuinticSpline, SphWendlandC2, SphHyperbolic>;
 
+// The registry, read off the variant: a new kernel is its struct above (with `name`,
+// `support_ratio`, a (h, dimension) constructor, W and f) and its entry in SphKernel.
 inline const std::vector<std::string>& sph_kernel_names() {
-  static const std::vector<std::string> names = {"gaussian", "cubic-spline", "quintic-spline", "wendland-c2", "hyperbolic"};
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> out;
+    [&]<std::size_t... I>(std::index_sequence<I...>) {
+      (out.emplace_back(std::variant_alternative_t<I, SphKernel>::name), ...);
+    }(std::make_index_sequence<std::variant_size_v<SphKernel>>{});
+    return out;
+  }();
   return names;
 }
 
-// Support radius in units of h.
+// Support radius in units of h; throws std::invalid_argument for an unknown name.
 inline Real sph_support_ratio(const std::string& name) {
-  if (name == "gaussian" || name == "quintic-spline") return 3.0;
-  if (name == "cubic-spline" || name == "wendland-c2" || name == "hyperbolic") return 2.0;
-  throw std::invalid_argument("unknown SPH kernel \"" + name + "\"");
+  Real ratio = 0.0;
+  [&]<std::size_t... I>(std::index_sequence<I...>) {
+    ((name == std::variant_alternative_t<I, SphKernel>::name ? (ratio = std::variant_alternative_t<I, SphKernel>::support_ratio, 0) : 0), ...);
+  }(std::make_index_sequence<std::variant_size_v<SphKernel>>{});
+  if (!(ratio > 0.0)) throw std::invalid_argument("unknown SPH kernel \"" + name + "\"");
+  return ratio;
 }
 
 inline SphKernel make_sph_kernel(const std::string& name, Real h, int dimension) {
-  if (name == "gaussian") return SphGaussian(h, dimension);
-  if (name == "cubic-spline") return SphCubicSpline(h, dimension);
-  if (name == "quintic-spline") return SphQuinticSpline(h, dimension);
-  if (name == "wendland-c2") return SphWendlandC2(h, dimension);
-  if (name == "hyperbolic") return SphHyperbolic(h, dimension);
-  throw std::invalid_argument("unknown SPH kernel \"" + name + "\"");
+  std::optional<SphKernel> kernel;
+  [&]<std::size_t... I>(std::index_sequence<I...>) {
+    ((name == std::variant_alternative_t<I, SphKernel>::name ? (kernel.emplace(std::variant_alternative_t<I, SphKernel>(h, dimension)), 0) : 0), ...);
+  }(std::make_index_sequence<std::variant_size_v<SphKernel>>{});
+  if (!kernel) throw std::invalid_argument("unknown SPH kernel \"" + name + "\"");
+  return *kernel;
 }
 
 }  // namespace ringflow::kernels

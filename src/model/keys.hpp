@@ -38,7 +38,7 @@ void read_fluid(Reader& r, FluidParams& f, int dimension);
 void read_mps(Reader& r, MpsParams& m, int dimension);
 void read_sph(Reader& r, SphParams& p, int dimension);
 
-// motion = { type = ..., ... } (interfaces.md: Motions), model/motions.cpp: angles in degrees and
+// motion = { type = ..., ... } (docs/scene-format.md: motions), model/motions.cpp: angles in degrees and
 // rates in rpm or rad/s in the file, radians and rad/s in MotionSpec.
 MotionSpec parse_motion(Reader& r, int dimension, const std::filesystem::path& scene_file);
 toml::table write_motion(const MotionSpec& motion, int dimension);

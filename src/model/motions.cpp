@@ -15,7 +15,7 @@ namespace ringflow {
 namespace {
 
 
-// The table's value and slope at t (the interpolation rule in motion.hpp).
+// The table's value and slope at t (the interpolation rule in motions.hpp).
 struct TableSample {
   Vec3 value{};
   Vec3 slope{};
@@ -253,7 +253,7 @@ void read_motion_table(Reader& r, int d, MotionSpec& m) {
   if (m.table_time.size() < 2) r.fail("file", m.path.string() + ": a motion table needs at least two rows");
 }
 
-// motion = { type = ..., ... } (interfaces.md: Motions). Angles in degrees, rates in rpm or rad/s;
+// motion = { type = ..., ... } (docs/scene-format.md: motions). Angles in degrees, rates in rpm or rad/s;
 // stored in radians and rad/s.
 }  // namespace
 

@@ -45,7 +45,7 @@ struct ChoiceNames<MotionType> {
                                     std::pair{MotionType::FreeRotation, "free_rotation"}};
 };
 
-// A body's motion (interfaces: Motions). Angles are stored in radians, speeds in rad/s.
+// A body's motion (docs/scene-format.md: motions). Angles are stored in radians, speeds in rad/s.
 struct MotionSpec {
   MotionType type = MotionType::Rotation;
   Vec3 center{0.0, 0.0, 0.0};     // rotation centre (the body frame's origin of rotation) [m]

@@ -6,7 +6,7 @@
 
 namespace ringflow::model_detail {
 
-// [[probe]] (interfaces.md: Probes): the type, a name unique among its type (default: the type
+// [[probe]] (docs/scene-format.md: probes): the type, a name unique among its type (default: the type
 // and its index), and the keys of the type.
 ProbeSpec parse_probe(Reader& r, const Scene& s, const std::filesystem::path& file_path, std::map<std::string, int>& per_type,
                       std::set<std::string>& names) {

@@ -1,5 +1,5 @@
 #pragma once
-// The probes a scene declares (interfaces: Probes): the types with their names and the spec.
+// The probes a scene declares (docs/scene-format.md: probes): the types with their names and the spec.
 // Their keys are in model/probes.cpp, their evaluation in sim/probes.cpp.
 #include <optional>
 #include <string>

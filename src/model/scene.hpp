@@ -111,7 +111,7 @@ struct Scene {
   Real operator_radius() const;
 };
 
-// Reads, applies the --set overrides (KEY=VALUE, see scene_overrides.hpp) and validates.
+// Reads, applies the --set overrides (KEY=VALUE, see model/overrides.hpp) and validates.
 Scene load_scene(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
 Scene parse_scene_text(const std::string& text, const std::filesystem::path& file_label,
                        const std::vector<std::string>& overrides = {});

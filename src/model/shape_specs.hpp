@@ -1,6 +1,6 @@
 #pragma once
-// The shapes of [[fluid_region]], [[wall]] and [[body]] as the scene declares them (interfaces:
-// Shapes): the kinds, roles and placements with their names, and the specs. Their geometry is in
+// The shapes of [[fluid_region]], [[wall]] and [[body]] as the scene declares them (docs/scene-format.md:
+// shapes): the kinds, roles and placements with their names, and the specs. Their geometry is in
 // model/shapes.hpp, their keys in model/shapes.cpp.
 #include <filesystem>
 #include <optional>

@@ -222,7 +222,7 @@ void parse_box(Reader& r, int d, Vec3& mn, Vec3& mx) {
     if (!(mx[a] > mn[a])) r.fail("max", "must exceed min along every axis (axis " + std::to_string(a) + ")");
 }
 
-// shape = "mesh" keys (interfaces.md: Shapes). The file must exist; reading and voxelising it is
+// shape = "mesh" keys (docs/scene-format.md: shapes). The file must exist; reading and voxelising it is
 // the geometry library's work when the scene is built.
 MeshShape parse_mesh_shape(Reader& r, int d, const std::filesystem::path& file_path, bool with_role) {
   const std::string file = file_path.string();
@@ -259,7 +259,7 @@ MeshShape parse_mesh_shape(Reader& r, int d, const std::filesystem::path& file_p
   return m;
 }
 
-// The shape keys of a [[wall]] or a [[body]] (interfaces.md: Shapes).
+// The shape keys of a [[wall]] or a [[body]] (docs/scene-format.md: shapes).
 void parse_solid_shape(Reader& r, int d, const std::filesystem::path& file_path, WallSpec& w, bool body) {
   if (body) {
     const std::string hint = r.string("shape") == "tank" ? " (a tank is a static wall)" : "";

@@ -1,5 +1,5 @@
 #pragma once
-// The primitive shapes of [[wall]], [[body]] and [[fluid_region]] (interfaces: Shapes), one home
+// The primitive shapes of [[wall]], [[body]] and [[fluid_region]] (docs/scene-format.md: shapes), one home
 // each: signed distance, the nearest surface point of a point inside the material (with the
 // normal into the fluid), bounds and description. The scene builder lays wall, dummy and fluid
 // particles with them and the penetration guard (geometry/body_guard.cpp) puts particles back

@@ -55,7 +55,7 @@ void MpsSolver::build_pipeline() {
   os << "gravity" << (s_.viscosity > 0.0 ? " + viscosity" : "") << " -> u*, r*";
   pipeline_.add("explicit", text(), [this](Real dt) { explicit_step(dt); });
   os << "cell list, radius " << list_radius_ / l0 << " l0, reorder every " << s_.reorder_interval << " steps";
-  pipeline_.add("neighbours", text(), [this](Real) {
+  pipeline_.add("neighbors", text(), [this](Real) {
     ++step_count_;
     build_neighbors(s_.reorder_interval > 0 && step_count_ % s_.reorder_interval == 0);
   });

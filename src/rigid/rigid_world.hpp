@@ -5,7 +5,7 @@
 //
 //   prescribed motions (rotation, translation, oscillation, table): kinematic Bullet bodies whose
 //     motion state hands Bullet the law's pose at t + dt; the state handed to the core is the law
-//     evaluated at t + dt in double (rigid/motion.hpp), never integrated.
+//     evaluated at t + dt in double (model/motions.hpp), never integrated.
 //   free_rotation: a dynamic Bullet body (mass 1 kg, centre of mass at motion.center, all three
 //     principal moments = motion.inertia, local z = the axis) on a btHingeConstraint through the
 //     centre along the axis. Each step applies the torque (load.torque . axis + motion.torque)

@@ -127,7 +127,7 @@ ProbeSet make_probes(const Scene& scene, const Vec3& fluid_min, const Vec3& flui
   for (const auto& p : scene.probes) {
     if (p.type == ProbeType::SurgeFront) {
       SurgeFrontProbe s;
-      // A single unnamed surge-front probe gives the plain column name of the interfaces file.
+      // A single unnamed surge-front probe gives the plain column name of docs/output.md.
       const bool plain = fronts == 1 && p.name == "surge_front0";
       s.column = plain ? "surge_front" : "surge_front:" + p.name;
       s.direction = p.direction;

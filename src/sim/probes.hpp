@@ -1,5 +1,5 @@
 #pragma once
-// Probes: each adds a column to timeseries.csv (interfaces: Probes).
+// Probes: each adds a column to timeseries.csv (docs/scene-format.md: probes).
 #include <string>
 #include <vector>
 

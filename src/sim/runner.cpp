@@ -40,7 +40,7 @@ void print_pipeline(const Simulation& sim) {
 
 Json vec_json(const Vec3& v) { return Json::array().push(v[0]).push(v[1]).push(v[2]); }
 
-// summary.json (interfaces: Output directory).
+// summary.json (docs/output.md).
 Json summary_json(const Simulation& sim, const FrameOutput& frames, double wall_seconds,
                   const std::vector<ReferenceSeries>& references) {
   const Scene& scene = sim.scene();

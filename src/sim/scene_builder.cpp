@@ -366,7 +366,7 @@ BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_st
     const Real height = std::isfinite(lo) ? hi - lo + 0.5 * l0 : 0.0;
     out.expected_max_speed = std::sqrt(2.0 * g_norm * height);
   }
-  // ... or the fastest body surface (interfaces: the expected maximum speed).
+  // ... or the fastest body surface (docs/scene-format.md: the expected maximum speed).
   for (std::size_t b = 0; b < scene.bodies.size(); ++b)
     out.expected_max_speed =
         std::max(out.expected_max_speed, max_surface_speed(scene.bodies[b].motion, out.bodies[b].max_radius));

@@ -1,6 +1,6 @@
 #pragma once
 // Turns a scene into particles: fluid regions on the global lattice, tanks as one wall layer
-// plus dummy layers deep enough for the largest operator radius (interfaces: geometry conventions).
+// plus dummy layers deep enough for the largest operator radius (docs/geometry.md: geometry conventions).
 #include <cstdint>
 #include <functional>
 #include <string>

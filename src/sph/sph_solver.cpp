@@ -41,11 +41,11 @@ void SphSolver::build_pipeline() {
         "fixed positions, density >= rho0)";
   const std::string interaction = os.str();
   if (s_.integrator == Integrator::Symplectic) {
-    pipeline_.add("neighbours", neighbours, [this](Real) { ensure_neighbors(true); });
+    pipeline_.add("neighbors", neighbours, [this](Real) { ensure_neighbors(true); });
     pipeline_.add("interaction", interaction, [this](Real) { interaction_pass(); });
     pipeline_.add("predictor", "symplectic: half step of positions, velocities and densities",
                   [this](Real dt) { symplectic_predictor(dt); });
-    pipeline_.add("neighbours", "at the half step (rebuilt only if a particle moved half the skin)",
+    pipeline_.add("neighbors", "at the half step (rebuilt only if a particle moved half the skin)",
                   [this](Real) { ensure_neighbors(false); });
     pipeline_.add("interaction", "the same pass at the half step", [this](Real) { interaction_pass(); });
     pipeline_.add("corrector", "symplectic: rho^{n+1} = rho^n (2 - eps) / (2 + eps), positions and velocities",
@@ -53,7 +53,7 @@ void SphSolver::build_pipeline() {
   } else {
     os.str("");
     os << "leapfrog over two steps, a first-order step every " << s_.verlet_steps << " steps";
-    pipeline_.add("neighbours", neighbours, [this](Real) { ensure_neighbors(true); });
+    pipeline_.add("neighbors", neighbours, [this](Real) { ensure_neighbors(true); });
     pipeline_.add("interaction", interaction, [this](Real) { interaction_pass(); });
     pipeline_.add("verlet", os.str(), [this](Real dt) { verlet_update(dt); });
   }

@@ -69,8 +69,10 @@ class SphSolver {
   void set_body_states(const std::vector<BodyState>& states) { body_states_ = &states; }
   const std::vector<BodyLoad>& body_loads() const { return loads_; }
 
-  // One interaction pass at the current state (for the tests; prepare() first): the pressure from
-  // the current densities, the acceleration of fluid particles and the density rate of all.
+  // The right-hand side at the current state without advancing it (prepare() first): the
+  // pressure from the current densities, then one interaction pass giving the acceleration of
+  // the fluid particles and the density rate of all (what a step integrates; the benchmark
+  // times the pass with it).
   void interact();
   const std::vector<Real>& density_rate() const { return drho_; }
   const std::vector<Real>& ax() const { return ax_; }
