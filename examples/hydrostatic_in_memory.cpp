@@ -17,7 +17,7 @@ int main() {
   scene.simulation.dimension = 2;
   scene.simulation.spacing = 0.02;  // l0 [m]
   scene.simulation.end_time = 0.6;  // [s]
-  scene.mps.source_relaxation = 0.2;
+  scene.mps.source = mps::StandardSource{0.2};  // Eq. (10) x 0.2
   FluidRegion water;
   water.min = {0.0, 0.0, 0.0};
   water.max = {0.2, 0.4, 0.0};

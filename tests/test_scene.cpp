@@ -240,9 +240,15 @@ TEST(Scene, StabilisedMpsChoices) {
   for (const char* k : {"standard", "log", "hyperbolic", "cubic", "kondo"})
     EXPECT_EQ(parse(kMinimal, {std::string("mps.kernel=") + k}).mps.kernel, k);
   const Scene s = parse(kMinimal, {"mps.source=kondo-koshizuka", "mps.source_beta=0.4", "mps.source_gamma=0.1"});
-  EXPECT_EQ(s.mps.source, PressureSource::KondoKoshizuka);
-  EXPECT_DOUBLE_EQ(s.mps.source_beta, 0.4);
-  EXPECT_DOUBLE_EQ(s.mps.source_gamma, 0.1);
+  ASSERT_TRUE(std::holds_alternative<mps::KondoKoshizukaSource>(s.mps.source));
+  EXPECT_DOUBLE_EQ(std::get<mps::KondoKoshizukaSource>(s.mps.source).beta, 0.4);
+  EXPECT_DOUBLE_EQ(std::get<mps::KondoKoshizukaSource>(s.mps.source).gamma, 0.1);
+  // The standard source's parameter: Eq. (10) x 0.2; Eq. (11)'s at their defaults are no error.
+  const Scene relaxed = parse(kMinimal, {"mps.source_relaxation=0.2", "mps.source_beta=0.5"});
+  ASSERT_TRUE(std::holds_alternative<mps::StandardSource>(relaxed.mps.source));
+  EXPECT_DOUBLE_EQ(std::get<mps::StandardSource>(relaxed.mps.source).relaxation, 0.2);
+  expect_error(kMinimal, "mps.source_beta", "kondo-koshizuka source only", {"mps.source_beta=0.4"});
+  expect_error(kMinimal, "mps.source_relaxation", "must be in (0, 1]", {"mps.source_relaxation=0"});
   expect_error(kMinimal, "mps.source_relaxation", "standard source only",
                {"mps.source=kondo-koshizuka", "mps.source_relaxation=0.2"});
   expect_error(kMinimal, "mps.source", "is not one of", {"mps.source=tanaka"});

@@ -14,7 +14,6 @@
 namespace ringflow {
 
 enum class Method { Mps, Sph };
-enum class PressureSource { Standard, KondoKoshizuka };
 enum class PreconditionerChoice { Jacobi, IncompleteCholesky };
 enum class DiffusionTermChoice { Fourtakas, Molteni };
 enum class IntegratorChoice { Symplectic, Verlet };
@@ -26,11 +25,6 @@ struct ChoiceNames;  // static constexpr std::array<std::pair<E, const char*>, N
 template <>
 struct ChoiceNames<Method> {
   static constexpr std::array names{std::pair{Method::Mps, "mps"}, std::pair{Method::Sph, "sph"}};
-};
-template <>
-struct ChoiceNames<PressureSource> {
-  static constexpr std::array names{std::pair{PressureSource::Standard, "standard"},
-                                    std::pair{PressureSource::KondoKoshizuka, "kondo-koshizuka"}};
 };
 template <>
 struct ChoiceNames<PreconditionerChoice> {

@@ -1,6 +1,8 @@
 #include "model/keys.hpp"
 
 #include <cstdio>
+#include <utility>
+#include <variant>
 
 #include "kernels/registry.hpp"
 #include "kernels/sph_kernels.hpp"
@@ -187,6 +189,91 @@ const std::vector<KeySpec<FluidParams>>& fluid_keys() {
   return keys;
 }
 
+// [mps] source and the parameters of every source term (mps/source_terms.hpp), read off the
+// SourceTerm variant: `source` picks the alternative by its name; the chosen one's parameters
+// are read with their defaults; a parameter of another source is an error unless it has that
+// source's default value (it would have no effect).
+namespace {
+template <class T>
+void read_source_parameters(Reader& r, mps::SourceTerm& chosen, const std::string& chosen_name) {
+  T defaults{};
+  T* own = std::get_if<T>(&chosen);
+  for (const auto& p : T::parameters()) {
+    const std::string key(p.key);
+    Real& value = own ? own->*p.member : defaults.*p.member;
+    const Real fallback = value;
+    value = r.real(key, value);
+    const bool ok = (p.lo_closed ? value >= p.lo : value > p.lo) && (p.hi_closed ? value <= p.hi : value < p.hi);
+    if (!ok)
+      r.fail(key, p.hi >= 1e300 ? (p.lo_closed ? "must be >= " : "must be > ") + number_text(p.lo)
+                                : "must be in " + std::string(p.lo_closed ? "[" : "(") + number_text(p.lo) + ", " +
+                                      number_text(p.hi) + (p.hi_closed ? "]" : ")"));
+    if (!own && value != fallback)
+      r.fail(key, "applies to the " + std::string(T::name) + " source only (source = \"" + chosen_name + "\")");
+  }
+}
+
+template <class T>
+void write_source_parameters(toml::table& t, const mps::SourceTerm& chosen) {
+  const T defaults{};
+  const T* own = std::get_if<T>(&chosen);
+  for (const auto& p : T::parameters()) t.insert(std::string(p.key), own ? own->*p.member : defaults.*p.member);
+}
+
+}  // namespace
+
+static std::vector<KeySpec<MpsParams>> source_keys() {
+  using S = MpsParams;
+  using Alternatives = std::make_index_sequence<std::variant_size_v<mps::SourceTerm>>;
+  std::vector<std::string> names;
+  [&]<std::size_t... I>(std::index_sequence<I...>) {
+    (names.emplace_back(std::variant_alternative_t<I, mps::SourceTerm>::name), ...);
+  }(Alternatives{});
+  std::vector<KeySpec<S>> k;
+  KeySpec<S> source;
+  source.name = "source";
+  source.type = "string";
+  source.default_text = "`\"" + names.front() + "\"`";
+  source.meaning = "PPE source: " + quoted_list(names) + " (Eq. 10 and Eq. 11, mps/source_terms.hpp); each key below "
+                   "belongs to one source, and with another source it must keep its default";
+  source.read = [names](Reader& r, S& s, int) {
+    const std::string chosen = r.choice("source", names, names.front());
+    [&]<std::size_t... I>(std::index_sequence<I...>) {
+      ((chosen == std::variant_alternative_t<I, mps::SourceTerm>::name ? (s.source = std::variant_alternative_t<I, mps::SourceTerm>{}, 0) : 0), ...);
+    }(Alternatives{});
+    [&]<std::size_t... I>(std::index_sequence<I...>) {
+      (read_source_parameters<std::variant_alternative_t<I, mps::SourceTerm>>(r, s.source, chosen), ...);
+    }(Alternatives{});
+  };
+  source.write = [](toml::table& t, const S& s, int) {
+    t.insert("source", std::string(std::visit([](const auto& a) { return a.name; }, s.source)));
+    [&]<std::size_t... I>(std::index_sequence<I...>) {
+      (write_source_parameters<std::variant_alternative_t<I, mps::SourceTerm>>(t, s.source), ...);
+    }(Alternatives{});
+  };
+  k.push_back(source);
+  // One documentation row per parameter (read and written with `source` above).
+  [&]<std::size_t... I>(std::index_sequence<I...>) {
+    ([&] {
+      using T = std::variant_alternative_t<I, mps::SourceTerm>;
+      const T defaults{};
+      for (const auto& p : T::parameters()) {
+        KeySpec<S> row;
+        row.name = std::string(p.key);
+        row.type = p.hi >= 1e300 ? std::string(p.lo_closed ? "real ≥ " : "real > ") + number_text(p.lo)
+                                 : "real in " + std::string(p.lo_closed ? "[" : "(") + number_text(p.lo) + ", " +
+                                       number_text(p.hi) + (p.hi_closed ? "]" : ")");
+        row.default_text = number_text(defaults.*p.member);
+        row.meaning = std::string(p.meaning) + " (`source = \"" + std::string(T::name) + "\"`)";
+        row.read = [](Reader&, S&, int) {};
+        row.write = [](toml::table&, const S&, int) {};
+        k.push_back(row);
+      }
+    }(), ...);
+  }(Alternatives{});
+  return k;
+}
+
 const std::vector<KeySpec<MpsParams>>& mps_keys() {
   using S = MpsParams;
   static const std::vector<KeySpec<S>> keys = [] {
@@ -198,13 +285,7 @@ const std::vector<KeySpec<MpsParams>>& mps_keys() {
     k.push_back(real_key<S>("radius_gradient", &S::radius_gradient, radius, "r_e of the gradient, in l0"));
     k.push_back(real_key<S>("radius_laplacian", &S::radius_laplacian, radius,
                             "r_e of the Laplacian (viscosity and pressure equation), in l0"));
-    k.push_back(choice_key<S>("source", &S::source, "PPE source: {choices} (Eq. 10 and Eq. 11)"));
-    k.push_back(real_key<S>("source_beta", &S::source_beta, non_negative(), "β of Eq. 11 (used with that source)"));
-    k.push_back(real_key<S>("source_gamma", &S::source_gamma, non_negative(), "γ of Eq. 11 (used with that source)"));
-    k.push_back(real_key<S>("source_relaxation", &S::source_relaxation, interval(0.0, false, 1.0, true),
-                            "*ringflow extension*: factor c on the standard source; 1 = Eq. 10 as printed, 0.2 in the "
-                            "Koshizuka lab's codes and in `cases/dam_break_2d.toml` (see theory.md, \"Stability\"); an "
-                            "error with any other source"));
+    for (auto& key : source_keys()) k.push_back(std::move(key));
     k.push_back(real_key<S>("surface_threshold", &S::surface_threshold,
                             interval(0.0, true, 1.0, false, " (0 = 0.97 in 2D, 0.98 in 3D)"),
                             "free surface where n* < threshold·n0; 0 = 0.97 in 2D, 0.98 in 3D"));
@@ -272,9 +353,6 @@ void read_fluid(Reader& r, FluidParams& f, int dimension) {
 
 void read_mps(Reader& r, MpsParams& m, int dimension) {
   for (const auto& k : mps_keys()) k.read(r, m, dimension);
-  if (m.source != PressureSource::Standard && m.source_relaxation != 1.0)
-    r.fail("source_relaxation",
-           "applies to the standard source only (source = \"" + std::string(name_of(m.source)) + "\")");
   if (m.collision_distance == 0.0 && m.wall_collision_distance > 0.0)
     r.fail("wall_collision_distance", "needs the collision model (collision_distance = 0 turns it off)");
 }

@@ -12,6 +12,7 @@
 
 #include "core/types.hpp"
 #include "model/choices.hpp"
+#include "mps/source_terms.hpp"
 #include "model/motions.hpp"
 #include "model/probes.hpp"
 #include "model/shape_specs.hpp"
@@ -42,10 +43,7 @@ struct MpsParams {
   Real radius_density = 2.1;    // in l0
   Real radius_gradient = 2.1;   // in l0
   Real radius_laplacian = 3.1;  // in l0
-  PressureSource source = PressureSource::Standard;
-  Real source_beta = 0.5;
-  Real source_gamma = 0.05;
-  Real source_relaxation = 1.0;  // scales the standard source (Eq. 10); 1 = Eq. 10 as printed
+  mps::SourceTerm source = mps::StandardSource{};  // with its parameters (mps/source_terms.hpp)
   Real surface_threshold = 0.0;  // 0 = 0.97 (2D), 0.98 (3D)
   Real collision_distance = 0.5; // in l0; 0 = off
   Real wall_collision_distance = -1.0;  // in l0, against wall and dummy particles; < 0 = automatic

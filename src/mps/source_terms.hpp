@@ -1,21 +1,42 @@
 #pragma once
 // Source terms of the pressure Poisson equation, one small value type each: the right-hand side
 // of particle i's row (times -1, like the matrix), from its number density n* after the explicit
-// step and its history. A new source is one type here and one entry in SourceTerm; the
-// assembly loop is compiled once per source (std::visit outside the loop, as the weights).
+// step and its history, with its scene name and its keys. A new source is one type here and one
+// entry in SourceTerm: the scene's `[mps] source` choices, its keys, the resolved scene and the
+// key table of docs/scene-format.md follow from them (model/keys.cpp), and the assembly loop is
+// compiled once per source (std::visit outside the loop, as the weights).
+#include <array>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <variant>
 
 #include "core/types.hpp"
 
 namespace ringflow::mps {
 
+// A parameter of a source in the scene's [mps] table: its key, the member it sets, the valid
+// interval (lo, hi; closed or open at each end) and its meaning for the docs.
+template <class S>
+struct SourceParameter {
+  std::string_view key;
+  Real S::*member;
+  Real lo, hi;
+  bool lo_closed, hi_closed;
+  std::string_view meaning;
+};
+
 // Eq. (10), Koshizuka & Oka 1996: (n* - n0) / (n0 dt^2), optionally scaled by a relaxation
 // factor in (0, 1] (1 = as printed).
 struct StandardSource {
   Real relaxation = 1.0;
+  static constexpr std::string_view name = "standard";
   static constexpr bool needs_history = false;
+  static constexpr std::array<SourceParameter<StandardSource>, 1> parameters() {
+    return {{{"source_relaxation", &StandardSource::relaxation, 0.0, 1.0, false, true,
+              "*ringflow extension*: factor c on the standard source; 1 = Eq. 10 as printed, 0.2 in the "
+              "Koshizuka lab's codes and in `cases/dam_break_2d.toml` (see theory.md, \"Stability\")"}}};
+  }
   std::string describe() const {
     std::ostringstream os;
     os << "standard source (Eq. 10";
@@ -33,7 +54,12 @@ struct StandardSource {
 // term uses the current dt: the second difference assumes a constant step (docs/theory.md).
 struct KondoKoshizukaSource {
   Real beta = 0.5, gamma = 0.05;
+  static constexpr std::string_view name = "kondo-koshizuka";
   static constexpr bool needs_history = true;
+  static constexpr std::array<SourceParameter<KondoKoshizukaSource>, 2> parameters() {
+    return {{{"source_beta", &KondoKoshizukaSource::beta, 0.0, 1e300, true, true, "β of Eq. 11"},
+             {"source_gamma", &KondoKoshizukaSource::gamma, 0.0, 1e300, true, true, "γ of Eq. 11"}}};
+  }
   std::string describe() const {
     std::ostringstream os;
     os << "Kondo-Koshizuka source (Eq. 11, beta = " << beta << ", gamma = " << gamma << ")";

@@ -25,10 +25,7 @@ mps::MpsSettings mps_settings(const Scene& scene) {
   s.restitution = m.collision_restitution;
   s.clamp_negative_pressure = m.clamp_negative_pressure;
   s.compressibility = m.compressibility;
-  switch (m.source) {
-    case PressureSource::Standard: s.source = mps::StandardSource{m.source_relaxation}; break;
-    case PressureSource::KondoKoshizuka: s.source = mps::KondoKoshizukaSource{m.source_beta, m.source_gamma}; break;
-  }
+  s.source = m.source;
   s.preconditioner = m.preconditioner == PreconditionerChoice::IncompleteCholesky ? mps::Preconditioner::IncompleteCholesky
                                                                                   : mps::Preconditioner::Jacobi;
   s.solver_tolerance = m.solver_tolerance;
