@@ -66,16 +66,43 @@ PressureStatistics pressure_statistics(const std::vector<Real>& time, const std:
   return st;
 }
 
+std::vector<std::string> BodyLoadProbe::columns() const {
+  const std::string& nm = body;
+  std::vector<std::string> c = {"force_x:" + nm, "force_y:" + nm};
+  if (dimension == 3) c.insert(c.end(), {"force_z:" + nm, "torque_x:" + nm, "torque_y:" + nm});
+  c.insert(c.end(), {"torque_z:" + nm, "power:" + nm, "omega:" + nm, "angle:" + nm});
+  return c;
+}
+
+void BodyLoadProbe::evaluate(const BodyLoad& l, const BodyState& st, std::vector<double>& out) const {
+  out.insert(out.end(), {l.force[0], l.force[1]});
+  if (dimension == 3) out.insert(out.end(), {l.force[2], l.torque[0], l.torque[1]});
+  const Vec3& w = st.angular_velocity;
+  const Real power = -(l.torque[0] * w[0] + l.torque[1] * w[1] + l.torque[2] * w[2]);  // the shaft's
+  const Real omega_along = axis[0] * w[0] + axis[1] * w[1] + axis[2] * w[2];
+  out.insert(out.end(), {l.torque[2], power, omega_along, st.angle});
+}
+
 std::vector<std::string> ProbeSet::columns() const {
   std::vector<std::string> c;
   for (const auto& p : surge_fronts) c.push_back(p.column);
   for (const auto& p : pressures) c.push_back(p.column);
+  for (const auto& p : body_loads)
+    for (const auto& name : p.columns()) c.push_back(name);
   return c;
 }
 
-void ProbeSet::evaluate(const ParticleSet& ps, std::vector<double>& out) {
+std::vector<std::uint8_t> ProbeSet::keeps_history() const {
+  std::vector<std::uint8_t> keep(surge_fronts.size() + pressures.size(), 1);
+  for (const auto& p : body_loads) keep.resize(keep.size() + p.columns().size(), 0);
+  return keep;
+}
+
+void ProbeSet::evaluate(const ParticleSet& ps, const std::vector<BodyLoad>& loads, const std::vector<BodyState>& states,
+                        std::vector<double>& out) {
   for (const auto& p : surge_fronts) out.push_back(p.evaluate(ps, scratch));
   for (const auto& p : pressures) out.push_back(p.evaluate(ps));
+  for (const auto& p : body_loads) p.evaluate(loads[p.index], states[p.index], out);
 }
 
 void ProbeRecorder::define(std::vector<std::string> columns, std::vector<std::uint8_t> keep_history) {
@@ -137,7 +164,14 @@ ProbeSet make_probes(const Scene& scene, const Vec3& fluid_min, const Vec3& flui
       s.column_width = p.column_width.value_or(fluid_max[0] - fluid_min[0]);
       s.reference = p.reference;
       set.surge_fronts.push_back(s);
-    } else if (p.type == ProbeType::Pressure) {  // body_load probes are the runner's (they read the loads)
+    } else if (p.type == ProbeType::BodyLoad) {
+      BodyLoadProbe q;
+      q.body = p.body;
+      while (scene.bodies[q.index].name != p.body) ++q.index;  // the parser checked that it exists
+      q.axis = scene.bodies[q.index].motion.axis;
+      q.dimension = scene.simulation.dimension;
+      set.body_loads.push_back(q);
+    } else if (p.type == ProbeType::Pressure) {
       PressureProbe q;
       q.name = p.name;
       q.column = "pressure:" + p.name;

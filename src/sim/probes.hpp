@@ -3,6 +3,7 @@
 #include <string>
 #include <vector>
 
+#include "core/bodies.hpp"
 #include "core/particles.hpp"
 #include "model/scene.hpp"
 #include "kernels/registry.hpp"
@@ -43,11 +44,28 @@ struct PressureStatistics {
 PressureStatistics pressure_statistics(const std::vector<Real>& time, const std::vector<Real>& pressure,
                                        Real settle_time, Real window, Real scale, Real expected);
 
+// The fluid's load on a body (columns force_x:<body>, force_y (, force_z, torque_x, torque_y in
+// 3D), torque_z, power, omega along the motion's axis, angle).
+struct BodyLoadProbe {
+  std::string body;
+  std::size_t index = 0;  // in the scene's [[body]] order
+  Vec3 axis{0.0, 0.0, 1.0};
+  int dimension = 2;
+  std::vector<std::string> columns() const;
+  void evaluate(const BodyLoad& load, const BodyState& state, std::vector<double>& out) const;
+};
+
 struct ProbeSet {
   std::vector<SurgeFrontProbe> surge_fronts;
   std::vector<PressureProbe> pressures;
+  std::vector<BodyLoadProbe> body_loads;
+  // The columns in order, and which of them keep a history (the surge fronts and pressures: their
+  // validation reads it).
   std::vector<std::string> columns() const;
-  void evaluate(const ParticleSet& ps, std::vector<double>& out);  // appends one value per column
+  std::vector<std::uint8_t> keeps_history() const;
+  // Appends one value per column; loads and states: one per body (empty without bodies).
+  void evaluate(const ParticleSet& ps, const std::vector<BodyLoad>& loads, const std::vector<BodyState>& states,
+                std::vector<double>& out);
   std::vector<Real> scratch;
 };
 

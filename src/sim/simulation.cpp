@@ -33,21 +33,10 @@ Simulation::Simulation(Scene scene, const Modules& modules)
   result_.has_pressure_solver = method_->last_solve() != nullptr;
   result_.has_bodies = coupling_.active();
 
-  // The probe columns: the probes of the scene, then per body_load probe its force, torque,
-  // shaft power, rate and angle, then (bodies, MPS with viscosity) the power diagnostics.
+  // The probe columns (sim/probes.hpp), then (bodies, MPS with viscosity) the power diagnostics.
   probe_set_ = make_probes(scene_, built_.fluid_min, built_.fluid_max);
   std::vector<std::string> columns = probe_set_.columns();
-  std::vector<std::uint8_t> keep(columns.size(), 1);  // fronts and pressures: the validation reads them
-  for (const auto& p : scene_.probes) {
-    if (p.type != ProbeType::BodyLoad) continue;
-    std::size_t b = 0;
-    while (scene_.bodies[b].name != p.body) ++b;
-    load_probe_body_.push_back(b);
-    const std::string& nm = p.body;
-    columns.insert(columns.end(), {"force_x:" + nm, "force_y:" + nm});
-    if (sim.dimension == 3) columns.insert(columns.end(), {"force_z:" + nm, "torque_x:" + nm, "torque_y:" + nm});
-    columns.insert(columns.end(), {"torque_z:" + nm, "power:" + nm, "omega:" + nm, "angle:" + nm});
-  }
+  std::vector<std::uint8_t> keep = probe_set_.keeps_history();
   dissipation_columns_ = coupling_.active() && method_->measures_dissipation();
   if (dissipation_columns_) columns.insert(columns.end(), {"viscous_dissipation", "pressure_power", "collision_power"});
   keep.resize(columns.size(), 0);
@@ -91,19 +80,7 @@ void Simulation::fluid_stats(Real& max_speed, Real& kinetic) const {
 
 void Simulation::record_probes() {
   values_.clear();
-  probe_set_.evaluate(built_.particles, values_);
-  const int d = scene_.simulation.dimension;
-  for (std::size_t b : load_probe_body_) {
-    const BodyLoad& l = coupling_.loads()[b];
-    const BodyState& st = coupling_.states()[b];
-    values_.insert(values_.end(), {l.force[0], l.force[1]});
-    if (d == 3) values_.insert(values_.end(), {l.force[2], l.torque[0], l.torque[1]});
-    const Vec3& w = st.angular_velocity;
-    const Real power = -(l.torque[0] * w[0] + l.torque[1] * w[1] + l.torque[2] * w[2]);
-    const Vec3& axis = scene_.bodies[b].motion.axis;
-    const Real omega_along = axis[0] * w[0] + axis[1] * w[1] + axis[2] * w[2];
-    values_.insert(values_.end(), {l.torque[2], power, omega_along, st.angle});
-  }
+  probe_set_.evaluate(built_.particles, coupling_.loads(), coupling_.states(), values_);
   if (dissipation_columns_) {
     const bool stepped = steps_ > 0;
     values_.insert(values_.end(), {stepped ? method_->viscous_dissipation() : 0.0, stepped ? method_->pressure_power() : 0.0,

@@ -112,7 +112,6 @@ class Simulation {
   std::unique_ptr<MethodSolver> method_;
   ProbeSet probe_set_;
   ProbeRecorder recorder_;
-  std::vector<std::size_t> load_probe_body_;
   bool dissipation_columns_ = false;
   ParticleSet last_good_;
   std::vector<std::uint8_t> lost_flag_;
