@@ -13,7 +13,7 @@
 namespace ringflow::geometry {
 
 // Points of the global lattice of spacing l0 at (i + 1/2) l0 along each axis (as the fluid
-// lattice of interfaces.md: Geometry conventions), i in [lo, lo + n). In 2D n[2] = 1, z = 0.
+// lattice of docs/geometry.md: geometry conventions), i in [lo, lo + n). In 2D n[2] = 1, z = 0.
 struct Lattice {
   Real spacing = 0.0;
   int dimension = 3;

@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <unordered_map>
 
-#include "model/choices.hpp"
+#include "model/shape_specs.hpp"
 
 namespace ringflow::geometry {
 

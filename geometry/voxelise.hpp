@@ -1,5 +1,5 @@
 #pragma once
-// Voxelisation of a closed mesh on the global lattice (interfaces.md: Geometry conventions):
+// Voxelisation of a closed mesh on the global lattice (docs/geometry.md: geometry conventions):
 // - solid: lattice points inside the surface at depth < l0 are wall particles, deeper ones within
 //   the layer depth (1 + R) l0 dummy particles, deeper ones are dropped;
 // - container: the same layers outside the surface; the inside is fluid domain (filled with fluid
@@ -12,7 +12,7 @@
 
 #include "core/particles.hpp"
 #include "geometry/mesh.hpp"
-#include "model/choices.hpp"
+#include "model/shape_specs.hpp"
 
 namespace ringflow::geometry {
 

@@ -213,48 +213,77 @@ void add_tank(ParticleSet& ps, const WallSpec& w, Real l0, int d, int layers) {
 }
 }  // namespace
 
-BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_states, const MeshBuilder& mesh_builder) {
-  BuiltScene out;
-  const Real l0 = scene.simulation.spacing;
-  const int d = scene.simulation.dimension;
-  const Real operator_radius = scene.operator_radius();
-  const int layers = 1 + dummy_layers_for_radius(operator_radius);
+namespace {
 
-  auto request = [&](const MeshShape& m, const std::string& key, bool fill) {
-    MeshRequest q;
-    q.shape = &m;
-    q.scene_file = scene.file_label();
-    q.key = key;
-    q.fill = fill;
-    q.spacing = l0;
-    q.dimension = d;
-    q.radius = operator_radius;
-    return q;
-  };
-  bool meshes = false;
-  for (std::size_t r = 0; r < scene.fluid_regions.size(); ++r) {
-    const auto& fr = scene.fluid_regions[r];
-    if (fr.mesh) {
-      const std::string key = "fluid_region[" + std::to_string(r) + "]";
-      const MeshParticles mp = require_mesh_builder(mesh_builder, scene, key).particles(request(*fr.mesh, key, true));
-      for (std::size_t i = 0; i < mp.position.size(); ++i)
-        if (mp.kind[i] == static_cast<std::uint8_t>(ParticleKind::Fluid)) out.particles.add(mp.position[i], ParticleKind::Fluid);
-      meshes = true;
-    } else if ((fr.shape == ShapeKind::Cylinder || fr.shape == ShapeKind::Annulus) && fr.placement == ParticlePlacement::Rings) {
-      add_fluid_rings(out.particles, fr, l0);
-      meshes = true;
-    } else if (fr.shape == ShapeKind::Cylinder || fr.shape == ShapeKind::Annulus) {
-      add_fluid_round(out.particles, fr, l0, d);
-      meshes = true;  // on the global lattice: drop points that coincide with other regions
-    } else {
-      add_fluid_box(out.particles, fr, l0, d);
+// One build: the scene's fluid, walls and bodies laid into `out`, in this order (the fluid first,
+// so that the walls and bodies can remove what lies in them).
+class SceneBuild {
+ public:
+  SceneBuild(const Scene& scene, const std::vector<BodyState>& body_states, const MeshBuilder& meshes)
+      : scene_(scene), meshes_(meshes), l0_(scene.simulation.spacing), d_(scene.simulation.dimension),
+        operator_radius_(scene.operator_radius()), layers_(1 + dummy_layers_for_radius(operator_radius_)) {
+    poses_ = body_states;
+    if (poses_.size() != scene.bodies.size()) {  // no dynamics given: the bodies as written
+      poses_.assign(scene.bodies.size(), BodyState{});
+      for (std::size_t b = 0; b < scene.bodies.size(); ++b)
+        poses_[b].reference_center = poses_[b].center = scene.bodies[b].motion.center;
     }
   }
+
+  BuiltScene run() {
+    for (std::size_t r = 0; r < scene_.fluid_regions.size(); ++r) add_fluid(scene_.fluid_regions[r], r);
+    for (std::size_t k = 0; k < scene_.walls.size(); ++k) remove_fluid_in(scene_.walls[k], wall_key(k), nullptr);
+    for (std::size_t b = 0; b < scene_.bodies.size(); ++b) remove_fluid_in(scene_.bodies[b].geometry, body_key(b), &poses_[b]);
+    for (std::size_t k = 0; k < scene_.walls.size(); ++k) add_solid(scene_.walls[k], wall_key(k), -1);
+    for (std::size_t b = 0; b < scene_.bodies.size(); ++b) add_body(b);
+    if (off_lattice_) drop_close_fluid(out_.particles, l0_);
+    if (out_.particles.count(ParticleKind::Fluid) == 0)
+      throw InputError(scene_.file_label(), "fluid_region", "the fluid regions hold no fluid particle (inside the walls)");
+    fluid_bounds();
+    expected_speed();
+    return std::move(out_);
+  }
+
+ private:
+  static std::string wall_key(std::size_t k) { return "wall[" + std::to_string(k) + "]"; }
+  static std::string body_key(std::size_t b) { return "body[" + std::to_string(b) + "]"; }
+
+  MeshRequest request(const MeshShape& m, const std::string& key, bool fill) const {
+    MeshRequest q;
+    q.shape = &m;
+    q.scene_file = scene_.file_label();
+    q.key = key;
+    q.fill = fill;
+    q.spacing = l0_;
+    q.dimension = d_;
+    q.radius = operator_radius_;
+    return q;
+  }
+
+  void add_fluid(const FluidRegion& fr, std::size_t r) {
+    const bool round = fr.shape == ShapeKind::Cylinder || fr.shape == ShapeKind::Annulus;
+    if (fr.mesh) {
+      const std::string key = "fluid_region[" + std::to_string(r) + "]";
+      const MeshParticles mp = require_mesh_builder(meshes_, scene_, key).particles(request(*fr.mesh, key, true));
+      for (std::size_t i = 0; i < mp.position.size(); ++i)
+        if (mp.kind[i] == static_cast<std::uint8_t>(ParticleKind::Fluid)) out_.particles.add(mp.position[i], ParticleKind::Fluid);
+      off_lattice_ = true;
+    } else if (round && fr.placement == ParticlePlacement::Rings) {
+      add_fluid_rings(out_.particles, fr, l0_);
+      off_lattice_ = true;
+    } else if (round) {
+      add_fluid_round(out_.particles, fr, l0_, d_);
+      off_lattice_ = true;  // on the global lattice: drop points that coincide with other regions
+    } else {
+      add_fluid_box(out_.particles, fr, l0_, d_);
+    }
+  }
+
   // Fluid in walls and bodies: region points inside a solid or outside a container are no fluid.
   // Bodies are tested in their reference frame, at their initial pose.
-  auto remove_fluid_in = [&](const WallSpec& w, const std::string& key, const BodyState* pose) {
+  void remove_fluid_in(const WallSpec& w, const std::string& key, const BodyState* pose) {
     if (w.shape == ShapeKind::Tank) return;
-    const ParticleSet& ps = out.particles;
+    const ParticleSet& ps = out_.particles;
     auto reference_point = [&](std::size_t i) {
       const Vec3 p{ps.x[i], ps.y[i], ps.z[i]};
       return pose ? pose->to_reference(p) : p;
@@ -263,60 +292,54 @@ BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_st
       std::vector<Vec3> points;
       points.reserve(ps.size());
       for (std::size_t i = 0; i < ps.size(); ++i) points.push_back(reference_point(i));
-      const auto flags = require_mesh_builder(mesh_builder, scene, key).excluded(request(*w.mesh, key, false), points);
-      out.particles.remove_flagged(flags);
+      const auto flags = require_mesh_builder(meshes_, scene_, key).excluded(request(*w.mesh, key, false), points);
+      out_.particles.remove_flagged(flags);
       return;
     }
     std::vector<std::uint8_t> excluded(ps.size(), 0);
-    const PrimitiveGeometry shape = primitive_geometry(w, d);
+    const PrimitiveGeometry shape = primitive_geometry(w, d_);
     for (std::size_t i = 0; i < ps.size(); ++i) {
       const Vec3 q = reference_point(i);
       const Real sd = std::visit([&](const auto& g) { return g.signed_distance(q); }, shape);
       excluded[i] = w.role == Role::Solid ? sd < 0.0 : sd > 0.0;
     }
-    out.particles.remove_flagged(excluded);
-  };
-  std::vector<BodyState> poses = body_states;
-  if (poses.size() != scene.bodies.size()) {  // no dynamics given: the bodies as written
-    poses.assign(scene.bodies.size(), BodyState{});
-    for (std::size_t b = 0; b < scene.bodies.size(); ++b) poses[b].reference_center = poses[b].center = scene.bodies[b].motion.center;
+    out_.particles.remove_flagged(excluded);
   }
-  for (std::size_t k = 0; k < scene.walls.size(); ++k) remove_fluid_in(scene.walls[k], "wall[" + std::to_string(k) + "]", nullptr);
-  for (std::size_t b = 0; b < scene.bodies.size(); ++b)
-    remove_fluid_in(scene.bodies[b].geometry, "body[" + std::to_string(b) + "]", &poses[b]);
 
   // Walls and bodies: a wall layer and dummy layers down to the operator radius.
-  auto add_solid = [&](const WallSpec& w, const std::string& key, std::int32_t body) {
+  void add_solid(const WallSpec& w, const std::string& key, std::int32_t body) {
     if (w.mesh) {
-      const MeshParticles mp = require_mesh_builder(mesh_builder, scene, key).particles(request(*w.mesh, key, false));
+      const MeshParticles mp = require_mesh_builder(meshes_, scene_, key).particles(request(*w.mesh, key, false));
       for (std::size_t i = 0; i < mp.position.size(); ++i)
-        out.particles.add(mp.position[i], static_cast<ParticleKind>(mp.kind[i]), body);
-      meshes = true;
+        out_.particles.add(mp.position[i], static_cast<ParticleKind>(mp.kind[i]), body);
+      off_lattice_ = true;
     } else if (w.shape == ShapeKind::Box || w.shape == ShapeKind::Cylinder || w.shape == ShapeKind::Annulus) {
-      if (w.placement == ParticlePlacement::Rings && w.shape != ShapeKind::Box) add_ring_wall(out.particles, w, l0, (1.0 + operator_radius) * l0, body);
-      else add_primitive_wall(out.particles, w, l0, d, (1.0 + operator_radius) * l0, body);
-      meshes = true;
+      const Real depth = (1.0 + operator_radius_) * l0_;
+      if (w.placement == ParticlePlacement::Rings && w.shape != ShapeKind::Box) add_ring_wall(out_.particles, w, l0_, depth, body);
+      else add_primitive_wall(out_.particles, w, l0_, d_, depth, body);
+      off_lattice_ = true;
     } else {
-      add_tank(out.particles, w, l0, d, layers);
-      out.tanks.push_back({w.min, w.max, layers * l0});
+      add_tank(out_.particles, w, l0_, d_, layers_);
+      out_.tanks.push_back({w.min, w.max, layers_ * l0_});
     }
-  };
-  for (std::size_t k = 0; k < scene.walls.size(); ++k) add_solid(scene.walls[k], "wall[" + std::to_string(k) + "]", -1);
-  for (std::size_t b = 0; b < scene.bodies.size(); ++b) {
-    const std::size_t first = out.particles.size();
-    add_solid(scene.bodies[b].geometry, "body[" + std::to_string(b) + "]", static_cast<std::int32_t>(b));
+  }
+
+  // A body: its particles built in its reference frame, placed at the initial pose.
+  void add_body(std::size_t b) {
+    const std::size_t first = out_.particles.size();
+    add_solid(scene_.bodies[b].geometry, body_key(b), static_cast<std::int32_t>(b));
     BodyParticles info;
     info.first = first;
-    info.count = out.particles.size() - first;
-    ParticleSet& ps = out.particles;
-    const Vec3& c = scene.bodies[b].motion.center;
+    info.count = out_.particles.size() - first;
+    ParticleSet& ps = out_.particles;
+    const Vec3& c = scene_.bodies[b].motion.center;
     for (std::size_t i = first; i < ps.size(); ++i) {
       // Reference coordinates as generated; the position at the initial pose.
-      const Vec3 x = poses[b].place({ps.qx[i], ps.qy[i], ps.qz[i]});
+      const Vec3 x = poses_[b].place({ps.qx[i], ps.qy[i], ps.qz[i]});
       ps.x[i] = x[0];
       ps.y[i] = x[1];
       ps.z[i] = x[2];
-      const Vec3 v = poses[b].velocity_at(x);
+      const Vec3 v = poses_[b].velocity_at(x);
       ps.vx[i] = v[0];
       ps.vy[i] = v[1];
       ps.vz[i] = v[2];
@@ -324,53 +347,69 @@ BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_st
       info.max_radius = std::max(info.max_radius, std::sqrt(ex * ex + ey * ey + ez * ez));
       info.walls += is_wall(ps.kind[i]);
     }
-    if (info.count == 0)
-      throw InputError(scene.file_label(), "body[" + std::to_string(b) + "]", "the body holds no particle at this spacing");
-    out.bodies.push_back(info);
+    if (info.count == 0) throw InputError(scene_.file_label(), body_key(b), "the body holds no particle at this spacing");
+    out_.bodies.push_back(info);
   }
-  if (meshes) drop_close_fluid(out.particles, l0);
-  if (out.particles.count(ParticleKind::Fluid) == 0)
-    throw InputError(scene.file_label(), "fluid_region", "the fluid regions hold no fluid particle (inside the walls)");
-  // Bounding box of the fluid: the regions' faces (boxes), the particles +- l0/2 (other shapes).
-  out.fluid_min = {INFINITY, INFINITY, INFINITY};
-  out.fluid_max = {-INFINITY, -INFINITY, -INFINITY};
-  for (const auto& fr : scene.fluid_regions)
-    if (fr.shape == ShapeKind::Box)
-      for (int a = 0; a < 3; ++a) {
-        out.fluid_min[a] = std::min(out.fluid_min[a], fr.min[a]);
-        out.fluid_max[a] = std::max(out.fluid_max[a], fr.max[a]);
-      }
-  for (std::size_t i = 0; i < out.particles.size(); ++i) {
-    if (!is_fluid(out.particles.kind[i])) continue;
-    const Real p[3] = {out.particles.x[i], out.particles.y[i], out.particles.z[i]};
-    for (int a = 0; a < d; ++a) {
-      out.fluid_min[a] = std::min(out.fluid_min[a], p[a] - 0.5 * l0);
-      out.fluid_max[a] = std::max(out.fluid_max[a], p[a] + 0.5 * l0);
-    }
-  }
-  for (int a = d; a < 3; ++a) out.fluid_min[a] = out.fluid_max[a] = 0.0;
 
-  // Expected maximum speed: free fall over the fluid's height along gravity.
-  const Vec3& g = scene.fluid.gravity;
-  const Real g_norm = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-  if (g_norm > 0.0) {
-    Real lo = INFINITY, hi = -INFINITY;
-    const ParticleSet& ps = out.particles;
-    for (std::size_t i = 0; i < ps.size(); ++i) {
-      if (!is_fluid(ps.kind[i])) continue;
-      const Real h = -(g[0] * ps.x[i] + g[1] * ps.y[i] + g[2] * ps.z[i]) / g_norm;  // height along -g
-      lo = std::min(lo, h);
-      hi = std::max(hi, h);
+  // Bounding box of the fluid: the regions' faces (boxes), the particles +- l0/2 (other shapes).
+  void fluid_bounds() {
+    out_.fluid_min = {INFINITY, INFINITY, INFINITY};
+    out_.fluid_max = {-INFINITY, -INFINITY, -INFINITY};
+    for (const auto& fr : scene_.fluid_regions)
+      if (fr.shape == ShapeKind::Box)
+        for (int a = 0; a < 3; ++a) {
+          out_.fluid_min[a] = std::min(out_.fluid_min[a], fr.min[a]);
+          out_.fluid_max[a] = std::max(out_.fluid_max[a], fr.max[a]);
+        }
+    for (std::size_t i = 0; i < out_.particles.size(); ++i) {
+      if (!is_fluid(out_.particles.kind[i])) continue;
+      const Real p[3] = {out_.particles.x[i], out_.particles.y[i], out_.particles.z[i]};
+      for (int a = 0; a < d_; ++a) {
+        out_.fluid_min[a] = std::min(out_.fluid_min[a], p[a] - 0.5 * l0_);
+        out_.fluid_max[a] = std::max(out_.fluid_max[a], p[a] + 0.5 * l0_);
+      }
     }
-    // The fluid's top surface is half a spacing above its highest particle.
-    const Real height = std::isfinite(lo) ? hi - lo + 0.5 * l0 : 0.0;
-    out.expected_max_speed = std::sqrt(2.0 * g_norm * height);
+    for (int a = d_; a < 3; ++a) out_.fluid_min[a] = out_.fluid_max[a] = 0.0;
   }
-  // ... or the fastest body surface (docs/scene-format.md: the expected maximum speed).
-  for (std::size_t b = 0; b < scene.bodies.size(); ++b)
-    out.expected_max_speed =
-        std::max(out.expected_max_speed, max_surface_speed(scene.bodies[b].motion, out.bodies[b].max_radius));
-  return out;
+
+  // Expected maximum speed: free fall over the fluid's height along gravity, or the fastest body
+  // surface (docs/scene-format.md: the expected maximum speed).
+  void expected_speed() {
+    const Vec3& g = scene_.fluid.gravity;
+    const Real g_norm = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+    if (g_norm > 0.0) {
+      Real lo = INFINITY, hi = -INFINITY;
+      const ParticleSet& ps = out_.particles;
+      for (std::size_t i = 0; i < ps.size(); ++i) {
+        if (!is_fluid(ps.kind[i])) continue;
+        const Real h = -(g[0] * ps.x[i] + g[1] * ps.y[i] + g[2] * ps.z[i]) / g_norm;  // height along -g
+        lo = std::min(lo, h);
+        hi = std::max(hi, h);
+      }
+      // The fluid's top surface is half a spacing above its highest particle.
+      const Real height = std::isfinite(lo) ? hi - lo + 0.5 * l0_ : 0.0;
+      out_.expected_max_speed = std::sqrt(2.0 * g_norm * height);
+    }
+    for (std::size_t b = 0; b < scene_.bodies.size(); ++b)
+      out_.expected_max_speed =
+          std::max(out_.expected_max_speed, max_surface_speed(scene_.bodies[b].motion, out_.bodies[b].max_radius));
+  }
+
+  const Scene& scene_;
+  const MeshBuilder& meshes_;
+  const Real l0_;
+  const int d_;
+  const Real operator_radius_;
+  const int layers_;
+  std::vector<BodyState> poses_;
+  bool off_lattice_ = false;  // particles off the box lattice: drop fluid that comes too close
+  BuiltScene out_;
+};
+
+}  // namespace
+
+BuiltScene build_scene(const Scene& scene, const std::vector<BodyState>& body_states, const MeshBuilder& mesh_builder) {
+  return SceneBuild(scene, body_states, mesh_builder).run();
 }
 
 }  // namespace ringflow
