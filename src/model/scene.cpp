@@ -47,9 +47,9 @@ bool boxes_overlap(const Vec3& amin, const Vec3& amax, const Vec3& bmin, const V
 
 }  // namespace
 
-Scene parse_scene_text(const std::string& text, const std::filesystem::path& file_path,
-                       const std::vector<std::string>& overrides) {
-  const std::string file = file_path.string();
+namespace {
+
+toml::table parse_toml(const std::string& text, const std::string& file, const std::vector<std::string>& overrides) {
   toml::table root;
   try {
     root = toml::parse(text, file);
@@ -59,81 +59,62 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
     throw InputError(file, "(syntax)", "malformed TOML at " + os.str());
   }
   for (const auto& o : overrides) apply_override(root, o, file);
+  return root;
+}
 
-  Scene s;
-  s.file = file_path;
-  Reader top(root, "", file);
-
+// [simulation] (required), [fluid], [mps], [sph] (optional: an absent table is all defaults).
+void parse_sections(Reader& top, Scene& s, const std::filesystem::path& file_path) {
+  const std::string file = file_path.string();
   const toml::table* sim = top.subtable("simulation");
   if (!sim) top.fail("simulation", "required table is missing");
   Reader sim_r(*sim, "simulation", file);
   read_simulation(sim_r, s.simulation, file_path.stem().string());
   sim_r.finish();
   const int d = s.simulation.dimension;
-
-  toml::table empty;
-  const toml::table* fluid = top.subtable("fluid");
-  Reader fluid_r(fluid ? *fluid : empty, "fluid", file);
-  read_fluid(fluid_r, s.fluid, d);
-  fluid_r.finish();
-
-  const toml::table* mps = top.subtable("mps");
-  Reader mps_r(mps ? *mps : empty, "mps", file);
-  read_mps(mps_r, s.mps, d);
-  mps_r.finish();
-
-  const toml::table* sph = top.subtable("sph");
-  Reader sph_r(sph ? *sph : empty, "sph", file);
-  read_sph(sph_r, s.sph, d);
-  sph_r.finish();
-
+  const toml::table empty;
+  auto section = [&](const char* name, auto&& read) {
+    const toml::table* t = top.subtable(name);
+    Reader r(t ? *t : empty, name, file);
+    read(r);
+    r.finish();
+  };
+  section("fluid", [&](Reader& r) { read_fluid(r, s.fluid, d); });
+  section("mps", [&](Reader& r) { read_mps(r, s.mps, d); });
+  section("sph", [&](Reader& r) { read_sph(r, s.sph, d); });
   if (top.has("pump")) top.fail("pump", "the parametric pump is planned and not available yet");
+}
 
-  const Real l0 = s.simulation.spacing;
-  const Real tol = 1e-9 * std::max<Real>(1.0, l0);
-
-  if (const toml::array* regions = array_of_tables(top, root, "fluid_region")) {
-    for (std::size_t i = 0; i < regions->size(); ++i) {
-      Reader r(*regions->get(i)->as_table(), "fluid_region[" + std::to_string(i) + "]", file);
-      FluidRegion fr = parse_fluid_region(r, d, file_path, l0);
+// Calls parse(reader, i) for each table of the array of tables `name` (none when absent).
+template <class F>
+void each_table(Reader& top, const toml::table& root, const std::string& name, const std::string& file, F&& parse) {
+  if (const toml::array* tables = array_of_tables(top, root, name))
+    for (std::size_t i = 0; i < tables->size(); ++i) {
+      Reader r(*tables->get(i)->as_table(), name + "[" + std::to_string(i) + "]", file);
+      parse(r);
       r.finish();
-      s.fluid_regions.push_back(fr);
     }
-  }
-  if (s.fluid_regions.empty()) top.fail("fluid_region", "at least one [[fluid_region]] is required");
+}
 
-  if (const toml::array* walls = array_of_tables(top, root, "wall")) {
-    for (std::size_t i = 0; i < walls->size(); ++i) {
-      Reader r(*walls->get(i)->as_table(), "wall[" + std::to_string(i) + "]", file);
-      WallSpec w;
-      parse_solid_shape(r, d, file_path, w, false);
-      r.finish();
-      s.walls.push_back(w);
-    }
-  }
+BodySpec parse_body(Reader& r, int d, const std::filesystem::path& file_path, std::set<std::string>& names) {
+  BodySpec b;
+  b.name = r.string("name");
+  require(!b.name.empty() && b.name.find_first_of(",: \t") == std::string::npos, r, "name",
+          "must be non-empty, without commas, colons or blanks (it names timeseries columns)");
+  if (!names.insert(b.name).second) r.fail("name", "duplicate body name \"" + b.name + "\"");
+  parse_solid_shape(r, d, file_path, b.geometry, true);
+  const toml::table* motion = r.subtable("motion");
+  if (!motion) r.fail("motion", "required key is missing (e.g. motion = { type = \"rotation\", center = [0, 0], rpm = 60 })");
+  Reader mr(*motion, r.key("motion"), file_path.string());
+  b.motion = parse_motion(mr, d, file_path);
+  mr.finish();
+  return b;
+}
 
-  if (const toml::array* bodies = array_of_tables(top, root, "body")) {
-    std::set<std::string> names;
-    for (std::size_t i = 0; i < bodies->size(); ++i) {
-      Reader r(*bodies->get(i)->as_table(), "body[" + std::to_string(i) + "]", file);
-      BodySpec b;
-      b.name = r.string("name");
-      require(!b.name.empty() && b.name.find_first_of(",: \t") == std::string::npos, r, "name",
-              "must be non-empty, without commas, colons or blanks (it names timeseries columns)");
-      if (!names.insert(b.name).second) r.fail("name", "duplicate body name \"" + b.name + "\"");
-      parse_solid_shape(r, d, file_path, b.geometry, true);
-      const toml::table* motion = r.subtable("motion");
-      if (!motion) r.fail("motion", "required key is missing (e.g. motion = { type = \"rotation\", center = [0, 0], rpm = 60 })");
-      Reader mr(*motion, r.key("motion"), file);
-      b.motion = parse_motion(mr, d, file_path);
-      mr.finish();
-      r.finish();
-      s.bodies.push_back(std::move(b));
-    }
-  }
-
-  // Fluid regions must lie inside every tank (within its inner faces and below the top of its
-  // walls) and must not overlap one another.
+// Fluid regions must lie inside every tank (within its inner faces and below the top of its
+// walls) and must not overlap one another.
+void check_regions(const Scene& s, const std::string& file) {
+  const int d = s.simulation.dimension;
+  const Real tol = 1e-9 * std::max<Real>(1.0, s.simulation.spacing);
   for (std::size_t i = 0; i < s.fluid_regions.size(); ++i) {
     const auto& fr = s.fluid_regions[i];
     const std::string key = "fluid_region[" + std::to_string(i) + "]";
@@ -158,17 +139,33 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
         throw InputError(file, key + ".min", "region overlaps fluid_region[" + std::to_string(j) + "]");
     }
   }
+}
 
-  if (const toml::array* probes = array_of_tables(top, root, "probe")) {
-    std::map<std::string, int> per_type;
-    std::set<std::string> names;
-    for (std::size_t i = 0; i < probes->size(); ++i) {
-      Reader r(*probes->get(i)->as_table(), "probe[" + std::to_string(i) + "]", file);
-      ProbeSpec p = parse_probe(r, s, file_path, per_type, names);
-      r.finish();
-      s.probes.push_back(p);
-    }
-  }
+}  // namespace
+
+Scene parse_scene_text(const std::string& text, const std::filesystem::path& file_path,
+                       const std::vector<std::string>& overrides) {
+  const std::string file = file_path.string();
+  const toml::table root = parse_toml(text, file, overrides);
+  Scene s;
+  s.file = file_path;
+  Reader top(root, "", file);
+  parse_sections(top, s, file_path);
+  const int d = s.simulation.dimension;
+  each_table(top, root, "fluid_region", file,
+             [&](Reader& r) { s.fluid_regions.push_back(parse_fluid_region(r, d, file_path, s.simulation.spacing)); });
+  if (s.fluid_regions.empty()) top.fail("fluid_region", "at least one [[fluid_region]] is required");
+  each_table(top, root, "wall", file, [&](Reader& r) {
+    WallSpec w;
+    parse_solid_shape(r, d, file_path, w, false);
+    s.walls.push_back(w);
+  });
+  std::set<std::string> body_names;
+  each_table(top, root, "body", file, [&](Reader& r) { s.bodies.push_back(parse_body(r, d, file_path, body_names)); });
+  check_regions(s, file);
+  std::map<std::string, int> per_type;
+  std::set<std::string> probe_names;
+  each_table(top, root, "probe", file, [&](Reader& r) { s.probes.push_back(parse_probe(r, s, file_path, per_type, probe_names)); });
   top.finish();
   return s;
 }
