@@ -182,125 +182,144 @@ void print_report(const std::string& file, const ringflow::geometry::ImportResul
   std::printf("\n");
 }
 
-int command_voxelise(const std::vector<std::string>& args) {
-  namespace g = ringflow::geometry;
+// `ringflow voxelise` options (see kUsage).
+struct VoxeliseArgs {
   std::string mesh_file, out_file, units = "m";
-  g::Placement placement;
-  g::VoxelOptions options;
+  ringflow::geometry::Placement placement;
+  ringflow::geometry::VoxelOptions options;
   ringflow::Real scale = 1.0;
   bool have_spacing = false, use_cache = true;
-  std::filesystem::path cache_dir = g::default_cache_dir();
+  std::filesystem::path cache_dir = ringflow::geometry::default_cache_dir();
   int threads = 0;
   ringflow::Vec3 slice_normal{0.0, 0.0, 1.0};
   ringflow::Real slice_offset = 0.0;
   bool sliced = false;
-  for (std::size_t k = 0; k < args.size(); ++k) {
-    const std::string& a = args[k];
-    auto value = [&](const char* flag) -> std::string {
-      if (k + 1 >= args.size()) throw ringflow::InputError("(command line)", flag, "expects a value");
-      return args[++k];
-    };
-    if (a == "--slice-normal") {
-      slice_normal = parse_vec3(a, value("--slice-normal"));
-      if (slice_normal[0] == 0.0 && slice_normal[1] == 0.0 && slice_normal[2] == 0.0)
-        throw ringflow::InputError("(command line)", a, "must not be zero");
-      sliced = true;
-    } else if (a == "--slice-offset") {
-      slice_offset = parse_real(a, value("--slice-offset"));
-      sliced = true;
-    } else if (a == "--spacing") {
-      options.spacing = parse_real(a, value("--spacing"));
-      if (!(options.spacing > 0.0)) throw ringflow::InputError("(command line)", a, "must be positive");
-      have_spacing = true;
-    } else if (a == "--units") {
-      units = value("--units");
-      try {
-        (void)g::units_factor(units);
-      } catch (const std::invalid_argument& e) {
-        throw ringflow::InputError("(command line)", a, e.what());
-      }
-    } else if (a == "--scale") scale = parse_real(a, value("--scale"));
-    else if (a == "--role") {
-      try {
-        options.role = g::parse_role(value("--role"));
-      } catch (const std::invalid_argument& e) {
-        throw ringflow::InputError("(command line)", a, e.what());
-      }
-    } else if (a == "--dimension") {
-      options.dimension = parse_int(a, value("--dimension"));
-      if (options.dimension != 2 && options.dimension != 3) throw ringflow::InputError("(command line)", a, "must be 2 or 3");
-    } else if (a == "--radius") {
-      options.radius = parse_real(a, value("--radius"));
-      if (!(options.radius >= 1.0)) throw ringflow::InputError("(command line)", a, "must be at least 1 (spacings)");
-    } else if (a == "--fill") {
-      const std::string f = value("--fill");
-      if (f == "inside") options.fill = true;
-      else if (f == "none") options.fill = false;
-      else throw ringflow::InputError("(command line)", a, "expects inside or none, got '" + f + "'");
-    } else if (a == "--out") out_file = value("--out");
-    else if (a == "--translate") placement.translate = parse_vec3(a, value("--translate"));
-    else if (a == "--rotate-axis") placement.rotate_axis = parse_vec3(a, value("--rotate-axis"));
-    else if (a == "--rotate-angle") placement.rotate_angle_deg = parse_real(a, value("--rotate-angle"));
-    else if (a == "--cache-dir") cache_dir = value("--cache-dir");
-    else if (a == "--no-cache") use_cache = false;
-    else if (a == "--memory-limit") options.memory_limit_bytes = parse_real(a, value("--memory-limit"));
-    else if (a == "--threads") {
-      threads = parse_int(a, value("--threads"));
-      if (threads < 1) throw ringflow::InputError("(command line)", a, "expects a positive integer");
-    } else if (!a.empty() && a[0] == '-') throw ringflow::InputError("(command line)", a, "unknown option");
-    else if (mesh_file.empty()) mesh_file = a;
-    else throw ringflow::InputError("(command line)", a, "unexpected argument (one mesh file only)");
-  }
-  if (mesh_file.empty()) return usage_error("voxelise: missing the mesh file");
-  if (!have_spacing) throw ringflow::InputError("(command line)", "--spacing", "required option is missing");
-  if (options.fill && options.role != ringflow::Role::Container)
-    throw ringflow::InputError("(command line)", "--fill", "only a container (--role container) can be filled");
-  if (sliced && options.dimension != 2)
-    throw ringflow::InputError("(command line)", "--slice-normal", "a slice needs --dimension 2");
-  if (threads > 0) omp_set_num_threads(threads);
-  placement.scale = g::units_factor(units) * scale;
-  if (out_file.empty()) out_file = std::filesystem::path(mesh_file).stem().string() + "_voxels.h5";
+};
 
-  auto imported = g::import_mesh(mesh_file, placement, "mesh");
-  if (options.dimension == 2) g::lay_slice(imported.mesh, slice_normal, slice_offset);
-  const auto report = g::analyse(imported.mesh);
-  print_report(mesh_file, imported, report);
-  g::require_closed(report, mesh_file, "mesh");
+// Reads one option (and its value) at args[k]; throws InputError for a bad one.
+void read_voxelise_option(const std::vector<std::string>& args, std::size_t& k, VoxeliseArgs& v) {
+  namespace g = ringflow::geometry;
+  const std::string& a = args[k];
+  auto value = [&](const char* flag) -> std::string {
+    if (k + 1 >= args.size()) throw ringflow::InputError("(command line)", flag, "expects a value");
+    return args[++k];
+  };
+  auto& options = v.options;
+  if (a == "--slice-normal") {
+    v.slice_normal = parse_vec3(a, value("--slice-normal"));
+    if (v.slice_normal[0] == 0.0 && v.slice_normal[1] == 0.0 && v.slice_normal[2] == 0.0)
+      throw ringflow::InputError("(command line)", a, "must not be zero");
+    v.sliced = true;
+  } else if (a == "--slice-offset") {
+    v.slice_offset = parse_real(a, value("--slice-offset"));
+    v.sliced = true;
+  } else if (a == "--spacing") {
+    options.spacing = parse_real(a, value("--spacing"));
+    if (!(options.spacing > 0.0)) throw ringflow::InputError("(command line)", a, "must be positive");
+    v.have_spacing = true;
+  } else if (a == "--units") {
+    v.units = value("--units");
+    try {
+      (void)g::units_factor(v.units);
+    } catch (const std::invalid_argument& e) {
+      throw ringflow::InputError("(command line)", a, e.what());
+    }
+  } else if (a == "--scale") v.scale = parse_real(a, value("--scale"));
+  else if (a == "--role") {
+    try {
+      options.role = g::parse_role(value("--role"));
+    } catch (const std::invalid_argument& e) {
+      throw ringflow::InputError("(command line)", a, e.what());
+    }
+  } else if (a == "--dimension") {
+    options.dimension = parse_int(a, value("--dimension"));
+    if (options.dimension != 2 && options.dimension != 3) throw ringflow::InputError("(command line)", a, "must be 2 or 3");
+  } else if (a == "--radius") {
+    options.radius = parse_real(a, value("--radius"));
+    if (!(options.radius >= 1.0)) throw ringflow::InputError("(command line)", a, "must be at least 1 (spacings)");
+  } else if (a == "--fill") {
+    const std::string f = value("--fill");
+    if (f == "inside") options.fill = true;
+    else if (f == "none") options.fill = false;
+    else throw ringflow::InputError("(command line)", a, "expects inside or none, got '" + f + "'");
+  } else if (a == "--out") v.out_file = value("--out");
+  else if (a == "--translate") v.placement.translate = parse_vec3(a, value("--translate"));
+  else if (a == "--rotate-axis") v.placement.rotate_axis = parse_vec3(a, value("--rotate-axis"));
+  else if (a == "--rotate-angle") v.placement.rotate_angle_deg = parse_real(a, value("--rotate-angle"));
+  else if (a == "--cache-dir") v.cache_dir = value("--cache-dir");
+  else if (a == "--no-cache") v.use_cache = false;
+  else if (a == "--memory-limit") options.memory_limit_bytes = parse_real(a, value("--memory-limit"));
+  else if (a == "--threads") {
+    v.threads = parse_int(a, value("--threads"));
+    if (v.threads < 1) throw ringflow::InputError("(command line)", a, "expects a positive integer");
+  } else if (!a.empty() && a[0] == '-') throw ringflow::InputError("(command line)", a, "unknown option");
+  else if (v.mesh_file.empty()) v.mesh_file = a;
+  else throw ringflow::InputError("(command line)", a, "unexpected argument (one mesh file only)");
+}
 
-  const auto t0 = std::chrono::steady_clock::now();
+// The voxels of the mesh: from the cache when it holds them, else voxelised (and stored).
+ringflow::geometry::Voxels voxels_of(const VoxeliseArgs& v, const ringflow::geometry::ImportResult& imported,
+                                     const ringflow::geometry::MeshReport& report) {
+  namespace g = ringflow::geometry;
   std::string key;
   std::optional<g::Voxels> voxels;
-  if (use_cache) {
-    key = g::cache_key(mesh_file, placement, options);
-    if (options.dimension == 2) {
+  if (v.use_cache) {
+    key = g::cache_key(v.mesh_file, v.placement, v.options);
+    if (v.options.dimension == 2) {
       std::ostringstream sk;
-      sk << std::setprecision(17) << " slice=" << slice_normal[0] << "," << slice_normal[1] << "," << slice_normal[2] << ":"
-         << slice_offset;
+      sk << std::setprecision(17) << " slice=" << v.slice_normal[0] << "," << v.slice_normal[1] << "," << v.slice_normal[2]
+         << ":" << v.slice_offset;
       key += sk.str();
     }
-    voxels = g::cache_load(cache_dir, key);
+    voxels = g::cache_load(v.cache_dir, key);
   }
   if (!voxels) {
-    voxels = g::voxelise(imported.mesh, report, options, mesh_file, "mesh");
-    if (use_cache && !g::cache_store(cache_dir, key, *voxels, options))
-      std::fprintf(stderr, "%s: warning: cannot write the voxel cache under %s\n", mesh_file.c_str(), cache_dir.c_str());
+    voxels = g::voxelise(imported.mesh, report, v.options, v.mesh_file, "mesh");
+    if (v.use_cache && !g::cache_store(v.cache_dir, key, *voxels, v.options))
+      std::fprintf(stderr, "%s: warning: cannot write the voxel cache under %s\n", v.mesh_file.c_str(), v.cache_dir.c_str());
   }
+  return std::move(*voxels);
+}
+
+int command_voxelise(const std::vector<std::string>& args) {
+  namespace g = ringflow::geometry;
+  VoxeliseArgs v;
+  for (std::size_t k = 0; k < args.size(); ++k) read_voxelise_option(args, k, v);
+  auto& options = v.options;
+  if (v.mesh_file.empty()) return usage_error("voxelise: missing the mesh file");
+  if (!v.have_spacing) throw ringflow::InputError("(command line)", "--spacing", "required option is missing");
+  if (options.fill && options.role != ringflow::Role::Container)
+    throw ringflow::InputError("(command line)", "--fill", "only a container (--role container) can be filled");
+  if (v.sliced && options.dimension != 2)
+    throw ringflow::InputError("(command line)", "--slice-normal", "a slice needs --dimension 2");
+  if (v.threads > 0) omp_set_num_threads(v.threads);
+  v.placement.scale = g::units_factor(v.units) * v.scale;
+  if (v.out_file.empty()) v.out_file = std::filesystem::path(v.mesh_file).stem().string() + "_voxels.h5";
+
+  auto imported = g::import_mesh(v.mesh_file, v.placement, "mesh");
+  if (options.dimension == 2) g::lay_slice(imported.mesh, v.slice_normal, v.slice_offset);
+  const auto report = g::analyse(imported.mesh);
+  print_report(v.mesh_file, imported, report);
+  g::require_closed(report, v.mesh_file, "mesh");
+
+  const auto t0 = std::chrono::steady_clock::now();
+  const g::Voxels voxels = voxels_of(v, imported, report);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const auto& st = voxels->stats;
-  std::printf("voxelised as %s at spacing %g m (%dD, radius %g, layers %.3g m deep)%s\n", std::string(ringflow::name_of(options.role)).c_str(),
-              options.spacing, options.dimension, options.radius, options.layer_depth(),
-              st.from_cache ? " from the cache" : "");
+  const auto& st = voxels.stats;
+  std::printf("voxelised as %s at spacing %g m (%dD, radius %g, layers %.3g m deep)%s\n",
+              std::string(ringflow::name_of(options.role)).c_str(), options.spacing, options.dimension, options.radius,
+              options.layer_depth(), st.from_cache ? " from the cache" : "");
   if (!st.from_cache)
     std::printf("  lattice %zu points in %zu rows, %zu crossings (%s), %zu of %zu blocks near the surface, "
                 "%zu distance queries, memory estimate %.1f MiB\n",
                 st.lattice_points, st.rows, st.crossings, st.winding ? "winding number" : "parity", st.near_blocks,
                 st.blocks, st.distance_queries, st.estimate_bytes / (1024.0 * 1024.0));
-  std::printf("  particles %zu: fluid %zu, wall %zu, dummy %zu\n", voxels->size(), st.fluid, st.wall, st.dummy);
+  std::printf("  particles %zu: fluid %zu, wall %zu, dummy %zu\n", voxels.size(), st.fluid, st.wall, st.dummy);
   std::printf("  time %.3f s%s\n", seconds, st.from_cache ? " (cache hit)" : "");
   std::ostringstream desc;
-  desc << "# ringflow voxelise\nmesh = \"" << mesh_file << "\"\n# " << placement.key() << "\n# " << options.key() << "\n";
-  g::write_voxels(out_file, *voxels, options, desc.str());
-  std::printf("  wrote %s\n", out_file.c_str());
+  desc << "# ringflow voxelise\nmesh = \"" << v.mesh_file << "\"\n# " << v.placement.key() << "\n# " << options.key() << "\n";
+  g::write_voxels(v.out_file, voxels, options, desc.str());
+  std::printf("  wrote %s\n", v.out_file.c_str());
   return 0;
 }
 
