@@ -549,7 +549,7 @@ std::unique_ptr<PenetrationGuard> make_penetration_guard(const Scene& scene, Rea
     const WallSpec& w = b.geometry;
     const std::string key = "body[" + std::to_string(i) + "]";
     GuardedBody g{i, b.name, nullptr};
-    if (w.shape == ShapeKind::Box || w.shape == ShapeKind::Cylinder || w.shape == ShapeKind::Annulus) {
+    if (is_primitive(w.shape)) {
       g.shape = std::make_unique<PrimitiveShape>(primitive_geometry(w, d));
     } else if (w.shape == ShapeKind::Mesh && w.mesh) {
       const TriangleMesh mesh = load_scene_mesh(*w.mesh, d, key);

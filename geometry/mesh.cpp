@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <unordered_map>
 
-#include "model/shape_specs.hpp"
+#include "model/shapes.hpp"
 
 namespace ringflow::geometry {
 

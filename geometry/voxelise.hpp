@@ -12,7 +12,7 @@
 
 #include "core/particles.hpp"
 #include "geometry/mesh.hpp"
-#include "model/shape_specs.hpp"
+#include "model/shapes.hpp"
 
 namespace ringflow::geometry {
 

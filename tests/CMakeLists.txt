@@ -62,3 +62,6 @@ gtest_discover_tests(ringflow_body_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT
 add_test(NAME Package.ExampleBuildsAgainstTheInstalledPackage
          COMMAND bash ${PROJECT_SOURCE_DIR}/tests/package_example.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(Package.ExampleBuildsAgainstTheInstalledPackage PROPERTIES TIMEOUT 300)
+
+# The layering of docs/architecture.md, checked on the sources.
+add_test(NAME Architecture.LayersIncludeDownwardOnly COMMAND bash ${PROJECT_SOURCE_DIR}/tests/check_layers.sh ${PROJECT_SOURCE_DIR})

@@ -15,7 +15,7 @@
 #include "mps/source_terms.hpp"
 #include "model/motions.hpp"
 #include "model/probes.hpp"
-#include "model/shape_specs.hpp"
+#include "model/shapes.hpp"
 
 namespace ringflow {
 

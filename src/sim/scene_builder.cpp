@@ -313,7 +313,7 @@ class SceneBuild {
       for (std::size_t i = 0; i < mp.position.size(); ++i)
         out_.particles.add(mp.position[i], static_cast<ParticleKind>(mp.kind[i]), body);
       off_lattice_ = true;
-    } else if (w.shape == ShapeKind::Box || w.shape == ShapeKind::Cylinder || w.shape == ShapeKind::Annulus) {
+    } else if (is_primitive(w.shape)) {
       const Real depth = (1.0 + operator_radius_) * l0_;
       if (w.placement == ParticlePlacement::Rings && w.shape != ShapeKind::Box) add_ring_wall(out_.particles, w, l0_, depth, body);
       else add_primitive_wall(out_.particles, w, l0_, d_, depth, body);
