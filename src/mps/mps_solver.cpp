@@ -1,5 +1,7 @@
 #include "mps/mps_solver.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -132,6 +134,7 @@ void MpsSolver::build_neighbors(bool reorder) {
   if (reorder) {
     // Sort the particle arrays by cell so that neighbours sit close in memory.
     ps_.permute(cells_.sorted_indices());
+    reactions_.follow(ps_);  // the body particles' slots follow them
     cells_.build(ps_.x.data(), ps_.y.data(), ps_.z.data(), n, list_radius_, s_.dimension);
   }
   // Dummy particles need no neighbours of their own: they only count in others' number density.
@@ -326,7 +329,7 @@ void MpsSolver::correct(Real dt) {
   }, s_.weight);
   const Real f = -dt / s_.density;
   const std::size_t n = ps_.size();
-  const bool energy = !loads_.empty();
+  const bool energy = has_bodies();
   Real ke_change = 0.0;  // sum |u + du|^2 - |u|^2 over the fluid (bodies only: the power diagnostics)
 #pragma omp parallel for schedule(static) reduction(+ : ke_change)
   for (std::size_t i = 0; i < n; ++i) {
@@ -352,11 +355,12 @@ void MpsSolver::collide(Real dt) {
   const Real d2_wall = s_.wall_collision_distance * s_.wall_collision_distance;
   const Real e1 = 1.0 + s_.restitution;
   const auto& nl = neighbors_;
-  const bool loads = !loads_.empty();
+  const bool loads = has_bodies();
   const Real impulse_to_force = -particle_mass() / dt;  // the body gets -m dv / dt
-  Real* sum = zeroed_load_scratch();
-  const int sum_len = static_cast<int>(load_scratch_.size());
-#pragma omp parallel for schedule(static) reduction(+ : sum[:sum_len])
+#pragma omp parallel
+  {
+    Real* sums = loads ? reactions_.thread_sums(omp_get_thread_num()) : nullptr;
+#pragma omp for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     ax_[i] = ay_[i] = az_[i] = 0.0;
     if (!is_fluid(ps_.kind[i])) continue;
@@ -376,11 +380,11 @@ void MpsSolver::collide(Real dt) {
       ay_[i] += dv * ey;
       az_[i] += dv * ez;
       if (loads && ps_.body[j] >= 0)
-        add_load(sum, ps_.body[j], {ps_.x[j], ps_.y[j], ps_.z[j]},
-                 {impulse_to_force * dv * ex, impulse_to_force * dv * ey, impulse_to_force * dv * ez});
+        add_reaction(sums, reactions_.slot(j), impulse_to_force * dv * ex, impulse_to_force * dv * ey,
+                     impulse_to_force * dv * ez);
     }
   }
-  add_load_scratch();
+  }
   Real ke_change = 0.0;
 #pragma omp parallel for schedule(static) reduction(+ : ke_change)
   for (std::size_t i = 0; i < n; ++i) {
@@ -396,28 +400,9 @@ void MpsSolver::collide(Real dt) {
   collision_power_ = 0.5 * particle_mass() * ke_change / dt;
 }
 
-void MpsSolver::reset_body_loads() {
-  const std::size_t bodies = body_states_ ? body_states_->size() : 0;
-  loads_.assign(bodies, BodyLoad{});
-  load_sum_.assign(std::max<std::size_t>(6 * bodies, 1), 0.0);  // never empty: the reductions take its address
-}
-
-// Each load pass reduces into zeroed scratch sums that are then added to the step's sums: an
-// OpenMP reduction adds the threads' copies in whatever order they finish, which starting from
-// a non-zero sum changes the last bit (with two threads, a + b = b + a keeps it exact).
-Real* MpsSolver::zeroed_load_scratch() {
-  load_scratch_.assign(load_sum_.size(), 0.0);
-  return load_scratch_.data();
-}
-
-void MpsSolver::add_load_scratch() {
-  for (std::size_t k = 0; k < load_sum_.size(); ++k) load_sum_[k] += load_scratch_[k];
-}
-
-// Adds force f acting at `at` to body b's entries of `sum` (force, torque about its centre).
-void MpsSolver::add_load(Real* sum, int b, const Vec3& at, const Vec3& f) const {
-  add_force_and_torque(sum + 6 * b, (*body_states_)[static_cast<std::size_t>(b)].center, at, f);
-}
+// The reactions of the step's pair terms on the body particles (core/reactions.hpp): each pass
+// adds into its thread's own sums, reduced in thread order at the end of the step.
+void MpsSolver::reset_body_loads() { reactions_.index(ps_, has_bodies(), omp_get_max_threads()); }
 
 // The viscous load. The pair term of Eq. (9) between fluid particle i and body particle j,
 // m nu (2d/(lambda n0)) (u_j - u_i) w_ij on i, is the mu grad(u) part of the traction only; its
@@ -435,12 +420,13 @@ void MpsSolver::add_viscous_body_loads() {
   const Real re2 = lap.re * lap.re;
   const std::size_t n = ps_.size();
   const auto& nl = neighbors_;
-  Real* sum = zeroed_load_scratch();
-  const int sum_len = static_cast<int>(load_scratch_.size());
   const auto& states = *body_states_;
   Real rigid_power = 0.0;
   std::visit([&](const auto& w) {
-#pragma omp parallel for schedule(static) reduction(+ : sum[:sum_len], rigid_power)
+#pragma omp parallel
+    {
+      Real* sums = reactions_.thread_sums(omp_get_thread_num());
+#pragma omp for schedule(static) reduction(+ : rigid_power)
     for (std::size_t i = 0; i < n; ++i) {
       if (!is_fluid(ps_.kind[i])) continue;
       const Vec3 xi{ps_.x[i], ps_.y[i], ps_.z[i]};
@@ -454,14 +440,14 @@ void MpsSolver::add_viscous_body_loads() {
         const Real a = coef * w(std::sqrt(r2), lap.re);
         const Vec3 ub = states[static_cast<std::size_t>(b)].velocity_at(xi);
         const Vec3 f{a * (ps_.vx[i] - ub[0]), a * (ps_.vy[i] - ub[1]), a * (ps_.vz[i] - ub[2])};
-        add_load(sum, b, {ps_.x[j], ps_.y[j], ps_.z[j]}, f);
+        add_reaction(sums, reactions_.slot(j), f[0], f[1], f[2]);
         // The fluid pair term's power less the shaft's through this load.
         const Real ex = ps_.vx[j] - ub[0], ey = ps_.vy[j] - ub[1], ez = ps_.vz[j] - ub[2];
         rigid_power += a * (ex * ps_.vx[j] + ey * ps_.vy[j] + ez * ps_.vz[j]);
       }
     }
+    }
   }, s_.weight);
-  add_load_scratch();
   rigid_power_ = rigid_power;
 }
 
@@ -498,10 +484,11 @@ void MpsSolver::add_pressure_body_loads() {
   const std::size_t n = ps_.size();
   const auto& nl = neighbors_;
   const Real* p = ps_.p.data();
-  Real* sum = zeroed_load_scratch();
-  const int sum_len = static_cast<int>(load_scratch_.size());
   std::visit([&](const auto& w) {
-#pragma omp parallel for schedule(static) reduction(+ : sum[:sum_len])
+#pragma omp parallel
+    {
+      Real* sums = reactions_.thread_sums(omp_get_thread_num());
+#pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       if (!is_fluid(ps_.kind[i])) continue;
       bool near_body = false;
@@ -522,11 +509,11 @@ void MpsSolver::add_pressure_body_loads() {
         const Real r2 = dx * dx + dy * dy + dz * dz;
         if (r2 >= re2 || r2 <= 0.0) continue;
         const Real a = coef * (p[j] - p_hat) / r2 * w(std::sqrt(r2), g.re);
-        add_load(sum, ps_.body[j], {ps_.x[j], ps_.y[j], ps_.z[j]}, {a * dx, a * dy, a * dz});
+        add_reaction(sums, reactions_.slot(j), a * dx, a * dy, a * dz);
       }
     }
+    }
   }, s_.weight);
-  add_load_scratch();
 }
 
 StepReport MpsSolver::step(Real dt) {
@@ -535,11 +522,7 @@ StepReport MpsSolver::step(Real dt) {
   pipeline_.run(dt);
   report_.surface_particles = 0;
   for (std::size_t i = 0; i < ps_.size(); ++i) report_.surface_particles += ps_.free_surface[i];
-  for (std::size_t b = 0; b < loads_.size(); ++b)
-    for (int a = 0; a < 3; ++a) {
-      loads_[b].force[a] = load_sum_[6 * b + a];
-      loads_[b].torque[a] = load_sum_[6 * b + 3 + a];
-    }
+  reactions_.reduce();
   return report_;
 }
 

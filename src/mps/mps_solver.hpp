@@ -9,6 +9,7 @@
 
 #include "core/bodies.hpp"
 #include "core/particles.hpp"
+#include "core/reactions.hpp"
 #include "core/stage.hpp"
 #include "kernels/registry.hpp"
 #include "mps/lattice.hpp"
@@ -63,15 +64,16 @@ class MpsSolver {
   // The stages step() runs, in order, with their timers (built from the settings and the bodies).
   const Pipeline& pipeline() const { return pipeline_; }
 
-  // Rigid bodies: the states of the step about to run (their centres are the torque's origin),
-  // one per body; an empty list turns the load pass off. After step(), body_loads() holds the
-  // fluid's load on each body: the reactions of the viscous (Eq. 9), pressure-gradient (Eq. 8)
-  // and collision pair terms between fluid particles and the body's particles.
+  // Rigid bodies: the states of the step about to run (the velocity of each body's rigid motion
+  // enters the viscous load), one per body; an empty list turns the load passes off. After
+  // step(), body_reactions() holds the fluid's force on each body particle: the reactions of the
+  // viscous (Eq. 9), pressure-gradient (Eq. 8) and collision pair terms between fluid particles
+  // and the body's particles (the coupling sums them into force and torque per body).
   void set_body_states(const std::vector<BodyState>& states) {
     body_states_ = &states;
     build_pipeline();
   }
-  const std::vector<BodyLoad>& body_loads() const { return loads_; }
+  const BodyReactions& body_reactions() const { return reactions_.reactions(); }
   // With bodies and viscosity: the viscous dissipation of the last step [W] (W/m in 2D): the
   // pair terms' sum over pairs with a fluid end of m nu (2d/(lambda n0)) w_ij |u_j - u_i|^2 (fluid
   // pairs once), plus the power of the traction part the pair terms lack on moving bodies (see
@@ -103,12 +105,9 @@ class MpsSolver {
   void correct(Real dt);
   void collide(Real dt);
   void reset_body_loads();
-  Real* zeroed_load_scratch();
-  void add_load_scratch();
   void add_viscous_body_loads();
   void measure_dissipation();
   void add_pressure_body_loads();
-  void add_load(Real* sum, int b, const Vec3& at, const Vec3& force) const;
 
   MpsSettings s_;
   ParticleSet& ps_;
@@ -129,9 +128,7 @@ class MpsSolver {
   Pipeline pipeline_;
   StepReport report_;
   const std::vector<BodyState>* body_states_ = nullptr;
-  std::vector<BodyLoad> loads_;
-  std::vector<Real> load_sum_;  // 6 per body: force, torque
-  std::vector<Real> load_scratch_;  // the OpenMP reduction's array of one load pass
+  ReactionBuffer reactions_;
   Real dissipation_ = 0.0, pressure_power_ = 0.0, collision_power_ = 0.0, rigid_power_ = 0.0;
 };
 

@@ -81,8 +81,20 @@ void BodyCoupling::place_body_particles() {
   }
 }
 
+// The step's load on each body: the force and the torque about the body's centre of the
+// reactions on its particles, summed in slot order (the same sums at any thread count).
 void BodyCoupling::collect_loads(Real dt) {
-  loads_ = solver_->body_loads();
+  const BodyReactions& r = solver_->body_reactions();
+  sums_.assign(6 * loads_.size(), 0.0);
+  for (std::size_t k = 0; k < r.size(); ++k) {
+    const auto b = static_cast<std::size_t>(r.body[k]);
+    add_force_and_torque(sums_.data() + 6 * b, states_[b].center, {r.x[k], r.y[k], r.z[k]}, {r.fx[k], r.fy[k], r.fz[k]});
+  }
+  for (std::size_t b = 0; b < loads_.size(); ++b)
+    for (int a = 0; a < 3; ++a) {
+      loads_[b].force[a] = sums_[6 * b + a];
+      loads_[b].torque[a] = sums_[6 * b + 3 + a];
+    }
   for (std::size_t b = 0; b < loads_.size(); ++b) {
     const Vec3& w = states_[b].angular_velocity;
     for (int a = 0; a < 3; ++a) torque_sum_[b][a] += dt * loads_[b].torque[a];

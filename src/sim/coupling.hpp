@@ -55,6 +55,7 @@ class BodyCoupling {
   std::vector<std::uint8_t> moves_;
   std::vector<Real> max_radius_;
   std::vector<BodyLoad> loads_;
+  std::vector<Real> sums_;  // 6 per body: force, torque
   std::vector<Vec3> torque_sum_;
   std::vector<Real> work_sum_;
   std::size_t corrections_ = 0, most_corrections_ = 0;

@@ -22,7 +22,7 @@ class MpsMethod final : public MethodSolver {
   void particles_changed() override { solver_.particles_changed(); }
   const Pipeline& pipeline() const override { return solver_.pipeline(); }
   void set_body_states(const std::vector<BodyState>& states) override { solver_.set_body_states(states); }
-  const std::vector<BodyLoad>& body_loads() const override { return solver_.body_loads(); }
+  const BodyReactions& body_reactions() const override { return solver_.body_reactions(); }
   const mps::SolveStats* last_solve() const override { return &solve_; }
   bool measures_dissipation() const override { return solver_.settings().viscosity > 0.0; }
   Real viscous_dissipation() const override { return solver_.viscous_dissipation(); }
@@ -43,7 +43,7 @@ class SphMethod final : public MethodSolver {
   void particles_changed() override { solver_.particles_changed(); }
   const Pipeline& pipeline() const override { return solver_.pipeline(); }
   void set_body_states(const std::vector<BodyState>& states) override { solver_.set_body_states(states); }
-  const std::vector<BodyLoad>& body_loads() const override { return solver_.body_loads(); }
+  const BodyReactions& body_reactions() const override { return solver_.body_reactions(); }
 
  private:
   sph::SphSolver solver_;

@@ -6,6 +6,7 @@
 
 #include "core/bodies.hpp"
 #include "core/particles.hpp"
+#include "core/reactions.hpp"
 #include "core/stage.hpp"
 #include "model/scene.hpp"
 #include "mps/pressure_solver.hpp"
@@ -21,7 +22,8 @@ class MethodSolver {
   virtual void particles_changed() = 0;
   virtual const Pipeline& pipeline() const = 0;
   virtual void set_body_states(const std::vector<BodyState>& states) = 0;
-  virtual const std::vector<BodyLoad>& body_loads() const = 0;
+  // The fluid's force on each body particle over the last step (core/reactions.hpp).
+  virtual const BodyReactions& body_reactions() const = 0;
   // The pressure solve of the last step (MPS), or null.
   virtual const mps::SolveStats* last_solve() const { return nullptr; }
   // MPS with viscosity: the power diagnostics of the last step (sim/coupling.hpp).

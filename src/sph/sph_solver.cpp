@@ -335,42 +335,26 @@ void SphSolver::reduce_accumulators(Real& a_max2) {
   }
 }
 
-// The loads of the pass: m times a body particle's sum (every pair term's reaction on it).
+// The reactions of the pass on the body particles: m times a body particle's sum (every pair
+// term's force on it), in particle order.
 void SphSolver::body_loads_of_pass() {
-  const std::size_t body_count = body_states_ ? body_states_->size() : 0;
-  load_sum_.assign(std::max<std::size_t>(6 * body_count, 1), 0.0);  // never empty: the reduction takes its address
-  if (body_count > 0) {
-    Real* load = load_sum_.data();
-    const int load_len = static_cast<int>(load_sum_.size());
-    const auto count = static_cast<std::int64_t>(ps_.size());
-    const Real m = s_.mass;
-#pragma omp parallel for schedule(static) reduction(+ : load[:load_len])
-    for (std::int64_t ii = 0; ii < count; ++ii) {
-      const auto i = static_cast<std::size_t>(ii);
-      if (is_fluid(ps_.kind[i]) || ps_.body[i] < 0) continue;
-      add_force_and_torque(load + 6 * ps_.body[i], (*body_states_)[static_cast<std::size_t>(ps_.body[i])].center,
-                           {ps_.x[i], ps_.y[i], ps_.z[i]}, {m * ax_[i], m * ay_[i], m * az_[i]});
-    }
+  reactions_.index(ps_, has_bodies(), omp_get_max_threads());
+  if (reactions_.empty()) return;
+  const Real m = s_.mass;
+  for (std::size_t i = 0; i < ps_.size(); ++i) {
+    const std::int32_t k = reactions_.slot(i);
+    if (k < 0 || is_fluid(ps_.kind[i])) continue;
+    reactions_.add(k, m * ax_[i], m * ay_[i], m * az_[i]);
   }
-  loads_.resize(body_count);
-  for (std::size_t b = 0; b < body_count; ++b)
-    for (int a = 0; a < 3; ++a) {
-      loads_[b].force[a] = load_sum_[6 * b + a];
-      loads_[b].torque[a] = load_sum_[6 * b + 3 + a];
-    }
 }
 
 // The laminar term's load on a body, as in MPS (MpsSolver::add_viscous_body_loads): with the
 // velocity of the body's rigid motion at the fluid particle, u_b(x_i), in place of v_j, so that
 // the grad(u)^T part of the traction is there and a rigidly co-rotating fluid exerts none. It
 // replaces the laminar part of the pass's reaction: the body's load changes by
-// -m scale (v_j - u_b(x_i)) at x_j. Reduced into zeroed sums, added afterwards: a reduction onto
-// the non-zero sums of the pass would depend on the order in which the threads finish.
+// -m scale (v_j - u_b(x_i)) at x_j; each thread adds into its own sums, reduced in thread order.
 template <class K>
 void SphSolver::laminar_body_loads(const K& kernel, Real lam_coef, Real eta2) {
-  laminar_load_.assign(load_sum_.size(), 0.0);
-  Real* lam = laminar_load_.data();
-  const int load_len = static_cast<int>(load_sum_.size());
   const auto count = static_cast<std::int64_t>(ps_.size());
   const Real* x = ps_.x.data();
   const Real* y = ps_.y.data();
@@ -381,29 +365,27 @@ void SphSolver::laminar_body_loads(const K& kernel, Real lam_coef, Real eta2) {
   const Real m = s_.mass;
   const auto& nl = neighbors_;
   const auto& states = *body_states_;
-#pragma omp parallel for schedule(static) reduction(+ : lam[:load_len])
-  for (std::int64_t ii = 0; ii < count; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    const Vec3 xi{x[i], y[i], z[i]};
-    for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
-      const std::uint32_t j = nl.indices[s];
-      if (body[j] < 0) continue;
-      const Real dx = xi[0] - x[j], dy = xi[1] - y[j], dz = xi[2] - z[j];
-      const Real r2 = dx * dx + dy * dy + dz * dz;
-      if (r2 >= support2 || r2 <= 0.0) continue;
-      const Real scale = lam_coef * r2 * kernel.f(std::sqrt(r2)) / (r2 + eta2) / (rho[i] + rho[j]);
-      const BodyState& st = states[static_cast<std::size_t>(body[j])];
-      const Vec3 ub = st.velocity_at(xi);
-      add_force_and_torque(lam + 6 * body[j], st.center, {x[j], y[j], z[j]},
-                           {-m * scale * (ps_.vx[j] - ub[0]), -m * scale * (ps_.vy[j] - ub[1]), -m * scale * (ps_.vz[j] - ub[2])});
+#pragma omp parallel
+  {
+    Real* sums = reactions_.thread_sums(omp_get_thread_num());
+#pragma omp for schedule(static)
+    for (std::int64_t ii = 0; ii < count; ++ii) {
+      const auto i = static_cast<std::size_t>(ii);
+      const Vec3 xi{x[i], y[i], z[i]};
+      for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+        const std::uint32_t j = nl.indices[s];
+        if (body[j] < 0) continue;
+        const Real dx = xi[0] - x[j], dy = xi[1] - y[j], dz = xi[2] - z[j];
+        const Real r2 = dx * dx + dy * dy + dz * dz;
+        if (r2 >= support2 || r2 <= 0.0) continue;
+        const Real scale = lam_coef * r2 * kernel.f(std::sqrt(r2)) / (r2 + eta2) / (rho[i] + rho[j]);
+        const Vec3 ub = states[static_cast<std::size_t>(body[j])].velocity_at(xi);
+        add_reaction(sums, reactions_.slot(j), -m * scale * (ps_.vx[j] - ub[0]), -m * scale * (ps_.vy[j] - ub[1]),
+                     -m * scale * (ps_.vz[j] - ub[2]));
+      }
     }
   }
-  for (std::size_t k = 0; k < load_sum_.size(); ++k) load_sum_[k] += laminar_load_[k];
-  for (std::size_t b = 0; b < loads_.size(); ++b)
-    for (int a = 0; a < 3; ++a) {
-      loads_[b].force[a] = load_sum_[6 * b + a];
-      loads_[b].torque[a] = load_sum_[6 * b + 3 + a];
-    }
+  reactions_.reduce();
 }
 
 void SphSolver::partition_rows(int threads) {

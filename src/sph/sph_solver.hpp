@@ -11,6 +11,7 @@
 
 #include "core/bodies.hpp"
 #include "core/particles.hpp"
+#include "core/reactions.hpp"
 #include "core/stage.hpp"
 #include "kernels/sph_kernels.hpp"
 #include "neighbor/cell_list.hpp"
@@ -61,13 +62,13 @@ class SphSolver {
   long list_builds() const { return list_builds_; }
   Real max_acceleration() const { return a_max_; }
 
-  // Rigid bodies: the states of the step about to run (torques about their centres), one per
-  // body; an empty list turns the load sums off. After step() (or interact()), body_loads()
-  // holds the fluid's load on each body from the last interaction pass: the sum over its
-  // particles of the pair forces (pressure, artificial and laminar viscosity) that the fluid
-  // particles exert on them.
+  // Rigid bodies: the states of the step about to run (the velocity of each body's rigid motion
+  // enters the laminar load), one per body; an empty list turns the loads off. After step() (or
+  // interact()), body_reactions() holds the fluid's force on each body particle from the last
+  // interaction pass: the pair forces (pressure, artificial and laminar viscosity) that the fluid
+  // particles exert on it (the coupling sums them into force and torque per body).
   void set_body_states(const std::vector<BodyState>& states) { body_states_ = &states; }
-  const std::vector<BodyLoad>& body_loads() const { return loads_; }
+  const BodyReactions& body_reactions() const { return reactions_.reactions(); }
 
   // The right-hand side at the current state without advancing it (prepare() first): the
   // pressure from the current densities, then one interaction pass giving the acceleration of
@@ -115,9 +116,7 @@ class SphSolver {
   std::vector<Real> inv_rho_;
   Real a_max_ = 0.0, mu_max_ = 0.0;
   const std::vector<BodyState>* body_states_ = nullptr;
-  std::vector<BodyLoad> loads_;
-  std::vector<Real> load_sum_;  // 6 per body: force, torque (the OpenMP reduction's array)
-  std::vector<Real> laminar_load_;  // the laminar term's share, reduced apart
+  ReactionBuffer reactions_;  // the fluid's force on each body particle (core/reactions.hpp)
   long step_count_ = 0;
   long list_builds_ = 0;
   bool list_valid_ = false;
