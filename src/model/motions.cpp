@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/format.hpp"
 #include "model/keys.hpp"
 #include <stdexcept>
 
@@ -156,13 +157,6 @@ Real max_surface_speed(const MotionSpec& m, Real r) {
 }
 
 namespace {
-std::string format_vector(const Vec3& v, int dimension) {
-  std::ostringstream out;
-  out << "(" << v[0] << ", " << v[1];
-  if (dimension == 3) out << ", " << v[2];
-  out << ")";
-  return out.str();
-}
 Real rpm(Real omega) { return omega * 60.0 / (2.0 * std::numbers::pi); }
 }  // namespace
 

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <toml++/toml.h>
 
+#include "core/format.hpp"
 #include "kernels/sph_kernels.hpp"
 #include "model/keys.hpp"
 #include "model/overrides.hpp"
@@ -30,14 +31,6 @@ Real MpsParams::largest_radius() const {
 namespace {
 
 using namespace model_detail;
-
-std::string format_vec(const Vec3& v, int d) {
-  std::ostringstream os;
-  os << "[" << v[0] << ", " << v[1];
-  if (d == 3) os << ", " << v[2];
-  os << "]";
-  return os.str();
-}
 
 bool boxes_overlap(const Vec3& amin, const Vec3& amax, const Vec3& bmin, const Vec3& bmax, int d, Real tol) {
   for (int a = 0; a < d; ++a)
@@ -128,8 +121,8 @@ void check_regions(const Scene& s, const std::string& file) {
         const bool disjoint = !boxes_overlap(fr.min, fr.max, w.min, w.max, d, 0.0);
         throw InputError(file, key + ".max",
                          std::string(disjoint ? "region lies outside" : "region overlaps the walls of") + " wall[" +
-                             std::to_string(k) + "] (tank inner box " + format_vec(w.min, d) + " to " +
-                             format_vec(w.max, d) + ")");
+                             std::to_string(k) + "] (tank inner box " + format_vector(w.min, d, "[]") + " to " +
+                             format_vector(w.max, d, "[]") + ")");
       }
     }
     for (std::size_t j = 0; j < i; ++j) {

@@ -354,39 +354,37 @@ toml::table write_mesh_shape(const MeshShape& ms, bool with_role, int d) {
   return t;
 }
 
+namespace {
+// The keys of a cylinder (radius) or an annulus (inner and outer radius) about `center`.
+toml::table write_round(ShapeKind shape, const Vec3& center, ParticlePlacement placement, Real radius, Real inner, Real outer,
+                        const Vec3& axis, Real length, int d) {
+  toml::table t{{"shape", str(name_of(shape))}, {"center", vector_array(center, d)}, {"placement", str(name_of(placement))}};
+  if (shape == ShapeKind::Cylinder) {
+    t.insert("radius", radius);
+  } else {
+    t.insert("inner_radius", inner);
+    t.insert("outer_radius", outer);
+  }
+  if (d == 3) {
+    t.insert("axis", vector_array(axis, 3));
+    t.insert("length", length);
+  }
+  return t;
+}
+}  // namespace
+
 toml::table write_fluid_region(const FluidRegion& fr, int d) {
   if (fr.mesh) return write_mesh_shape(*fr.mesh, false, d);
-  if (fr.shape == ShapeKind::Cylinder || fr.shape == ShapeKind::Annulus) {
-    toml::table t{{"shape", str(name_of(fr.shape))}, {"center", vector_array(fr.center, d)}, {"placement", str(name_of(fr.placement))}};
-    if (fr.shape == ShapeKind::Cylinder) t.insert("radius", fr.outer_radius);
-    else {
-      t.insert("inner_radius", fr.inner_radius);
-      t.insert("outer_radius", fr.outer_radius);
-    }
-    if (d == 3) {
-      t.insert("axis", vector_array(fr.axis, 3));
-      t.insert("length", fr.length);
-    }
-    return t;
-  }
+  if (fr.shape == ShapeKind::Cylinder || fr.shape == ShapeKind::Annulus)
+    return write_round(fr.shape, fr.center, fr.placement, fr.outer_radius, fr.inner_radius, fr.outer_radius, fr.axis, fr.length, d);
   return toml::table{{"shape", str(name_of(fr.shape))}, {"min", vector_array(fr.min, d)}, {"max", vector_array(fr.max, d)}};
 }
 
 toml::table write_solid_shape(const WallSpec& w, int d) {
   if (w.mesh) return write_mesh_shape(*w.mesh, true, d);
   if (w.shape == ShapeKind::Cylinder || w.shape == ShapeKind::Annulus) {
-    toml::table t{{"shape", str(name_of(w.shape))}, {"center", vector_array(w.center, d)}, {"placement", str(name_of(w.placement))}};
-    if (w.shape == ShapeKind::Cylinder) {
-      t.insert("role", str(name_of(w.role)));
-      t.insert("radius", w.radius);
-    } else {
-      t.insert("inner_radius", w.inner_radius);
-      t.insert("outer_radius", w.outer_radius);
-    }
-    if (d == 3) {
-      t.insert("axis", vector_array(w.axis, 3));
-      t.insert("length", w.length);
-    }
+    toml::table t = write_round(w.shape, w.center, w.placement, w.radius, w.inner_radius, w.outer_radius, w.axis, w.length, d);
+    if (w.shape == ShapeKind::Cylinder) t.insert("role", str(name_of(w.role)));
     return t;
   }
   if (w.shape == ShapeKind::Box)

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <sstream>
 
+#include "core/format.hpp"
+
 namespace ringflow {
 
 Place classify(const std::vector<TankRegion>& tanks, Real l0, int d, Real x, Real y, Real z) {
@@ -30,14 +32,7 @@ Place classify(const std::vector<TankRegion>& tanks, Real l0, int d, Real x, Rea
   return lost ? Place::Lost : Place::Breach;
 }
 
-std::string format_point(Real x, Real y, Real z, int d) {
-  std::ostringstream os;
-  os.precision(4);
-  os << "(" << x << ", " << y;
-  if (d == 3) os << ", " << z;
-  os << ") m";
-  return os.str();
-}
+std::string format_point(Real x, Real y, Real z, int d) { return format_vector({x, y, z}, d, "()", 4) + " m"; }
 
 HealthReport check_health(const ParticleSet& ps, const std::vector<TankRegion>& tanks, Real l0, int d,
                           Real speed_limit, std::vector<std::uint8_t>& lost_flag) {
