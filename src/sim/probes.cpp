@@ -105,7 +105,8 @@ void ProbeSet::evaluate(const ParticleSet& ps, const std::vector<BodyLoad>& load
   for (const auto& p : body_loads) p.evaluate(loads[p.index], states[p.index], out);
 }
 
-void ProbeRecorder::define(std::vector<std::string> columns, std::vector<std::uint8_t> keep_history) {
+void ProbeRecorder::define(std::vector<std::string> columns, std::vector<std::uint8_t> keep_history,
+                           std::size_t expected_samples) {
   columns_ = std::move(columns);
   history_slot_.assign(columns_.size(), -1);
   history_.clear();
@@ -116,6 +117,8 @@ void ProbeRecorder::define(std::vector<std::string> columns, std::vector<std::ui
     }
   latest_.assign(columns_.size(), 0.0);
   times_.clear();
+  if (!history_.empty()) times_.reserve(expected_samples);
+  for (auto& h : history_) h.reserve(expected_samples);
 }
 
 void ProbeRecorder::record(Real time, const std::vector<double>& values) {

@@ -73,7 +73,8 @@ struct ProbeSet {
 // per step) of the columns whose statistics need it (surge fronts, pressures), with its times.
 class ProbeRecorder {
  public:
-  void define(std::vector<std::string> columns, std::vector<std::uint8_t> keep_history);
+  // `expected_samples` reserves the histories (no allocation in the time loop up to that many).
+  void define(std::vector<std::string> columns, std::vector<std::uint8_t> keep_history, std::size_t expected_samples = 0);
   const std::vector<std::string>& columns() const { return columns_; }
   bool has(const std::string& column) const { return index_of(column) >= 0; }
   // One value per column, in column order.

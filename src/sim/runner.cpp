@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <optional>
 #include <string>
 
 #include "io/hdf5_writer.hpp"
@@ -42,7 +43,7 @@ Json vec_json(const Vec3& v) { return Json::array().push(v[0]).push(v[1]).push(v
 
 // summary.json (docs/output.md).
 Json summary_json(const Simulation& sim, const FrameOutput& frames, double wall_seconds,
-                  const std::vector<ReferenceSeries>& references) {
+                  const std::optional<Json>& validation) {
   const Scene& scene = sim.scene();
   const RunResult& r = sim.result();
   const bool sph = scene.simulation.method == Method::Sph;
@@ -101,7 +102,7 @@ Json summary_json(const Simulation& sim, const FrameOutput& frames, double wall_
     }
     summary.set("bodies", bodies);
   }
-  if (auto validation = validation_block(sim, references)) summary.set("validation", *validation);
+  if (validation) summary.set("validation", *validation);
   // Seconds per stage of the step, as the pipeline lists them.
   Json timing = Json::object();
   for (const auto& [key, seconds] : sim.stage_seconds()) timing.set(key, seconds);
@@ -147,14 +148,15 @@ int run_case(const RunOptions& options) {
   const RunResult& r = sim.run(observers);
 
   const double wall_seconds = std::chrono::duration<double>(Clock::now() - wall_start).count();
-  const Json summary = summary_json(sim, frames, wall_seconds, references);
+  const std::optional<Json> validation = validation_block(sim, references);
+  const Json summary = summary_json(sim, frames, wall_seconds, validation);
   write_text_atomically(out_dir / "summary.json", summary.dump());
 
   if (!options.quiet || r.status != "ok") {
     std::printf("status: %s (%s)\n", r.status.c_str(), r.message.c_str());
     std::printf("steps: %ld, simulated %.4f s, wall %.2f s, %.3g particle-steps/s, lost %zu\n", r.steps, r.time,
                 wall_seconds, r.loop_seconds > 0 ? r.particle_steps / r.loop_seconds : 0.0, r.lost);
-    if (auto validation = validation_block(sim, references)) std::printf("validation: %s", validation->dump().c_str());
+    if (validation) std::printf("validation: %s", validation->dump().c_str());
     std::printf("results: %s/{particles.h5, particles.xdmf, timeseries.csv, summary.json}\n", out_dir.string().c_str());
   }
   if (r.status == "unstable") {

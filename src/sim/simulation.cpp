@@ -40,7 +40,10 @@ Simulation::Simulation(Scene scene, const Modules& modules)
   dissipation_columns_ = coupling_.active() && method_->measures_dissipation();
   if (dissipation_columns_) columns.insert(columns.end(), {"viscous_dissipation", "pressure_power", "collision_power"});
   keep.resize(columns.size(), 0);
-  recorder_.define(std::move(columns), std::move(keep));
+  // One sample a step: at least end_time / dt_max steps (CFL steps are shorter), the old run
+  // loop's estimate of four times that.
+  const auto expected_steps = static_cast<std::size_t>(sim.end_time / sim.dt_max * 4) + 16;
+  recorder_.define(std::move(columns), std::move(keep), expected_steps);
   values_.reserve(recorder_.columns().size());
   lost_flag_.reserve(ps.size());
   last_good_.reserve(ps.size());
