@@ -1,10 +1,17 @@
 #pragma once
-// The probes a scene declares (docs/scene-format.md: probes): the types with their names and the spec.
-// Their keys are in model/probes.cpp, their evaluation in sim/probes.cpp.
+// The probes of a scene (docs/scene-format.md: probes), one home: the types with their names, the
+// spec as the scene declares it, and what each type measures (its columns and their values);
+// their keys are parsed and written in model/probes.cpp. Adding a probe type: its enum value,
+// name, fields and evaluator here, its keys, evaluation and construction in probes.cpp.
+// sim/probes.hpp records them over a run.
 #include <optional>
 #include <string>
+#include <vector>
 
+#include "core/bodies.hpp"
+#include "core/particles.hpp"
 #include "core/types.hpp"
+#include "kernels/registry.hpp"
 #include "model/choices.hpp"
 
 namespace ringflow {
@@ -33,5 +40,57 @@ struct ProbeSpec {
   std::optional<Real> settle_time;  // statistics from this time on [s]; default end_time / 2
   Real noise_window = 0.05;       // width of the moving average the noise is measured about [s]
 };
+
+// Leading edge of the fluid on the floor: the farthest fluid particle (from `wall`, along
+// `direction`) within 3 l0 of the floor, ignoring up to two detached particles (a particle more
+// than 2 l0 ahead of the next one), plus l0/2 for the particle's own extent, so Z = 1 at t = 0.
+struct SurgeFrontProbe {
+  std::string column;
+  Real wall = 0.0, floor = 0.0, spacing = 0.0, column_width = 0.0;
+  int direction = 1;
+  std::string reference;  // absolute path, or empty
+  Real evaluate(const ParticleSet& ps, std::vector<Real>& scratch) const;
+};
+
+// Kernel-weighted mean pressure of the fluid and wall particles within `radius` of `position`
+// (0 when none).
+struct PressureProbe {
+  std::string name, column;
+  Vec3 position{};
+  Real radius = 0.0;
+  kernels::MpsWeight weight;
+  bool hydrostatic = false;
+  Real settle_time = 0.0, noise_window = 0.05;
+  Real evaluate(const ParticleSet& ps) const;
+};
+
+// The fluid's load on a body (columns force_x:<body>, force_y (, force_z, torque_x, torque_y in
+// 3D), torque_z, power, omega along the motion's axis, angle).
+struct BodyLoadProbe {
+  std::string body;
+  std::size_t index = 0;  // in the scene's [[body]] order
+  Vec3 axis{0.0, 0.0, 1.0};
+  int dimension = 2;
+  std::vector<std::string> columns() const;
+  void evaluate(const BodyLoad& load, const BodyState& state, std::vector<double>& out) const;
+};
+
+struct ProbeSet {
+  std::vector<SurgeFrontProbe> surge_fronts;
+  std::vector<PressureProbe> pressures;
+  std::vector<BodyLoadProbe> body_loads;
+  // The columns in order, and which of them keep a history (the surge fronts and pressures: their
+  // validation reads it).
+  std::vector<std::string> columns() const;
+  std::vector<std::uint8_t> keeps_history() const;
+  // Appends one value per column; loads and states: one per body (empty without bodies).
+  void evaluate(const ParticleSet& ps, const std::vector<BodyLoad>& loads, const std::vector<BodyState>& states,
+                std::vector<double>& out);
+  std::vector<Real> scratch;
+};
+
+struct Scene;
+// Builds the probes of a scene; `fluid_min`/`fluid_max` give the defaults (wall, floor, L).
+ProbeSet make_probes(const Scene& scene, const Vec3& fluid_min, const Vec3& fluid_max);
 
 }  // namespace ringflow
