@@ -59,3 +59,55 @@ TEST(Probes, SurgeFrontIgnoresUpToTwoDetachedParticles) {
   for (int i = 0; i < 10; ++i) left.add({(i + 0.5) * l0, 0.5 * l0, 0.0}, ParticleKind::Fluid);
   EXPECT_NEAR(probe.evaluate(left, scratch), 0.1, 1e-12);
 }
+
+TEST(Probes, RestingColumnMeasuresEachParticlesPressureAgainstHydrostatics) {
+  // A 10 x 20 column (l0 = 0.01 m, H = 0.2 m) whose particles carry rho g (H - y) plus a known
+  // disturbance: +-a alternating from sample to sample (a temporal standard deviation a), a mean
+  // offset b in the upper half of the fluid's 0.8 H, and a uniform speed u. The probe must give
+  // back the standard deviation, the mean error, u^2 / (g H) and the drift exactly.
+  const Real l0 = 0.01, H = 0.2, rho = 1000.0, g = 9.8, a = 50.0, b = 20.0, u = 0.01;
+  ParticleSet ps;
+  for (int j = 0; j < 20; ++j)
+    for (int i = 0; i < 10; ++i) ps.add({(i + 0.5) * l0, (j + 0.5) * l0, 0.0}, ParticleKind::Fluid);
+  RestingColumnProbe probe;
+  probe.settle_time = 1.0;
+  probe.sample_interval = 0.02;
+  probe.end_time = 2.0;
+  probe.bottom = 0.0;
+  probe.top = H;
+  probe.depth_fraction = 0.8;
+  probe.interior_depth = 3.0 * l0;
+  probe.g = g;
+  probe.rho_g = rho * g;
+  probe.reserve(ps.size());
+  const Real dt = 0.005;  // four steps per sample
+  int sample = 0;
+  for (int k = 0; k <= 400; ++k) {
+    const Real t = k * dt;
+    const bool sampling = t >= 1.0 - 1e-12 && k % 4 == 0;
+    for (std::size_t i = 0; i < ps.size(); ++i) {
+      const Real offset = ps.y[i] > 0.4 * H ? b : 0.0;
+      ps.p[i] = rho * g * (H - ps.y[i]) + offset + (sample % 2 ? a : -a);
+      ps.vx[i] = u;
+      ps.free_surface[i] = 0;
+    }
+    ps.free_surface[15] = 1;  // y = 0.015 m: deep inside, a misfire in every step
+    ps.free_surface[195] = 1;  // y = 0.195 m, the top row: a true surface particle
+    probe.evaluate(ps, t);
+    sample += sampling;
+  }
+  const auto st = probe.statistics();
+  EXPECT_EQ(st.samples, 51u);  // t = 1.00, 1.02, ..., 2.00
+  EXPECT_EQ(st.particles, 160u);  // the rows below 0.8 H = 0.16 m
+  // 51 samples alternate -a, +a, ...: mean -a/51, population variance a^2 (1 - 1/51^2).
+  EXPECT_NEAR(st.fluctuation, a * std::sqrt(1.0 - 1.0 / (51.0 * 51.0)) / (rho * g * H), 1e-12);
+  // Half of the 160 particles carry the offset b and a mean of b - a/51, the others -a/51: the
+  // mean error is (b/2) / (rho g H).
+  EXPECT_NEAR(st.mean_error, 0.5 * b / (rho * g * H), 1e-12);
+  EXPECT_NEAR(st.energy_ratio, u * u / (g * H), 1e-15);
+  // The window's first half (t < 1.5 s) holds samples 0..24 of the alternation (mean -a/25), the
+  // second 25..50 (mean 0): the drift is a/25, the offsets cancel.
+  EXPECT_NEAR(st.drift, a / 25.0 / (rho * g * H), 1e-12);
+  EXPECT_EQ(st.misfires, 201);  // one per step from t = 1 s (steps 200 ... 400)
+  EXPECT_EQ(st.most_misfires, 1);
+}

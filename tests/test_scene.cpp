@@ -318,3 +318,23 @@ TEST(SceneBuilder, WallLayerSitsHalfASpacingOutsideEveryFace) {
     if (ps.kind[i] != static_cast<std::uint8_t>(ParticleKind::Fluid))
       EXPECT_FALSE(ps.x[i] > 0.0 && ps.x[i] < 0.805 && ps.y[i] > 0.0) << i;
 }
+
+TEST(Scene, RestingColumnProbeKeys) {
+  const std::string text = std::string(kMinimal) +
+                           "\n[[probe]]\ntype = \"resting_column\"\nsample_interval = 0.05\ndepth_fraction = 0.5\n";
+  const Scene s = parse(text);
+  ASSERT_EQ(s.probes.size(), 1u);
+  EXPECT_EQ(s.probes[0].type, ProbeType::RestingColumn);
+  EXPECT_EQ(s.probes[0].name, "resting_column0");
+  EXPECT_DOUBLE_EQ(s.probes[0].sample_interval, 0.05);
+  EXPECT_DOUBLE_EQ(s.probes[0].depth_fraction, 0.5);
+  EXPECT_DOUBLE_EQ(s.probes[0].interior_depth, 3.0);
+  EXPECT_FALSE(s.probes[0].settle_time.has_value());
+  // The resolved scene reads back the same.
+  const Scene again = parse_scene_text(resolved_scene_toml(s), "again.toml");
+  EXPECT_DOUBLE_EQ(again.probes[0].sample_interval, 0.05);
+  expect_error(text, "probe[0].depth_fraction", "must be in (0, 1]", {"probe[0].depth_fraction=0"});
+  expect_error(text, "probe[0].sample_interval", "must be positive", {"probe[0].sample_interval=0"});
+  expect_error(text, "probe[0].settle_time", "must be in [0, end_time)", {"probe[0].settle_time=5"});
+  expect_error(text, "probe[0].position", "unknown key", {"probe[0].position=[0.1, 0.1]"});
+}

@@ -59,26 +59,90 @@ void BodyLoadProbe::evaluate(const BodyLoad& l, const BodyState& st, std::vector
   out.insert(out.end(), {l.torque[2], power, omega_along, st.angle});
 }
 
+void RestingColumnProbe::reserve(std::size_t ids) { tracks_.assign(ids, Track{}); }
+
+double RestingColumnProbe::evaluate(const ParticleSet& ps, Real t) {
+  const std::size_t n = ps.size();
+  const bool settled = t >= settle_time - 1e-12;
+  long misfires = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    misfires += is_fluid(ps.kind[i]) && ps.free_surface[i] && ps.y[i] < top - interior_depth;
+  if (settled) {
+    misfires_ += misfires;
+    most_misfires_ = std::max(most_misfires_, misfires);
+  }
+  if (!settled || t < next_sample_ - 1e-9 * sample_interval) return static_cast<double>(misfires);
+  next_sample_ = (next_sample_ < 0.0 ? settle_time : next_sample_) + sample_interval;
+  while (next_sample_ <= t + 1e-9 * sample_interval) next_sample_ += sample_interval;
+  const int half = t < 0.5 * (settle_time + end_time) ? 0 : 1;
+  Real kinetic = 0.0;
+  std::size_t fluid = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!is_fluid(ps.kind[i]) || ps.id[i] >= tracks_.size()) continue;
+    Track& tr = tracks_[ps.id[i]];
+    ++tr.n;
+    const Real p = ps.p[i], delta = p - tr.mean;
+    tr.mean += delta / static_cast<Real>(tr.n);
+    tr.m2 += delta * (p - tr.mean);
+    tr.y += (ps.y[i] - tr.y) / static_cast<Real>(tr.n);
+    if (tr.y < bottom + depth_fraction * (top - bottom)) {
+      half_total_[half] += p;
+      half_count_[half] += 1.0;
+    }
+    kinetic += 0.5 * (ps.vx[i] * ps.vx[i] + ps.vy[i] * ps.vy[i] + ps.vz[i] * ps.vz[i]);
+    ++fluid;
+  }
+  if (fluid > 0 && g > 0.0) energy_sum_ += kinetic / static_cast<Real>(fluid) / (0.5 * g * (top - bottom));
+  ++samples_;
+  return static_cast<double>(misfires);
+}
+
+RestingColumnProbe::Statistics RestingColumnProbe::statistics() const {
+  Statistics st;
+  st.samples = samples_;
+  st.misfires = misfires_;
+  st.most_misfires = most_misfires_;
+  const Real scale = rho_g * (top - bottom);
+  if (samples_ < 2 || !(scale > 0.0)) return st;
+  Real variance_sum = 0.0, error_sum = 0.0;
+  for (const Track& tr : tracks_) {
+    if (tr.n < 2 || !(tr.y < bottom + depth_fraction * (top - bottom))) continue;
+    variance_sum += tr.m2 / static_cast<Real>(tr.n);
+    error_sum += std::abs(tr.mean - rho_g * (top - tr.y));
+    ++st.particles;
+  }
+  if (st.particles == 0) return st;
+  st.fluctuation = std::sqrt(variance_sum / static_cast<Real>(st.particles)) / scale;
+  st.mean_error = error_sum / static_cast<Real>(st.particles) / scale;
+  if (half_count_[0] > 0.0 && half_count_[1] > 0.0)
+    st.drift = (half_total_[1] / half_count_[1] - half_total_[0] / half_count_[0]) / scale;
+  st.energy_ratio = energy_sum_ / static_cast<Real>(samples_);
+  return st;
+}
+
 std::vector<std::string> ProbeSet::columns() const {
   std::vector<std::string> c;
   for (const auto& p : surge_fronts) c.push_back(p.column);
   for (const auto& p : pressures) c.push_back(p.column);
   for (const auto& p : body_loads)
     for (const auto& name : p.columns()) c.push_back(name);
+  for (const auto& p : resting_columns) c.push_back(p.column);
   return c;
 }
 
 std::vector<std::uint8_t> ProbeSet::keeps_history() const {
   std::vector<std::uint8_t> keep(surge_fronts.size() + pressures.size(), 1);
   for (const auto& p : body_loads) keep.resize(keep.size() + p.columns().size(), 0);
+  keep.resize(keep.size() + resting_columns.size(), 0);
   return keep;
 }
 
-void ProbeSet::evaluate(const ParticleSet& ps, const std::vector<BodyLoad>& loads, const std::vector<BodyState>& states,
-                        std::vector<double>& out) {
+void ProbeSet::evaluate(const ParticleSet& ps, Real time, const std::vector<BodyLoad>& loads,
+                        const std::vector<BodyState>& states, std::vector<double>& out) {
   for (const auto& p : surge_fronts) out.push_back(p.evaluate(ps, scratch));
   for (const auto& p : pressures) out.push_back(p.evaluate(ps));
   for (const auto& p : body_loads) p.evaluate(loads[p.index], states[p.index], out);
+  for (auto& p : resting_columns) out.push_back(p.evaluate(ps, time));
 }
 
 ProbeSet make_probes(const Scene& scene, const Vec3& fluid_min, const Vec3& fluid_max) {
@@ -106,6 +170,21 @@ ProbeSet make_probes(const Scene& scene, const Vec3& fluid_min, const Vec3& flui
       q.axis = scene.bodies[q.index].motion.axis;
       q.dimension = scene.simulation.dimension;
       set.body_loads.push_back(q);
+    } else if (p.type == ProbeType::RestingColumn) {
+      RestingColumnProbe q;
+      q.name = p.name;
+      q.column = "surface_misfires:" + p.name;
+      q.settle_time = p.settle_time.value_or(1.0);
+      q.sample_interval = p.sample_interval;
+      q.end_time = scene.simulation.end_time;
+      q.bottom = fluid_min[1];
+      q.top = fluid_max[1];
+      q.depth_fraction = p.depth_fraction;
+      q.interior_depth = p.interior_depth * l0;
+      const Vec3& gv = scene.fluid.gravity;
+      q.g = std::sqrt(gv[0] * gv[0] + gv[1] * gv[1] + gv[2] * gv[2]);
+      q.rho_g = scene.fluid.density * q.g;
+      set.resting_columns.push_back(q);
     } else if (p.type == ProbeType::Pressure) {
       PressureProbe q;
       q.name = p.name;
@@ -157,6 +236,17 @@ ProbeSpec parse_probe(Reader& r, const Scene& s, const std::filesystem::path& fi
       if (!std::filesystem::is_regular_file(ref)) r.fail("reference", "file not found: " + ref.string());
       p.reference = ref.string();
     }
+  } else if (p.type == ProbeType::RestingColumn) {
+    p.settle_time = r.optional_real("settle_time");
+    if (p.settle_time)
+      require(*p.settle_time >= 0.0 && *p.settle_time < s.simulation.end_time, r, "settle_time",
+              "must be in [0, end_time)");
+    p.sample_interval = r.real("sample_interval", p.sample_interval);
+    require(p.sample_interval > 0.0, r, "sample_interval", "must be positive");
+    p.depth_fraction = r.real("depth_fraction", p.depth_fraction);
+    require(p.depth_fraction > 0.0 && p.depth_fraction <= 1.0, r, "depth_fraction", "must be in (0, 1]");
+    p.interior_depth = r.real("interior_depth", p.interior_depth);
+    require(p.interior_depth >= 0.0, r, "interior_depth", "must be >= 0 (spacings)");
   } else {
     p.position = r.vec("position", d);
     p.radius = r.optional_real("radius");
@@ -183,6 +273,11 @@ toml::table write_probe(const ProbeSpec& p, int d) {
     if (p.floor) t.insert("floor", *p.floor);
     if (p.column_width) t.insert("column_width", *p.column_width);
     if (!p.reference.empty()) t.insert("reference", p.reference);
+  } else if (p.type == ProbeType::RestingColumn) {
+    if (p.settle_time) t.insert("settle_time", *p.settle_time);
+    t.insert("sample_interval", p.sample_interval);
+    t.insert("depth_fraction", p.depth_fraction);
+    t.insert("interior_depth", p.interior_depth);
   } else {
     t.insert("position", vector_array(p.position, d));
     if (p.radius) t.insert("radius", *p.radius);

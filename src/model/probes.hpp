@@ -16,11 +16,12 @@
 
 namespace ringflow {
 
-enum class ProbeType { SurgeFront, Pressure, BodyLoad };
+enum class ProbeType { SurgeFront, Pressure, BodyLoad, RestingColumn };
 template <>
 struct ChoiceNames<ProbeType> {
   static constexpr std::array names{std::pair{ProbeType::SurgeFront, "surge_front"}, std::pair{ProbeType::Pressure, "pressure"},
-                                    std::pair{ProbeType::BodyLoad, "body_load"}};
+                                    std::pair{ProbeType::BodyLoad, "body_load"},
+                                    std::pair{ProbeType::RestingColumn, "resting_column"}};
 };
 
 struct ProbeSpec {
@@ -39,6 +40,10 @@ struct ProbeSpec {
   bool hydrostatic = false;       // expected = "hydrostatic": compare the mean with rho g (H - y)
   std::optional<Real> settle_time;  // statistics from this time on [s]; default end_time / 2
   Real noise_window = 0.05;       // width of the moving average the noise is measured about [s]
+  // resting_column (settle_time as above, default 1 s)
+  Real sample_interval = 0.02;    // between the pressure samples of every particle [s]
+  Real depth_fraction = 0.8;      // the statistics take the particles below this fraction of H
+  Real interior_depth = 3.0;      // a surface flag deeper than this below the top is a misfire [l0]
 };
 
 // Leading edge of the fluid on the floor: the farthest fluid particle (from `wall`, along
@@ -75,17 +80,56 @@ struct BodyLoadProbe {
   void evaluate(const BodyLoad& load, const BodyState& state, std::vector<double>& out) const;
 };
 
+// A column of fluid at rest, the pressure of every fluid particle against rho g (H - y), H the
+// top of the fluid regions: sampled every `sample_interval` from `settle_time` on, per particle
+// (by id) the mean and variance of its pressure and its mean height. At the end, over the
+// particles whose mean height is below depth_fraction H (docs/scene-format.md):
+//   fluctuation  RMS over them of each one's temporal standard deviation, / (rho g H);
+//   mean_error   mean over them of |time-mean p - rho g (H - y)|, / (rho g H);
+//   drift        the mean pressure of the window's second half less the first half's, / (rho g H);
+//   energy_ratio the fluid's kinetic energy per unit mass over g H / 2, averaged over the samples.
+// Every step its column counts the fluid particles flagged as free surface deeper than
+// interior_depth l0 below the top (misfires of the surface detection inside the fluid).
+struct RestingColumnProbe {
+  std::string name, column;
+  Real settle_time = 1.0, sample_interval = 0.02, end_time = 0.0;
+  Real bottom = 0.0, top = 0.0, depth_fraction = 0.8, interior_depth = 0.0;  // [m]
+  Real rho_g = 0.0, g = 0.0;
+  struct Statistics {
+    Real fluctuation = 0.0, mean_error = 0.0, drift = 0.0, energy_ratio = 0.0;
+    std::size_t samples = 0, particles = 0;
+    long misfires = 0, most_misfires = 0;  // after settle_time: over all steps, in one step
+  };
+  // Per step (time t): the misfire count for the column, and a sample when one is due.
+  double evaluate(const ParticleSet& ps, Real t);
+  Statistics statistics() const;
+  void reserve(std::size_t ids);
+
+ private:
+  struct Track {
+    long n = 0;
+    Real mean = 0.0, m2 = 0.0, y = 0.0;  // Welford's running mean and sum of squares; mean height
+  };
+  std::vector<Track> tracks_;            // by particle id
+  Real half_count_[2] = {0.0, 0.0}, half_total_[2] = {0.0, 0.0};  // pressure samples of each half
+  Real energy_sum_ = 0.0;
+  std::size_t samples_ = 0;
+  Real next_sample_ = -1.0;
+  long misfires_ = 0, most_misfires_ = 0;
+};
+
 struct ProbeSet {
   std::vector<SurgeFrontProbe> surge_fronts;
   std::vector<PressureProbe> pressures;
   std::vector<BodyLoadProbe> body_loads;
+  std::vector<RestingColumnProbe> resting_columns;
   // The columns in order, and which of them keep a history (the surge fronts and pressures: their
   // validation reads it).
   std::vector<std::string> columns() const;
   std::vector<std::uint8_t> keeps_history() const;
   // Appends one value per column; loads and states: one per body (empty without bodies).
-  void evaluate(const ParticleSet& ps, const std::vector<BodyLoad>& loads, const std::vector<BodyState>& states,
-                std::vector<double>& out);
+  void evaluate(const ParticleSet& ps, Real time, const std::vector<BodyLoad>& loads,
+                const std::vector<BodyState>& states, std::vector<double>& out);
   std::vector<Real> scratch;
 };
 

@@ -35,6 +35,7 @@ Simulation::Simulation(Scene scene, const Modules& modules)
 
   // The probe columns (sim/probes.hpp), then (bodies, MPS with viscosity) the power diagnostics.
   probe_set_ = make_probes(scene_, built_.fluid_min, built_.fluid_max);
+  for (auto& p : probe_set_.resting_columns) p.reserve(ps.size());  // ids run 0 .. n - 1 from the build
   std::vector<std::string> columns = probe_set_.columns();
   std::vector<std::uint8_t> keep = probe_set_.keeps_history();
   dissipation_columns_ = coupling_.active() && method_->measures_dissipation();
@@ -83,7 +84,7 @@ void Simulation::fluid_stats(Real& max_speed, Real& kinetic) const {
 
 void Simulation::record_probes() {
   values_.clear();
-  probe_set_.evaluate(built_.particles, coupling_.loads(), coupling_.states(), values_);
+  probe_set_.evaluate(built_.particles, time_, coupling_.loads(), coupling_.states(), values_);
   if (dissipation_columns_) {
     const bool stepped = steps_ > 0;
     values_.insert(values_.end(), {stepped ? method_->viscous_dissipation() : 0.0, stepped ? method_->pressure_power() : 0.0,

@@ -51,6 +51,22 @@ std::optional<Json> validation_block(const Simulation& sim, const std::vector<Re
     validation.set(probe.column, block);
     any = true;
   }
+  // Resting columns: the pressure of every particle against hydrostatics (model/probes.hpp).
+  for (const auto& probe : probes.resting_columns) {
+    const auto st = probe.statistics();
+    Json block = Json::object();
+    block.set("fluctuation", st.fluctuation)
+        .set("mean_error", st.mean_error)
+        .set("energy_ratio", st.energy_ratio)
+        .set("drift", st.drift)
+        .set("samples", static_cast<unsigned long>(st.samples))
+        .set("particles", static_cast<unsigned long>(st.particles))
+        .set("interior_surface_flags", st.misfires)
+        .set("interior_surface_flags_max", st.most_misfires)
+        .set("settle_time", probe.settle_time);
+    validation.set("resting_column:" + probe.name, block);
+    any = true;
+  }
   if (!any) return std::nullopt;
   return validation;
 }
