@@ -568,3 +568,37 @@ motion = { type = "rotation", center = [0.4, 0.1], rpm = 30.0 }
   EXPECT_FALSE(std::filesystem::exists(dir / "out" / "summary.json"));
   std::filesystem::remove_all(dir);
 }
+
+TEST(Physics, NeighbourCountKeepsAStretchedInteriorParticleInsideTheFluid) {
+  // A fluid particle in a full lattice whose neighbours within r_e all sit 4 % farther off: its
+  // number density falls to about 0.89 n0 (below 0.97 n0: the number-density criterion calls it
+  // surface), but all 12 neighbours are still within r_e = 2.1 l0, so with the neighbour count
+  // (surface_count_threshold = 0.85) it stays inside.
+  const Real l0 = 0.01;
+  auto surface_flag = [&](Real count_threshold, bool upper_half_empty = false) {
+    auto s = bare_settings(l0);
+    s.surface_count_threshold = count_threshold;
+    s.collision_distance = 0.0;
+    ParticleSet ps;
+    ps.add({0.0, 0.0, 0.0}, ParticleKind::Fluid);
+    for (int i = -4; i <= 4; ++i)
+      for (int j = -4; j <= 4; ++j) {
+        if ((i == 0 && j == 0) || (upper_half_empty && j > 0)) continue;
+        const Real r = std::hypot(i, j);
+        const Real stretch = r < 2.1 ? 1.04 : 1.0;
+        ps.add({i * l0 * stretch, j * l0 * stretch, 0.0}, ParticleKind::Wall);  // walls do not move
+      }
+    mps::MpsSolver solver(s, ps);
+    solver.prepare();
+    for (std::size_t i = 0; i < ps.size(); ++i)
+      if (is_fluid(ps.kind[i])) return std::pair{ps.free_surface[i] != 0, ps.n[i] / solver.settings().density_lattice.n0};
+    return std::pair{false, 0.0};
+  };
+  const auto [flagged, ratio] = surface_flag(0.0);
+  EXPECT_TRUE(flagged);
+  EXPECT_LT(ratio, 0.97);
+  EXPECT_GT(ratio, 0.85);
+  EXPECT_FALSE(surface_flag(0.85).first);
+  // A true surface (nothing above the particle): 7 of 12 neighbours, flagged by both criteria.
+  EXPECT_TRUE(surface_flag(0.85, true).first);
+}

@@ -289,6 +289,11 @@ const std::vector<KeySpec<MpsParams>>& mps_keys() {
     k.push_back(real_key<S>("surface_threshold", &S::surface_threshold,
                             interval(0.0, true, 1.0, false, " (0 = 0.97 in 2D, 0.98 in 3D)"),
                             "free surface where n* < threshold·n0; 0 = 0.97 in 2D, 0.98 in 3D"));
+    k.push_back(real_key<S>("surface_count_threshold", &S::surface_count_threshold, interval(0.0, true, 1.0, false),
+                            "*ringflow extension*: > 0 makes a particle with n* below the threshold a surface particle "
+                            "only if also fewer than this fraction of the lattice's neighbour count lie within r_e "
+                            "(the neighbour count of Tanaka & Masunaga 2010 as an auxiliary criterion, e.g. 0.85); "
+                            "0 = off"));
     k.push_back(real_key<S>("collision_distance", &S::collision_distance,
                             interval(0.0, true, 1.0, false, " spacings (0 = no collision model)"),
                             "collision model distance, in l0; 0 = no collision model"));

@@ -45,6 +45,7 @@ struct MpsParams {
   Real radius_laplacian = 3.1;  // in l0
   mps::SourceTerm source = mps::StandardSource{};  // with its parameters (mps/source_terms.hpp)
   Real surface_threshold = 0.0;  // 0 = 0.97 (2D), 0.98 (3D)
+  Real surface_count_threshold = 0.0;  // 0 = off (Tanaka & Masunaga 2010's auxiliary count)
   Real collision_distance = 0.5; // in l0; 0 = off
   Real wall_collision_distance = -1.0;  // in l0, against wall and dummy particles; < 0 = automatic
   Real collision_restitution = 0.2;

@@ -27,6 +27,15 @@ MpsSolver::MpsSolver(MpsSettings settings, ParticleSet& particles) : s_(std::mov
   pcg_.preconditioner = s_.preconditioner;
   pcg_.tolerance = s_.solver_tolerance;
   pcg_.max_iterations = s_.solver_max_iterations;
+  // The number of lattice points within r_e of an interior point (the count criterion's N0).
+  const Real re = s_.density_lattice.re / s_.spacing;
+  const int reach = static_cast<int>(std::ceil(re));
+  for (int i = -reach; i <= reach; ++i)
+    for (int j = -reach; j <= reach; ++j)
+      for (int k = s_.dimension == 3 ? -reach : 0; k <= (s_.dimension == 3 ? reach : 0); ++k) {
+        const Real r2 = static_cast<Real>(i * i + j * j + k * k);
+        lattice_count_ += r2 > 0.0 && r2 < re * re;
+      }
   build_pipeline();
 }
 
@@ -62,7 +71,10 @@ void MpsSolver::build_pipeline() {
     build_neighbors(s_.reorder_interval > 0 && step_count_ % s_.reorder_interval == 0);
   });
   os << "n* (Eq. 6, kernel " << kernels::name_of(s_.weight) << ", r_e = " << s_.density_lattice.re / l0
-     << " l0, n0 = " << s_.density_lattice.n0 << ") + free surface (n* < " << s_.surface_threshold << " n0)";
+     << " l0, n0 = " << s_.density_lattice.n0 << ") + free surface (n* < " << s_.surface_threshold << " n0";
+  if (s_.surface_count_threshold > 0.0)
+    os << " and fewer than " << s_.surface_count_threshold << " x " << lattice_count_ << " neighbours within r_e";
+  os << ")";
   pipeline_.add("number_density", text(), [this](Real) { compute_number_density(); });
   os << "PPE (Laplacian Eq. 9, r_e = " << s_.laplacian_lattice.re / l0
      << " l0, lambda = " << s_.laplacian_lattice.lambda / (l0 * l0) << " l0^2) with the " << describe(s_.source)
@@ -100,6 +112,7 @@ void MpsSolver::resize_work_arrays() {
   ax_.resize(n);
   ay_.resize(n);
   az_.resize(n);
+  if (s_.surface_count_threshold > 0.0) neighbor_count_.resize(n);
   row_of_.resize(n);
 }
 
@@ -182,6 +195,20 @@ void MpsSolver::compute_number_density() {
   }, s_.weight);
   const Real limit = s_.surface_threshold * s_.density_lattice.n0;
   const std::size_t n = ps_.size();
+  if (s_.surface_count_threshold > 0.0) {
+    // Tanaka & Masunaga (2010) count the neighbours within r_e: a particle whose number density
+    // is low because its neighbours sit a little farther off, not because they are missing, is
+    // kept inside the fluid.
+    const struct UnitWeight {
+      Real operator()(Real, Real) const { return 1.0; }
+    } unit;
+    number_density(ps_, neighbors_, unit, s_.density_lattice.re, neighbor_count_.data(), not_dummy, true);
+    const Real count_limit = s_.surface_count_threshold * lattice_count_;
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i)
+      ps_.free_surface[i] = !is_dummy(ps_.kind[i]) && ps_.n[i] < limit && neighbor_count_[i] < count_limit;
+    return;
+  }
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) ps_.free_surface[i] = !is_dummy(ps_.kind[i]) && ps_.n[i] < limit;
 }

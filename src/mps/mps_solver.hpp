@@ -34,6 +34,9 @@ struct MpsSettings {
   kernels::MpsWeight weight;
   LatticeConstants density_lattice, gradient_lattice, laplacian_lattice;
   Real surface_threshold = 0.97;
+  // > 0: a particle is on the free surface only if also fewer than this fraction of the lattice's
+  // neighbour count lie within r_e (Tanaka & Masunaga 2010's count as an auxiliary criterion).
+  Real surface_count_threshold = 0.0;
   Real collision_distance = 0.0;  // [m]; 0 = off
   Real wall_collision_distance = 0.0;  // [m], between fluid and wall/dummy particles
   Real restitution = 0.2;
@@ -119,6 +122,8 @@ class MpsSolver {
 
   std::vector<std::uint8_t> query_;  // which particles get a neighbour list
   std::vector<Real> ax_, ay_, az_;  // per-particle work arrays (accelerations, gradients)
+  std::vector<Real> neighbor_count_;  // particles within r_e of the number density (count criterion)
+  Real lattice_count_ = 0.0;           // ... at an interior particle of the lattice
   std::vector<std::int32_t> row_of_;  // particle -> pressure unknown, -1 when none
   std::vector<std::uint32_t> particle_of_row_;
   std::vector<std::int32_t> row_size_;
