@@ -247,10 +247,23 @@ TEST(Scene, StabilisedMpsChoices) {
   const Scene relaxed = parse(kMinimal, {"mps.source_relaxation=0.2", "mps.source_beta=0.5"});
   ASSERT_TRUE(std::holds_alternative<mps::StandardSource>(relaxed.mps.source));
   EXPECT_DOUBLE_EQ(std::get<mps::StandardSource>(relaxed.mps.source).relaxation, 0.2);
-  expect_error(kMinimal, "mps.source_beta", "kondo-koshizuka source only", {"mps.source_beta=0.4"});
+  EXPECT_TRUE(relaxed.notes.empty());
   expect_error(kMinimal, "mps.source_relaxation", "must be in (0, 1]", {"mps.source_relaxation=0"});
-  expect_error(kMinimal, "mps.source_relaxation", "standard source only",
-               {"mps.source=kondo-koshizuka", "mps.source_relaxation=0.2"});
+  // The chosen source decides which parameters apply: switching the source of a scene that sets
+  // the other source's parameter works, with a note naming the key that is ignored (issue 12
+  // item 7: `--set mps.source=kondo-koshizuka` on a case with source_relaxation = 0.2). A value
+  // out of range is an error whichever source is chosen.
+  const Scene switched = parse(kMinimal, {"mps.source_relaxation=0.2", "mps.source=kondo-koshizuka"});
+  ASSERT_TRUE(std::holds_alternative<mps::KondoKoshizukaSource>(switched.mps.source));
+  ASSERT_EQ(switched.notes.size(), 1u);
+  EXPECT_NE(switched.notes[0].find("mps.source_relaxation: applies to the standard source only; ignored with source = "
+                                   "\"kondo-koshizuka\""),
+            std::string::npos)
+      << switched.notes[0];
+  const Scene beta = parse(kMinimal, {"mps.source_beta=0.4"});
+  ASSERT_EQ(beta.notes.size(), 1u);
+  EXPECT_NE(beta.notes[0].find("mps.source_beta: applies to the kondo-koshizuka source only"), std::string::npos);
+  expect_error(kMinimal, "mps.source_relaxation", "must be in (0, 1]", {"mps.source=kondo-koshizuka", "mps.source_relaxation=2"});
   expect_error(kMinimal, "mps.source", "is not one of", {"mps.source=tanaka"});
 }
 

@@ -209,7 +209,7 @@ void read_source_parameters(Reader& r, mps::SourceTerm& chosen, const std::strin
                                 : "must be in " + std::string(p.lo_closed ? "[" : "(") + number_text(p.lo) + ", " +
                                       number_text(p.hi) + (p.hi_closed ? "]" : ")"));
     if (!own && value != fallback)
-      r.fail(key, "applies to the " + std::string(T::name) + " source only (source = \"" + chosen_name + "\")");
+      r.note(key, "applies to the " + std::string(T::name) + " source only; ignored with source = \"" + chosen_name + "\"");
   }
 }
 
@@ -235,7 +235,8 @@ static std::vector<KeySpec<MpsParams>> source_keys() {
   source.type = "string";
   source.default_text = "`\"" + names.front() + "\"`";
   source.meaning = "PPE source: " + quoted_list(names) + " (Eq. 10 and Eq. 11, mps/source_terms.hpp); each key below "
-                   "belongs to one source, and with another source it must keep its default";
+                   "belongs to one source: the chosen source decides which apply, and a key of another "
+                   "source set to other than its default is reported as ignored";
   source.read = [names](Reader& r, S& s, int) {
     const std::string chosen = r.choice("source", names, names.front());
     [&]<std::size_t... I>(std::index_sequence<I...>) {

@@ -43,6 +43,11 @@ class Reader {
 
   std::string key(const std::string& k) const { return prefix_.empty() ? k : prefix_ + "." + k; }
   [[noreturn]] void fail(const std::string& k, const std::string& reason) const { throw InputError(file_, key(k), reason); }
+  // A note on a key that is accepted but has no effect: "FILE: KEY: reason" into the sink, if any.
+  void note(const std::string& k, const std::string& reason) const {
+    if (notes_) notes_->push_back(file_ + ": " + key(k) + ": " + reason);
+  }
+  void set_notes(std::vector<std::string>* notes) { notes_ = notes; }
   bool has(const std::string& k) {
     used_.insert(k);
     return table_.contains(k);
@@ -134,6 +139,7 @@ class Reader {
   std::string prefix_;
   std::string file_;
   std::set<std::string> used_;
+  std::vector<std::string>* notes_ = nullptr;
 };
 
 inline void require(bool ok, Reader& r, const std::string& k, const std::string& reason) {

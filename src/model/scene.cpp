@@ -72,7 +72,10 @@ void parse_sections(Reader& top, Scene& s, const std::filesystem::path& file_pat
     r.finish();
   };
   section("fluid", [&](Reader& r) { read_fluid(r, s.fluid, d); });
-  section("mps", [&](Reader& r) { read_mps(r, s.mps, d); });
+  section("mps", [&](Reader& r) {
+    r.set_notes(&s.notes);
+    read_mps(r, s.mps, d);
+  });
   section("sph", [&](Reader& r) { read_sph(r, s.sph, d); });
   if (top.has("pump")) top.fail("pump", "the parametric pump is planned and not available yet");
 }

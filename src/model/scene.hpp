@@ -105,6 +105,10 @@ struct Scene {
   std::vector<BodySpec> bodies;
   std::vector<ProbeSpec> probes;
 
+  // Keys that were accepted but have no effect with the choices made (e.g. a parameter of another
+  // pressure source), as "FILE: KEY: reason"; the run prints them and lists them in summary.json.
+  std::vector<std::string> notes;
+
   std::string file_label() const { return file.string(); }
   // The largest operator radius of the scene's method, in l0: MPS r_e, SPH kernel support.
   Real operator_radius() const;

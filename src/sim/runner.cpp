@@ -48,6 +48,9 @@ Json summary_json(const Simulation& sim, const FrameOutput& frames, double wall_
   const RunResult& r = sim.result();
   const bool sph = scene.simulation.method == Method::Sph;
   Json summary = Json::object();
+  Json warnings = Json::array();
+  for (const auto& note : scene.notes) warnings.push(note);
+  bool any_warning = !scene.notes.empty();
   summary.set("case", scene.simulation.name)
       .set("method", std::string(name_of(scene.simulation.method)))
       .set("kernel", sph ? scene.sph.kernel : scene.mps.kernel)
@@ -82,7 +85,8 @@ Json summary_json(const Simulation& sim, const FrameOutput& frames, double wall_
                                   " fluid particles put back out of moving bodies in step " +
                                   std::to_string(r.most_corrections_step) + " (threshold " + std::to_string(threshold) +
                                   "): a smaller time step is advised";
-      summary.set("warnings", Json::array().push(warning));
+      warnings.push(warning);
+      any_warning = true;
       std::fprintf(stderr, "%s: warning: %s\n", scene.file_label().c_str(), warning.c_str());
     }
     Json bodies = Json::array();
@@ -102,6 +106,7 @@ Json summary_json(const Simulation& sim, const FrameOutput& frames, double wall_
     }
     summary.set("bodies", bodies);
   }
+  if (any_warning) summary.set("warnings", warnings);
   if (validation) summary.set("validation", *validation);
   // Seconds per stage of the step, as the pipeline lists them.
   Json timing = Json::object();
@@ -118,6 +123,7 @@ int run_case(const RunOptions& options) {
   // --- Input: everything is validated before anything is written.
   Scene scene = load_scene(options.scene, options.overrides);
   const std::string file = scene.file_label();
+  for (const auto& note : scene.notes) std::fprintf(stderr, "%s\n", note.c_str());
   Simulation sim(std::move(scene), options.modules);
   const auto references = read_references(sim.probe_set());
   if (options.threads > 0) omp_set_num_threads(options.threads);
