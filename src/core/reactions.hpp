@@ -27,6 +27,7 @@ class ReactionBuffer {
   // Slots for the body particles of `ps` (none when `active` is false), their sums zeroed, for
   // up to `threads` threads.
   void index(const ParticleSet& ps, bool active, int threads) {
+    if (!active && r_.body.empty()) return;  // a scene without bodies pays nothing here
     const std::size_t n = ps.size();
     slot_of_.assign(n, -1);
     id_.clear();

@@ -194,6 +194,13 @@ const std::vector<KeySpec<FluidParams>>& fluid_keys() {
 // are read with their defaults; a parameter of another source is an error unless it has that
 // source's default value (it would have no effect).
 namespace {
+// The rule of a source parameter's interval, as the other keys state theirs (hi = 1e300: none).
+template <class T>
+RealRule source_rule(const mps::SourceParameter<T>& p) {
+  if (p.hi >= 1e300) return p.lo_closed ? (p.lo == 0.0 ? non_negative() : interval(p.lo, true, 1e300, true)) : positive();
+  return interval(p.lo, p.lo_closed, p.hi, p.hi_closed);
+}
+
 template <class T>
 void read_source_parameters(Reader& r, mps::SourceTerm& chosen, const std::string& chosen_name) {
   T defaults{};
@@ -203,11 +210,8 @@ void read_source_parameters(Reader& r, mps::SourceTerm& chosen, const std::strin
     Real& value = own ? own->*p.member : defaults.*p.member;
     const Real fallback = value;
     value = r.real(key, value);
-    const bool ok = (p.lo_closed ? value >= p.lo : value > p.lo) && (p.hi_closed ? value <= p.hi : value < p.hi);
-    if (!ok)
-      r.fail(key, p.hi >= 1e300 ? (p.lo_closed ? "must be >= " : "must be > ") + number_text(p.lo)
-                                : "must be in " + std::string(p.lo_closed ? "[" : "(") + number_text(p.lo) + ", " +
-                                      number_text(p.hi) + (p.hi_closed ? "]" : ")"));
+    const RealRule rule = source_rule(p);
+    if (!rule.ok(value)) r.fail(key, rule.message);
     if (!own && value != fallback)
       r.note(key, "applies to the " + std::string(T::name) + " source only; ignored with source = \"" + chosen_name + "\"");
   }
@@ -261,9 +265,7 @@ static std::vector<KeySpec<MpsParams>> source_keys() {
       for (const auto& p : T::parameters()) {
         KeySpec<S> row;
         row.name = std::string(p.key);
-        row.type = p.hi >= 1e300 ? std::string(p.lo_closed ? "real ≥ " : "real > ") + number_text(p.lo)
-                                 : "real in " + std::string(p.lo_closed ? "[" : "(") + number_text(p.lo) + ", " +
-                                       number_text(p.hi) + (p.hi_closed ? "]" : ")");
+        row.type = source_rule(p).type;
         row.default_text = number_text(defaults.*p.member);
         row.meaning = std::string(p.meaning) + " (`source = \"" + std::string(T::name) + "\"`)";
         row.read = [](Reader&, S&, int) {};

@@ -218,6 +218,13 @@ ProbeSpec parse_probe(Reader& r, const Scene& s, const std::filesystem::path& fi
   p.name = r.string("name", type_name + std::to_string(k));
   require(!p.name.empty() && p.name.find(',') == std::string::npos, r, "name", "must be non-empty without commas");
   if (!names.insert(type_name + ":" + p.name).second) r.fail("name", "duplicate probe name \"" + p.name + "\"");
+  // The statistics' start (pressure and resting_column probes), before end_time.
+  auto read_settle_time = [&] {
+    p.settle_time = r.optional_real("settle_time");
+    if (p.settle_time)
+      require(*p.settle_time >= 0.0 && *p.settle_time < s.simulation.end_time, r, "settle_time",
+              "must be in [0, end_time)");
+  };
   if (p.type == ProbeType::BodyLoad) {
     p.body = r.string("body");
     const bool known = std::any_of(s.bodies.begin(), s.bodies.end(), [&](const BodySpec& b) { return b.name == p.body; });
@@ -237,10 +244,7 @@ ProbeSpec parse_probe(Reader& r, const Scene& s, const std::filesystem::path& fi
       p.reference = ref.string();
     }
   } else if (p.type == ProbeType::RestingColumn) {
-    p.settle_time = r.optional_real("settle_time");
-    if (p.settle_time)
-      require(*p.settle_time >= 0.0 && *p.settle_time < s.simulation.end_time, r, "settle_time",
-              "must be in [0, end_time)");
+    read_settle_time();
     p.sample_interval = r.real("sample_interval", p.sample_interval);
     require(p.sample_interval > 0.0, r, "sample_interval", "must be positive");
     p.depth_fraction = r.real("depth_fraction", p.depth_fraction);
@@ -253,10 +257,7 @@ ProbeSpec parse_probe(Reader& r, const Scene& s, const std::filesystem::path& fi
     if (p.radius) require(*p.radius > 0.0, r, "radius", "must be positive");
     const std::string expected = r.choice("expected", {"none", "hydrostatic"}, "none");
     p.hydrostatic = expected == "hydrostatic";
-    p.settle_time = r.optional_real("settle_time");
-    if (p.settle_time)
-      require(*p.settle_time >= 0.0 && *p.settle_time < s.simulation.end_time, r, "settle_time",
-              "must be in [0, end_time)");
+    read_settle_time();
     p.noise_window = r.real("noise_window", 0.05);
     require(p.noise_window > 0.0, r, "noise_window", "must be positive");
   }
