@@ -119,7 +119,7 @@ void check_operators(int dim) {
     // Gradient of a linear field is exact on the lattice (Eq. 8).
     std::vector<Real> phi(n), gx(n), gy(n), gz(n);
     for (std::size_t i = 0; i < n; ++i) phi[i] = 3.0 * f.ps.x[i] - 2.0 * f.ps.y[i] + (dim == 3 ? 5.0 * f.ps.z[i] : 0.0) + 7.0;
-    mps::gradient_all(f.ps, f.nl, w, re, c.n0, dim, phi.data(), false, gx.data(), gy.data(), gz.data());
+    mps::gradient_all(f.ps, f.nl, w, re, c.n0, dim, phi.data(), mps::GradientForm{}, gx.data(), gy.data(), gz.data());
     EXPECT_NEAR(gx[f.centre], 3.0, 1e-9);
     EXPECT_NEAR(gy[f.centre], -2.0, 1e-9);
     EXPECT_NEAR(gz[f.centre], dim == 3 ? 5.0 : 0.0, 1e-9);
@@ -151,7 +151,77 @@ TEST(MpsOperators, MinimumPressureGradientIsRepulsive) {
   std::vector<Real> p(n, 100.0), gx(n), gy(n), gz(n);
   for (std::size_t i = 0; i < n; ++i)
     if (f.ps.x[i] > f.ps.x[f.centre] + 0.5 * l0) p[i] = 1000.0;  // high pressure on the right
-  mps::gradient_all(f.ps, f.nl, w, re, c.n0, 2, p.data(), true, gx.data(), gy.data(), gz.data());
+  mps::gradient_all(f.ps, f.nl, w, re, c.n0, 2, p.data(), mps::GradientForm{true, false}, gx.data(), gy.data(), gz.data());
   EXPECT_GT(gx[f.centre], 0.0);
   EXPECT_NEAR(gy[f.centre], 0.0, 1e-9);
+}
+
+namespace {
+// A lattice cut at the centre particle's row: everything above it removed, as at a free surface
+// (or, seen from the fluid, a wall whose dummy rows the gradient leaves out).
+struct TruncatedLattice {
+  ParticleSet ps;
+  NeighborList nl;
+  std::size_t centre = 0;
+  TruncatedLattice(int dim, Real l0, Real radius) {
+    const int half = 4, kz = dim == 3 ? half : 0;
+    for (int k = -kz; k <= kz; ++k)
+      for (int j = -half; j <= 0; ++j)
+        for (int i = -half; i <= half; ++i) {
+          if (i == 0 && j == 0 && k == 0) centre = ps.size();
+          ps.add({i * l0, j * l0, k * l0}, ParticleKind::Fluid);
+        }
+    CellList cells;
+    cells.build(ps.x.data(), ps.y.data(), ps.z.data(), ps.size(), radius, dim);
+    cells.neighbor_list(ps.x.data(), ps.y.data(), ps.z.data(), radius, nl);
+  }
+};
+}  // namespace
+
+TEST(MpsOperators, CorrectedGradientIsExactWhereTheNeighbourhoodIsTruncated) {
+  // Eq. (8) on a one-sided neighbourhood gets a linear field's normal derivative wrong (half of it
+  // on a half plane); the moment-matrix correction (Khayyer & Gotoh 2011) with phi_hat = phi_i
+  // reproduces it exactly, in 2D and 3D and for every kernel.
+  const Real l0 = 0.01;
+  for (const int dim : {2, 3})
+    for (const auto& name : kernels::mps_weight_names()) {
+      SCOPED_TRACE(name + ", " + std::to_string(dim) + "D");
+      const Real re = 2.1 * l0;
+      TruncatedLattice f(dim, l0, re);
+      const auto w = kernels::make_mps_weight(name, 0.01 * l0);
+      const auto c = mps::lattice_constants(w, dim, l0, re);
+      const std::size_t n = f.ps.size();
+      std::vector<Real> phi(n), gx(n), gy(n), gz(n);
+      for (std::size_t i = 0; i < n; ++i) phi[i] = 3.0 * f.ps.x[i] - 2.0 * f.ps.y[i] + (dim == 3 ? 5.0 * f.ps.z[i] : 0.0);
+      mps::gradient_all(f.ps, f.nl, w, re, c.n0, dim, phi.data(), mps::GradientForm{false, true}, gx.data(), gy.data(),
+                        gz.data());
+      EXPECT_NEAR(gx[f.centre], 3.0, 1e-9);
+      EXPECT_NEAR(gy[f.centre], -2.0, 1e-9);
+      EXPECT_NEAR(gz[f.centre], dim == 3 ? 5.0 : 0.0, 1e-9);
+      mps::gradient_all(f.ps, f.nl, w, re, c.n0, dim, phi.data(), mps::GradientForm{}, gx.data(), gy.data(), gz.data());
+      EXPECT_GT(std::fabs(gy[f.centre] + 2.0), 0.5) << "Eq. (8) uncorrected is off by about half at a surface";
+    }
+}
+
+TEST(MpsOperators, GradientCorrectionKeepsEquationEightWhereTheMomentMatrixIsSingular) {
+  // A particle whose neighbours all lie on one line has no gradient across it: the correction
+  // falls back to d/n0 instead of dividing by a vanishing determinant.
+  const Real l0 = 0.01, re = 2.1 * l0;
+  ParticleSet ps;
+  for (int i = -2; i <= 2; ++i) ps.add({i * l0, 0.0, 0.0}, ParticleKind::Fluid);
+  CellList cells;
+  NeighborList nl;
+  cells.build(ps.x.data(), ps.y.data(), ps.z.data(), ps.size(), re, 2);
+  cells.neighbor_list(ps.x.data(), ps.y.data(), ps.z.data(), re, nl);
+  const auto w = kernels::make_mps_weight("standard", 0.01 * l0);
+  const auto c = mps::lattice_constants(w, 2, l0, re);
+  std::vector<Real> phi(ps.size()), plain(ps.size()), corrected(ps.size()), gy(ps.size()), gz(ps.size());
+  for (std::size_t i = 0; i < ps.size(); ++i) phi[i] = 4.0 * ps.x[i];
+  mps::gradient_all(ps, nl, w, re, c.n0, 2, phi.data(), mps::GradientForm{}, plain.data(), gy.data(), gz.data());
+  mps::gradient_all(ps, nl, w, re, c.n0, 2, phi.data(), mps::GradientForm{false, true}, corrected.data(), gy.data(),
+                    gz.data());
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    EXPECT_TRUE(std::isfinite(corrected[i]));
+    EXPECT_DOUBLE_EQ(corrected[i], plain[i]);
+  }
 }

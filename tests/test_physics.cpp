@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numeric>
 #include <sstream>
+#include <tuple>
 
 #include "io/hdf5_writer.hpp"
 #include "io/reference_data.hpp"
@@ -601,4 +602,40 @@ TEST(Physics, NeighbourCountKeepsAStretchedInteriorParticleInsideTheFluid) {
   EXPECT_FALSE(surface_flag(0.85).first);
   // A true surface (nothing above the particle): 7 of 12 neighbours, flagged by both criteria.
   EXPECT_TRUE(surface_flag(0.85, true).first);
+}
+
+TEST(Physics, CorrectedPressureGradientCalmsTheRestingColumn) {
+  // Eq. (8) misjudges the pressure gradient where a particle's neighbourhood is one-sided (the
+  // top rows, and the rows above the floor whose dummies the gradient leaves out), so a column
+  // at rest keeps stirring. The moment-matrix correction on the minimum-pressure form
+  // (`gradient = "corrected-minimum"`) halves the motion and the pressure fluctuation on this
+  // 10 x 20 column (measured: energy ratio 2.3e-3 -> 1.24e-3, fluctuation 0.080 -> 0.046 rho g H).
+  auto column = [](const std::string& gradient) {
+    CaseRun run("gradient_" + gradient, hydrostatic_scene() + "[[probe]]\ntype = \"resting_column\"\nname = \"column\"\n"
+                                                                "settle_time = 0.5\n",
+                {"mps.gradient=" + gradient});
+    EXPECT_EQ(run.code, 0) << gradient << ": " << run.summary();
+    return std::pair{run.summary_number("energy_ratio"), run.summary_number("fluctuation")};
+  };
+  const auto [energy_plain, fluct_plain] = column("minimum");
+  const auto [energy_corrected, fluct_corrected] = column("corrected-minimum");
+  EXPECT_LT(energy_corrected, 0.7 * energy_plain);
+  EXPECT_LT(fluct_corrected, 0.75 * fluct_plain);
+  EXPECT_LT(fluct_corrected, 0.06);
+}
+
+TEST(Physics, GradientChoiceReachesTheSolver) {
+  const std::vector<std::tuple<std::string, bool, bool>> forms{
+      {"minimum", true, false}, {"corrected", false, true}, {"corrected-minimum", true, true}};
+  for (const auto& [name, minimum, corrected] : forms) {
+    const auto scene = parse_scene_text(hydrostatic_scene(), "hydro.toml", {"mps.gradient=" + name});
+    const auto settings = mps_settings(scene);
+    EXPECT_EQ(settings.gradient_form.minimum, minimum) << name;
+    EXPECT_EQ(settings.gradient_form.corrected, corrected) << name;
+    auto built = build_scene(scene);
+    mps::MpsSolver solver(settings, built.particles);
+    const std::string text = solver.pipeline().find("correction")->description;
+    EXPECT_EQ(text.find("moment matrix") != std::string::npos, corrected) << text;
+  }
+  EXPECT_THROW(parse_scene_text(hydrostatic_scene(), "hydro.toml", {"mps.gradient=khayyer"}), InputError);
 }

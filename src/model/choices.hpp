@@ -17,6 +17,7 @@ enum class Method { Mps, Sph };
 enum class PreconditionerChoice { Jacobi, IncompleteCholesky };
 enum class DiffusionTermChoice { Fourtakas, Molteni };
 enum class IntegratorChoice { Symplectic, Verlet };
+enum class GradientChoice { Minimum, Corrected, CorrectedMinimum };
 enum class LengthUnit { Metre, Centimetre, Millimetre, Inch };
 
 template <class E>
@@ -40,6 +41,13 @@ template <>
 struct ChoiceNames<IntegratorChoice> {
   static constexpr std::array names{std::pair{IntegratorChoice::Symplectic, "symplectic"},
                                     std::pair{IntegratorChoice::Verlet, "verlet"}};
+};
+
+template <>
+struct ChoiceNames<GradientChoice> {
+  static constexpr std::array names{std::pair{GradientChoice::Minimum, "minimum"},
+                                    std::pair{GradientChoice::Corrected, "corrected"},
+                                    std::pair{GradientChoice::CorrectedMinimum, "corrected-minimum"}};
 };
 
 template <>

@@ -289,6 +289,11 @@ const std::vector<KeySpec<MpsParams>>& mps_keys() {
     k.push_back(real_key<S>("radius_laplacian", &S::radius_laplacian, radius,
                             "r_e of the Laplacian (viscosity and pressure equation), in l0"));
     for (auto& key : source_keys()) k.push_back(std::move(key));
+    k.push_back(choice_key<S>("gradient", &S::gradient,
+                              "pressure gradient: {choices}; `\"minimum\"` is Eq. 8 with the minimum pressure p̂_i; "
+                              "*ringflow extension*: `\"corrected\"` multiplies Eq. 8 with p̂_i = p_i by the inverse "
+                              "moment matrix of Khayyer & Gotoh (2011), exact for a linear pressure at the free surface "
+                              "and the walls; `\"corrected-minimum\"` applies that matrix to the minimum-pressure form"));
     k.push_back(real_key<S>("surface_threshold", &S::surface_threshold,
                             interval(0.0, true, 1.0, false, " (0 = 0.97 in 2D, 0.98 in 3D)"),
                             "free surface where n* < threshold·n0; 0 = 0.97 in 2D, 0.98 in 3D"));

@@ -44,6 +44,7 @@ struct MpsParams {
   Real radius_gradient = 2.1;   // in l0
   Real radius_laplacian = 3.1;  // in l0
   mps::SourceTerm source = mps::StandardSource{};  // with its parameters (mps/source_terms.hpp)
+  GradientChoice gradient = GradientChoice::Minimum;  // the pressure gradient's form (Eq. 8 as printed)
   Real surface_threshold = 0.0;  // 0 = 0.97 (2D), 0.98 (3D)
   Real surface_count_threshold = 0.0;  // 0 = off (Tanaka & Masunaga 2010's auxiliary count)
   Real collision_distance = 0.5; // in l0; 0 = off

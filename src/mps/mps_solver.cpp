@@ -86,7 +86,9 @@ void MpsSolver::build_pipeline() {
   if (bodies)
     pipeline_.add("pressure_loads", "the pressure loads on the bodies (the reactions of the Eq. 8 pair terms)",
                   [this](Real) { add_pressure_body_loads(); });
-  os << "pressure gradient (Eq. 8, minimum pressure, r_e = " << s_.gradient_lattice.re / l0 << " l0) -> u, r";
+  os << "pressure gradient (Eq. 8, " << (s_.gradient_form.minimum ? "minimum pressure" : "p_hat = p_i")
+     << (s_.gradient_form.corrected ? ", corrected by the moment matrix (Khayyer & Gotoh 2011)" : "")
+     << ", r_e = " << s_.gradient_lattice.re / l0 << " l0) -> u, r";
   pipeline_.add("correction", text(), [this](Real dt) { correct(dt); });
   if (s_.collision_distance > 0.0) {
     os << "fluid pairs closer than " << s_.collision_distance / l0 << " l0, fluid-wall pairs closer than "
@@ -351,8 +353,8 @@ void MpsSolver::correct(Real dt) {
   const auto not_dummy = [&](std::size_t j) { return !is_dummy(ps_.kind[j]); };
   const auto& g = s_.gradient_lattice;
   std::visit([&](const auto& w) {
-    gradient(ps_, neighbors_, w, g.re, g.n0, s_.dimension, ps_.p.data(), true, ax_.data(), ay_.data(), az_.data(), fluid,
-             not_dummy, true);
+    gradient(ps_, neighbors_, w, g.re, g.n0, s_.dimension, ps_.p.data(), s_.gradient_form, ax_.data(), ay_.data(),
+             az_.data(), fluid, not_dummy, true);
   }, s_.weight);
   const Real f = -dt / s_.density;
   const std::size_t n = ps_.size();
@@ -502,11 +504,13 @@ void MpsSolver::measure_dissipation() {
   dissipation_ = coef * sum - rigid_power_;
 }
 
-// The pressure-gradient pair term of Eq. (8) (with the minimum pressure p_hat_i, as the fluid
-// feels it): -(m/rho)(d/n0)(p_j - p_hat_i) r_ij/|r_ij|^2 w_ij on i, the opposite on the body.
+// The pressure-gradient pair term of Eq. (8) in the form the fluid feels it (p_hat_i, and the
+// correction matrix when chosen): -(m/rho) F_i (p_j - p_hat_i) r_ij/|r_ij|^2 w_ij on i, with
+// F_i = d/n0 or C_i/n0 (mps/operators.hpp), the opposite on the body.
 void MpsSolver::add_pressure_body_loads() {
   const auto& g = s_.gradient_lattice;
-  const Real coef = particle_mass() / s_.density * s_.dimension / g.n0;
+  const Real coef = particle_mass() / s_.density;
+  const auto not_dummy = [&](std::size_t j) { return !is_dummy(ps_.kind[j]); };
   const Real re2 = g.re * g.re;
   const std::size_t n = ps_.size();
   const auto& nl = neighbors_;
@@ -525,10 +529,12 @@ void MpsSolver::add_pressure_body_loads() {
         if (is_dummy(ps_.kind[j])) continue;
         const Real dx = ps_.x[j] - ps_.x[i], dy = ps_.y[j] - ps_.y[i], dz = ps_.z[j] - ps_.z[i];
         if (dx * dx + dy * dy + dz * dz >= re2) continue;
-        p_hat = std::min(p_hat, p[j]);
+        if (s_.gradient_form.minimum) p_hat = std::min(p_hat, p[j]);
         near_body = near_body || ps_.body[j] >= 0;
       }
       if (!near_body) continue;
+      const MomentMatrix factor =
+          gradient_factor(ps_, nl, w, g.re, g.n0, s_.dimension, s_.gradient_form, i, not_dummy, true);
       for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
         const std::uint32_t j = nl.indices[s];
         if (ps_.body[j] < 0 || is_dummy(ps_.kind[j])) continue;
@@ -536,7 +542,9 @@ void MpsSolver::add_pressure_body_loads() {
         const Real r2 = dx * dx + dy * dy + dz * dz;
         if (r2 >= re2 || r2 <= 0.0) continue;
         const Real a = coef * (p[j] - p_hat) / r2 * w(std::sqrt(r2), g.re);
-        add_reaction(sums, reactions_.slot(j), a * dx, a * dy, a * dz);
+        Real fx = a * dx, fy = a * dy, fz = a * dz;
+        factor.apply(fx, fy, fz);
+        add_reaction(sums, reactions_.slot(j), fx, fy, fz);
       }
     }
     }

@@ -13,6 +13,7 @@
 #include "core/stage.hpp"
 #include "kernels/registry.hpp"
 #include "mps/lattice.hpp"
+#include "mps/operators.hpp"
 #include "mps/pressure_solver.hpp"
 #include "mps/source_terms.hpp"
 #include "neighbor/cell_list.hpp"
@@ -33,6 +34,7 @@ struct MpsSettings {
   Vec3 gravity{};
   kernels::MpsWeight weight;
   LatticeConstants density_lattice, gradient_lattice, laplacian_lattice;
+  GradientForm gradient_form{true, false};  // Eq. (8) with the minimum pressure
   Real surface_threshold = 0.97;
   // > 0: a particle is on the free surface only if also fewer than this fraction of the lattice's
   // neighbour count lie within r_e (Tanaka & Masunaga 2010's count as an auxiliary criterion).

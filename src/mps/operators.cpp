@@ -14,8 +14,8 @@ void number_density_all(const ParticleSet& ps, const NeighborList& nl, const ker
 }
 
 void gradient_all(const ParticleSet& ps, const NeighborList& nl, const kernels::MpsWeight& w, Real re, Real n0,
-                  int dimension, const Real* phi, bool use_minimum, Real* gx, Real* gy, Real* gz) {
-  std::visit([&](const auto& k) { gradient(ps, nl, k, re, n0, dimension, phi, use_minimum, gx, gy, gz, every, every); },
+                  int dimension, const Real* phi, GradientForm form, Real* gx, Real* gy, Real* gz) {
+  std::visit([&](const auto& k) { gradient(ps, nl, k, re, n0, dimension, phi, form, gx, gy, gz, every, every); },
              w);
 }
 

@@ -37,25 +37,107 @@ void number_density(const ParticleSet& ps, const NeighborList& nl, const K& w, R
   }
 }
 
+// How the gradient of Eq. (8) is formed. `minimum`: phi_hat_i = min(phi_i, min_j phi_j)
+// (Koshizuka's repulsive form for pressure), else phi_hat_i = phi_i. `corrected`: the sum is
+// multiplied by the inverse of the particle's moment matrix (Khayyer & Gotoh 2011),
+//   C_i = [ (1/n0) sum_j w_ij r_ij (x) r_ij / |r_ij|^2 ]^-1,
+// in place of d I, so that with phi_hat_i = phi_i a linear field is reproduced exactly also where
+// the neighbourhood is truncated (free surface, walls with dummies left out); on a full lattice
+// C_i = d I and the two forms agree.
+struct GradientForm {
+  bool minimum = false;
+  bool corrected = false;
+};
+
+// The symmetric moment matrix sum_j w_ij r_ij (x) r_ij / |r_ij|^2 of the correction, and its
+// inverse scaled by n0 (C_i above). `invert` returns false when the matrix is near-singular (a
+// particle with its neighbours on a line or a plane, or too few of them): the caller then keeps
+// the uncorrected d I, rather than amplifying a one-sided sum without bound.
+struct MomentMatrix {
+  Real xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
+  void add(Real dx, Real dy, Real dz, Real weight_over_r2) {
+    xx += weight_over_r2 * dx * dx;
+    xy += weight_over_r2 * dx * dy;
+    xz += weight_over_r2 * dx * dz;
+    yy += weight_over_r2 * dy * dy;
+    yz += weight_over_r2 * dy * dz;
+    zz += weight_over_r2 * dz * dz;
+  }
+  // The smallest determinant accepted, relative to that of the full lattice's (n0/d)^d.
+  static constexpr Real kMinRelativeDeterminant = 0.05;
+  bool invert(int dimension, Real n0, MomentMatrix& inv) const {
+    const Real d = static_cast<Real>(dimension);
+    if (dimension == 2) {
+      const Real det = xx * yy - xy * xy;
+      const Real full = (n0 / d) * (n0 / d);
+      if (!(det > kMinRelativeDeterminant * full)) return false;
+      const Real s = n0 / det;
+      inv = MomentMatrix{s * yy, -s * xy, 0.0, s * xx, 0.0, 0.0};
+      return true;
+    }
+    const Real c_xx = yy * zz - yz * yz, c_xy = xz * yz - xy * zz, c_xz = xy * yz - xz * yy;
+    const Real det = xx * c_xx + xy * c_xy + xz * c_xz;
+    const Real full = (n0 / d) * (n0 / d) * (n0 / d);
+    if (!(det > kMinRelativeDeterminant * full)) return false;
+    const Real s = n0 / det;
+    inv = MomentMatrix{s * c_xx, s * c_xy, s * c_xz, s * (xx * zz - xz * xz), s * (xy * xz - xx * yz),
+                       s * (xx * yy - xy * xy)};
+    return true;
+  }
+  void apply(Real& vx, Real& vy, Real& vz) const {
+    const Real ox = xx * vx + xy * vy + xz * vz, oy = xy * vx + yy * vy + yz * vz, oz = xz * vx + yz * vy + zz * vz;
+    vx = ox;
+    vy = oy;
+    vz = oz;
+  }
+};
+
+// The factor that turns particle i's sum_j (...) r_ij/|r_ij|^2 w_ij into its gradient: d/n0 for
+// Eq. (8), or the correction C_i/n0 where `form.corrected` and the moment matrix is regular.
+// Returned as a matrix in both cases (d/n0 on the diagonal when uncorrected).
+template <class K, class Use>
+MomentMatrix gradient_factor(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re, Real n0,
+                             int dimension, GradientForm form, std::size_t i, Use&& use, bool near_only) {
+  const Real plain = static_cast<Real>(dimension) / n0;
+  MomentMatrix factor{plain, 0.0, 0.0, plain, 0.0, dimension == 3 ? plain : 0.0};
+  if (!form.corrected) return factor;
+  MomentMatrix m;
+  const Real re2 = re * re;
+  const std::uint32_t end = nl.end(i, near_only);
+  for (std::uint32_t s = nl.offsets[i]; s < end; ++s) {
+    const std::uint32_t j = nl.indices[s];
+    if (!use(j)) continue;
+    const Real dx = ps.x[j] - ps.x[i], dy = ps.y[j] - ps.y[i], dz = ps.z[j] - ps.z[i];
+    const Real r2 = dx * dx + dy * dy + dz * dz;
+    if (r2 >= re2 || r2 <= 0.0) continue;
+    m.add(dx, dy, dz, w(std::sqrt(r2), re) / r2);
+  }
+  MomentMatrix inv;
+  if (m.invert(dimension, n0, inv)) {
+    const Real to_gradient = 1.0 / n0;  // C_i / n0
+    factor = MomentMatrix{inv.xx * to_gradient, inv.xy * to_gradient, inv.xz * to_gradient,
+                          inv.yy * to_gradient, inv.yz * to_gradient, inv.zz * to_gradient};
+  }
+  return factor;
+}
+
 // Eq. (8): grad phi_i = (d/n0) sum_j (phi_j - phi_hat_i) r_ij / |r_ij|^2 w_ij over neighbours
-// with use(j). With use_minimum, phi_hat_i = min(phi_i, min_j phi_j) (Koshizuka's repulsive form
-// for pressure); otherwise phi_hat_i = phi_i.
+// with use(j), in the form `form` (above).
 template <class K, class Want, class Use>
 void gradient(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re, Real n0, int dimension,
-              const Real* phi, bool use_minimum, Real* gx, Real* gy, Real* gz, Want&& want, Use&& use,
+              const Real* phi, GradientForm form, Real* gx, Real* gy, Real* gz, Want&& want, Use&& use,
               bool near_only = false) {
   const std::size_t count = ps.size();
   const Real* x = ps.x.data();
   const Real* y = ps.y.data();
   const Real* z = ps.z.data();
-  const Real coef = static_cast<Real>(dimension) / n0;
   const Real re2 = re * re;
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < count; ++i) {
     if (!want(i)) continue;
     Real phi_hat = phi[i];
     const std::uint32_t end = nl.end(i, near_only);
-    if (use_minimum) {
+    if (form.minimum) {
       for (std::uint32_t s = nl.offsets[i]; s < end; ++s) {
         const std::uint32_t j = nl.indices[s];
         if (!use(j)) continue;
@@ -75,9 +157,10 @@ void gradient(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re
       sy += f * dy;
       sz += f * dz;
     }
-    gx[i] = coef * sx;
-    gy[i] = coef * sy;
-    gz[i] = coef * sz;
+    gradient_factor(ps, nl, w, re, n0, dimension, form, i, use, near_only).apply(sx, sy, sz);
+    gx[i] = sx;
+    gy[i] = sy;
+    gz[i] = sz;
   }
 }
 
@@ -127,7 +210,7 @@ void laplacian_vector(const ParticleSet& ps, const NeighborList& nl, const K& w,
 void number_density_all(const ParticleSet& ps, const NeighborList& nl, const kernels::MpsWeight& w, Real re,
                         Real* out);
 void gradient_all(const ParticleSet& ps, const NeighborList& nl, const kernels::MpsWeight& w, Real re, Real n0,
-                  int dimension, const Real* phi, bool use_minimum, Real* gx, Real* gy, Real* gz);
+                  int dimension, const Real* phi, GradientForm form, Real* gx, Real* gy, Real* gz);
 void laplacian_all(const ParticleSet& ps, const NeighborList& nl, const kernels::MpsWeight& w, Real re, Real n0,
                    Real lambda, int dimension, const Real* phi, Real* out);
 

@@ -19,6 +19,8 @@ mps::MpsSettings mps_settings(const Scene& scene) {
   s.density_lattice = mps::lattice_constants(s.weight, s.dimension, s.spacing, m.radius_density * s.spacing);
   s.gradient_lattice = mps::lattice_constants(s.weight, s.dimension, s.spacing, m.radius_gradient * s.spacing);
   s.laplacian_lattice = mps::lattice_constants(s.weight, s.dimension, s.spacing, m.radius_laplacian * s.spacing);
+  s.gradient_form.minimum = m.gradient != GradientChoice::Corrected;
+  s.gradient_form.corrected = m.gradient != GradientChoice::Minimum;
   s.surface_threshold = m.effective_surface_threshold(s.dimension);
   s.surface_count_threshold = m.surface_count_threshold;
   s.collision_distance = m.collision_distance * s.spacing;
