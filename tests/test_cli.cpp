@@ -124,17 +124,17 @@ TEST(Cli, InstabilityExitsThreeKeepingTheLastGoodFrame) {
 }
 
 TEST(Cli, WallBreachExitsThreeWithTheInitialStateAsLastFrame) {
-  // A time step far too long for the pressure to stop the fall: particles cross the floor in the
+  // A time step far too long for the pressure to stop the fall (g dt^2 = 5 spacings): particles cross the floor in the
   // first step (speed limit raised so that the breach is what is detected).
   CliFixture f("cli_breach");
   const auto scene = f.dir / "case.toml";
   test::write_file(scene, test::coarse_dam_break(0.02, 0.5));
   const auto out = f.dir / "out";
   const auto r = f.run("run " + quoted(scene) + " --out " + quoted(out) +
-                       " --quiet --set simulation.dt_max=0.05 --set simulation.cfl=1 --set simulation.speed_limit=1000");
+                       " --quiet --set simulation.dt_max=0.1 --set simulation.cfl=1 --set simulation.speed_limit=1000");
   EXPECT_EQ(r.exit_code, 3) << r.output;
   EXPECT_NE(r.output.find("went through a wall"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("(step 1, t = 0.05 s)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("(step 1, t = 0.1 s)"), std::string::npos) << r.output;
   const std::string summary = test::read_file(out / "summary.json");
   EXPECT_NE(summary.find("\"status\": \"unstable\""), std::string::npos);
   EXPECT_NE(summary.find("\"steps\": 0"), std::string::npos) << summary;  // the last good state is t = 0

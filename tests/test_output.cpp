@@ -94,7 +94,7 @@ TEST(Output, TimeseriesAndSummary) {
   const auto file = read_particle_file(run.out / "particles.h5", false);
   EXPECT_EQ(file.frames.size(), 2u);  // output_interval = 0: first and last frame only
   const std::string summary = test::read_file(run.out / "summary.json");
-  for (const char* key : {"\"case\": \"case\"", "\"method\": \"mps\"", "\"kernel\": \"standard\"", "\"dimension\": 2",
+  for (const char* key : {"\"case\": \"case\"", "\"method\": \"mps\"", "\"kernel\": \"hyperbolic\"", "\"dimension\": 2",
                           "\"fluid\": 200", "\"status\": \"ok\"", "\"lost_particles\": 0", "\"particle_steps_per_s\"",
                           "\"martin_moyce_rms\"", "\"timing\"", "\"solve_s\""})
     EXPECT_NE(summary.find(key), std::string::npos) << key << " missing in\n" << summary;

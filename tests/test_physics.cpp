@@ -22,7 +22,11 @@
 using namespace ringflow;
 
 namespace {
+// The [mps] options these tests exercise one at a time start from the paper's standard MPS
+// (standard kernel, Eq. 8 and 10, p = 0 on the surface, incompressible), not from the defaults.
+constexpr const char* kStandardSource = "source = \"standard\"\nsource_relaxation = 0.2\n";
 std::string hydrostatic_scene(const std::string& extra_mps = "") {
+  const bool sets_compressibility = extra_mps.find("compressibility") != std::string::npos;
   return std::string(R"(
 [simulation]
 method = "mps"
@@ -32,8 +36,11 @@ end_time = 1.0
 output_interval = 0.5
 [fluid]
 [mps]
-source_relaxation = 0.2
-)") + extra_mps + R"(
+kernel = "standard"
+radius_density = 2.1
+gradient = "minimum"
+surface_pressure = "zero"
+)") + kStandardSource + (sets_compressibility ? "" : "compressibility = 0.0\n") + extra_mps + R"(
 [[fluid_region]]
 min = [0.0, 0.0]
 max = [0.1, 0.2]
@@ -266,6 +273,7 @@ TEST(Physics, InviscidScenesSkipTheViscousPass) {
   // The stages that ran: no viscous stage without viscosity, one call per step with it; the
   // Eq. (11) history only with that source.
   auto s = bare_settings(0.01);
+  s.source = mps::StandardSource{};
   ParticleSet ps;
   ps.add({0.0, 0.0, 0.0}, ParticleKind::Fluid);
   ps.add({0.01, 0.0, 0.0}, ParticleKind::Fluid);
@@ -450,7 +458,7 @@ TEST(Physics, KondoKoshizukaSourceSuppressesThePressureNoise) {
   // Eq. (11) brings it down by an order of magnitude (measured at l0 = 0.01 m: 2,413 Pa -> 159 Pa
   // about a mean of 1,689 / 1,688 Pa against the exact 1,715 Pa).
   auto probe_stats = [](const std::string& source) {
-    const std::string text = replace_once(hydrostatic_scene(), "source_relaxation = 0.2\n", "source = \"" + source + "\"\n");
+    const std::string text = replace_once(hydrostatic_scene(), kStandardSource, "source = \"" + source + "\"\n");
     CaseRun run("noise_" + source, text);
     EXPECT_EQ(run.code, 0) << source << ": " << run.summary();
     const auto s = run.series();
@@ -511,7 +519,7 @@ TEST(Physics, KondoKoshizukaHistoryFollowsTheSteps) {
 
 TEST(Physics, HydrostaticProbesReportMeanErrorAndNoise) {
   CaseRun run("hydro_probes",
-              replace_once(replace_once(hydrostatic_scene(), "source_relaxation = 0.2\n", "source = \"kondo-koshizuka\"\n"),
+              replace_once(replace_once(hydrostatic_scene(), kStandardSource, "source = \"kondo-koshizuka\"\n"),
                            "name = \"bottom\"\n", "name = \"bottom\"\nexpected = \"hydrostatic\"\n"));
   ASSERT_EQ(run.code, 0);
   const std::string s = run.summary();

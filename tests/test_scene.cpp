@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <variant>
 
 #include "model/scene.hpp"
 #include "sim/scene_builder.hpp"
@@ -58,12 +59,21 @@ TEST(Scene, DefaultsFollowTheInterfaces) {
   EXPECT_DOUBLE_EQ(s.fluid.density, 1000.0);
   EXPECT_DOUBLE_EQ(s.fluid.kinematic_viscosity, 1e-6);
   EXPECT_DOUBLE_EQ(s.fluid.gravity[1], -9.8);
-  EXPECT_EQ(s.mps.kernel, "standard");
-  EXPECT_DOUBLE_EQ(s.mps.radius_density, 2.1);
+  // [mps]: the study's configuration (issue 12; docs/scene-format.md), not interfaces.md's
+  // standard MPS, which cases/dam_break_2d_standard.toml spells out.
+  EXPECT_EQ(s.mps.kernel, "hyperbolic");
+  EXPECT_DOUBLE_EQ(s.mps.radius_density, 3.1);
+  EXPECT_DOUBLE_EQ(s.mps.radius_gradient, 2.1);
   EXPECT_DOUBLE_EQ(s.mps.radius_laplacian, 3.1);
+  ASSERT_TRUE(std::holds_alternative<mps::KondoKoshizukaSource>(s.mps.source));
+  EXPECT_DOUBLE_EQ(std::get<mps::KondoKoshizukaSource>(s.mps.source).beta, 0.5);
+  EXPECT_DOUBLE_EQ(std::get<mps::KondoKoshizukaSource>(s.mps.source).gamma, 0.05);
+  EXPECT_EQ(s.mps.gradient, GradientChoice::CorrectedMinimum);
+  EXPECT_EQ(s.mps.surface_pressure, SurfacePressureChoice::Extrapolated);
+  EXPECT_DOUBLE_EQ(s.mps.compressibility, 4.5e-10);
   EXPECT_DOUBLE_EQ(s.mps.effective_surface_threshold(2), 0.97);
   EXPECT_DOUBLE_EQ(s.mps.effective_surface_threshold(3), 0.98);
-  EXPECT_DOUBLE_EQ(s.mps.effective_wall_collision_distance(2), s.mps.collision_distance);
+  EXPECT_DOUBLE_EQ(s.mps.effective_wall_collision_distance(2), 0.7);
   EXPECT_DOUBLE_EQ(s.mps.effective_wall_collision_distance(3), 0.8);
   EXPECT_TRUE(s.mps.clamp_negative_pressure);
   EXPECT_EQ(s.mps.preconditioner, PreconditionerChoice::Jacobi);
@@ -244,10 +254,14 @@ TEST(Scene, StabilisedMpsChoices) {
   EXPECT_DOUBLE_EQ(std::get<mps::KondoKoshizukaSource>(s.mps.source).beta, 0.4);
   EXPECT_DOUBLE_EQ(std::get<mps::KondoKoshizukaSource>(s.mps.source).gamma, 0.1);
   // The standard source's parameter: Eq. (10) x 0.2; Eq. (11)'s at their defaults are no error.
-  const Scene relaxed = parse(kMinimal, {"mps.source_relaxation=0.2", "mps.source_beta=0.5"});
+  const Scene relaxed = parse(kMinimal, {"mps.source=standard", "mps.source_relaxation=0.2", "mps.source_beta=0.5"});
   ASSERT_TRUE(std::holds_alternative<mps::StandardSource>(relaxed.mps.source));
   EXPECT_DOUBLE_EQ(std::get<mps::StandardSource>(relaxed.mps.source).relaxation, 0.2);
   EXPECT_TRUE(relaxed.notes.empty());
+  // With the default source (Eq. 11) the standard source's parameter is a note, not an error.
+  const Scene noted = parse(kMinimal, {"mps.source_relaxation=0.2"});
+  EXPECT_TRUE(std::holds_alternative<mps::KondoKoshizukaSource>(noted.mps.source));
+  EXPECT_EQ(noted.notes.size(), 1u);
   expect_error(kMinimal, "mps.source_relaxation", "must be in (0, 1]", {"mps.source_relaxation=0"});
   // The chosen source decides which parameters apply: switching the source of a scene that sets
   // the other source's parameter works, with a note naming the key that is ignored (issue 12
@@ -260,7 +274,7 @@ TEST(Scene, StabilisedMpsChoices) {
                                    "\"kondo-koshizuka\""),
             std::string::npos)
       << switched.notes[0];
-  const Scene beta = parse(kMinimal, {"mps.source_beta=0.4"});
+  const Scene beta = parse(kMinimal, {"mps.source=standard", "mps.source_beta=0.4"});
   ASSERT_EQ(beta.notes.size(), 1u);
   EXPECT_NE(beta.notes[0].find("mps.source_beta: applies to the kondo-koshizuka source only"), std::string::npos);
   expect_error(kMinimal, "mps.source_relaxation", "must be in (0, 1]", {"mps.source=kondo-koshizuka", "mps.source_relaxation=2"});

@@ -57,7 +57,7 @@ inline std::string coarse_dam_break(double spacing, double end_time, const std::
   os << "[simulation]\nmethod = \"mps\"\ndimension = 2\nspacing = " << spacing << "\nend_time = " << end_time
      << "\noutput_interval = 0.05\n"
      << "[fluid]\n"
-     << "[mps]\nsource_relaxation = 0.2\n"
+     << "[mps]\n"
      << extra_mps << "\n[[fluid_region]]\nmin = [0.0, 0.0]\nmax = [0.2, 0.4]\n"
      << "[[wall]]\nshape = \"tank\"\nmin = [0.0, 0.0]\nmax = [0.8, 1.0]\n"
      << "[[probe]]\ntype = \"surge_front\"\nreference = \"" << RINGFLOW_SOURCE_DIR

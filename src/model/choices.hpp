@@ -18,6 +18,7 @@ enum class PreconditionerChoice { Jacobi, IncompleteCholesky };
 enum class DiffusionTermChoice { Fourtakas, Molteni };
 enum class IntegratorChoice { Symplectic, Verlet };
 enum class GradientChoice { Minimum, Corrected, CorrectedMinimum };
+enum class SurfacePressureChoice { Zero, Extrapolated };
 enum class LengthUnit { Metre, Centimetre, Millimetre, Inch };
 
 template <class E>
@@ -48,6 +49,12 @@ struct ChoiceNames<GradientChoice> {
   static constexpr std::array names{std::pair{GradientChoice::Minimum, "minimum"},
                                     std::pair{GradientChoice::Corrected, "corrected"},
                                     std::pair{GradientChoice::CorrectedMinimum, "corrected-minimum"}};
+};
+
+template <>
+struct ChoiceNames<SurfacePressureChoice> {
+  static constexpr std::array names{std::pair{SurfacePressureChoice::Zero, "zero"},
+                                    std::pair{SurfacePressureChoice::Extrapolated, "extrapolated"}};
 };
 
 template <>

@@ -237,12 +237,13 @@ static std::vector<KeySpec<MpsParams>> source_keys() {
   KeySpec<S> source;
   source.name = "source";
   source.type = "string";
-  source.default_text = "`\"" + names.front() + "\"`";
+  const std::string default_name(std::visit([](const auto& a) { return a.name; }, S{}.source));
+  source.default_text = "`\"" + default_name + "\"`";
   source.meaning = "PPE source: " + quoted_list(names) + " (Eq. 10 and Eq. 11, mps/source_terms.hpp); each key below "
                    "belongs to one source: the chosen source decides which apply, and a key of another "
                    "source set to other than its default is reported as ignored";
-  source.read = [names](Reader& r, S& s, int) {
-    const std::string chosen = r.choice("source", names, names.front());
+  source.read = [names, default_name](Reader& r, S& s, int) {
+    const std::string chosen = r.choice("source", names, default_name);
     [&]<std::size_t... I>(std::index_sequence<I...>) {
       ((chosen == std::variant_alternative_t<I, mps::SourceTerm>::name ? (s.source = std::variant_alternative_t<I, mps::SourceTerm>{}, 0) : 0), ...);
     }(Alternatives{});
@@ -302,16 +303,21 @@ const std::vector<KeySpec<MpsParams>>& mps_keys() {
                             "only if also fewer than this fraction of the lattice's neighbour count lie within r_e "
                             "(the neighbour count of Tanaka & Masunaga 2010 as an auxiliary criterion, e.g. 0.85); "
                             "0 = off"));
+    k.push_back(choice_key<S>("surface_pressure", &S::surface_pressure,
+                              "the Dirichlet value of a fluid particle on the free surface: {choices}; `\"zero\"` "
+                              "as in the paper; *ringflow extension*: `\"extrapolated\"` is the pressure of a linear "
+                              "profile that vanishes l0/2 outside the particle, from the last step's corrected pressure "
+                              "gradient along the surface normal (theory.md, \"Free surface\")"));
     k.push_back(real_key<S>("collision_distance", &S::collision_distance,
                             interval(0.0, true, 1.0, false, " spacings (0 = no collision model)"),
                             "collision model distance, in l0; 0 = no collision model"));
     RealRule wall = interval(0.0, true, 1.0, false);
     wall.ok = [](Real v) { return v == -1.0 || (v >= 0.0 && v < 1.0); };
-    wall.message = "must be in [0, 1) spacings, or -1 for the default (collision_distance in 2D, 0.8 in 3D)";
+    wall.message = "must be in [0, 1) spacings, or -1 for the default (the larger of collision_distance and 0.7 in 2D, 0.8 in 3D)";
     wall.type = "real in [0, 1), or -1";
     k.push_back(real_key<S>("wall_collision_distance", &S::wall_collision_distance, wall,
-                            "the same for fluid–wall/dummy pairs, in l0; -1 = `collision_distance` in 2D, 0.8 in 3D "
-                            "(closes the gaps of a 3D wall lattice, see theory.md)"));
+                            "the same for fluid–wall/dummy pairs, in l0; -1 = the larger of `collision_distance` and "
+                            "0.7 in 2D, 0.8 in 3D (closes the gaps of the wall lattice, see theory.md)"));
     k.push_back(real_key<S>("collision_restitution", &S::collision_restitution, interval(0.0, true, 1.0, true),
                             "restitution coefficient e"));
     k.push_back(boolean_key<S>("clamp_negative_pressure", &S::clamp_negative_pressure,

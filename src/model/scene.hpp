@@ -39,19 +39,25 @@ struct FluidParams {
 };
 
 struct MpsParams {
-  std::string kernel = "standard";
-  Real radius_density = 2.1;    // in l0
+  // The defaults are the configuration the study (docs/validation/mps.md) found best on the
+  // resting column, the dam break and Taylor-Couette together: the stabilised MPS of the paper
+  // (hyperbolic kernel, Eq. 11) with a number-density radius of 3.1 l0, the corrected gradient,
+  // the extrapolated surface pressure and water's compressibility. The paper's standard MPS is
+  // cases/dam_break_2d_standard.toml.
+  std::string kernel = "hyperbolic";
+  Real radius_density = 3.1;    // in l0
   Real radius_gradient = 2.1;   // in l0
   Real radius_laplacian = 3.1;  // in l0
-  mps::SourceTerm source = mps::StandardSource{};  // with its parameters (mps/source_terms.hpp)
-  GradientChoice gradient = GradientChoice::Minimum;  // the pressure gradient's form (Eq. 8 as printed)
+  mps::SourceTerm source = mps::KondoKoshizukaSource{};  // with its parameters (mps/source_terms.hpp)
+  GradientChoice gradient = GradientChoice::CorrectedMinimum;  // the pressure gradient's form
   Real surface_threshold = 0.0;  // 0 = 0.97 (2D), 0.98 (3D)
   Real surface_count_threshold = 0.0;  // 0 = off (Tanaka & Masunaga 2010's auxiliary count)
+  SurfacePressureChoice surface_pressure = SurfacePressureChoice::Extrapolated;
   Real collision_distance = 0.5; // in l0; 0 = off
   Real wall_collision_distance = -1.0;  // in l0, against wall and dummy particles; < 0 = automatic
   Real collision_restitution = 0.2;
   bool clamp_negative_pressure = true;
-  Real compressibility = 0.0;    // [1/Pa]
+  Real compressibility = 4.5e-10;  // [1/Pa], water's (about 4.6e-10 at 20 C)
   PreconditionerChoice preconditioner = PreconditionerChoice::Jacobi;
   Real solver_tolerance = 1.0e-8;
   int solver_max_iterations = 2000;
@@ -61,11 +67,14 @@ struct MpsParams {
   }
   // Against walls: in 3D a particle sliding along a wall lattice can sit in the grooves between
   // its rows (0.5 l0 from the nearest wall particles) or its holes (0.71 l0): 0.8 l0 closes both.
-  // In 2D the gaps are the grooves' 0.5 l0, and the fluid-fluid distance is kept.
+  // In 2D the gap is the groove between two columns of the wall and dummy lattice, 0.5 l0 from
+  // both: a particle pushed into it at 0.5 l0 goes through, since the dummies exert no pressure
+  // (three 2D dam breaks of other aspect ratios did, at t = 0.9-2.95 s, with the corrected
+  // gradient); 0.7 l0 closes it and stays below the 1 l0 at which fluid rests on a wall.
   Real effective_wall_collision_distance(int dimension) const {
     if (collision_distance == 0.0) return 0.0;
     if (wall_collision_distance >= 0.0) return wall_collision_distance;
-    return dimension == 3 ? std::max(collision_distance, 0.8) : collision_distance;
+    return std::max(collision_distance, dimension == 3 ? 0.8 : 0.7);
   }
   Real largest_radius() const;
 };

@@ -78,7 +78,9 @@ void MpsSolver::build_pipeline() {
   pipeline_.add("number_density", text(), [this](Real) { compute_number_density(); });
   os << "PPE (Laplacian Eq. 9, r_e = " << s_.laplacian_lattice.re / l0
      << " l0, lambda = " << s_.laplacian_lattice.lambda / (l0 * l0) << " l0^2) with the " << describe(s_.source)
-     << (s_.compressibility > 0.0 ? ", compressibility on the diagonal" : "");
+     << (s_.compressibility > 0.0 ? ", compressibility on the diagonal" : "")
+     << (s_.extrapolate_surface_pressure ? ", surface particles at the pressure extrapolated to l0/2 outside"
+                                         : ", p = 0 on the free surface");
   pipeline_.add("assembly", text(), [this](Real dt) { assemble_pressure_system(dt); });
   os << "PCG (" << preconditioner_name(s_.preconditioner) << ", tol " << s_.solver_tolerance << ", warm start)"
      << (s_.clamp_negative_pressure ? ", negative pressures clamped" : "");
@@ -116,6 +118,7 @@ void MpsSolver::resize_work_arrays() {
   az_.resize(n);
   if (s_.surface_count_threshold > 0.0) neighbor_count_.resize(n);
   row_of_.resize(n);
+  dirichlet_.resize(n);
 }
 
 void MpsSolver::prepare() {
@@ -238,6 +241,7 @@ void MpsSolver::assemble_pressure_system(Real dt) {
     row_of_[i] = unknown ? static_cast<std::int32_t>(rows) : -1;
     if (unknown) particle_of_row_[rows++] = static_cast<std::uint32_t>(i);
   }
+  surface_dirichlet_values();
   matrix_.rows = rows;
   matrix_.row_ptr.resize(rows + 1);
   row_size_.resize(rows);
@@ -274,9 +278,61 @@ void MpsSolver::assemble_pressure_system(Real dt) {
   std::visit([&](const auto& w, const auto& source) { assemble_rows(w, source, dt); }, s_.weight, s_.source);
 }
 
+// The pressure of each particle that is not an unknown: 0, or for a fluid particle on the free
+// surface with `extrapolate_surface_pressure` the value of a linear profile that vanishes half a
+// spacing outside it: p_i = max(0, (l0/2) n_i . grad p_i), n_i the inward unit normal (towards
+// the neighbours' centroid, sum_j w_ij r_ij over the number-density radius) and grad p_i the
+// corrected gradient (p_hat_i = p_i) of the last step's pressures at the positions r*. With
+// p = 0 at the particle itself the flat surface of a resting column sits l0/2 too low (its
+// pressure is low by rho g l0/2 everywhere), and a particle that crosses the surface threshold
+// jumps between p = 0 and the interior value, kicking the surface.
+void MpsSolver::surface_dirichlet_values() {
+  const std::size_t n = ps_.size();
+  const bool extrapolate = s_.extrapolate_surface_pressure;
+  const auto& g = s_.gradient_lattice;
+  const Real re_n2 = s_.density_lattice.re * s_.density_lattice.re, re_g2 = g.re * g.re;
+  const Real half_spacing = 0.5 * s_.spacing;
+  const auto not_dummy = [&](std::size_t j) { return !is_dummy(ps_.kind[j]); };
+  const auto& nl = neighbors_;
+  const Real* p = ps_.p.data();
+  std::visit([&](const auto& w) {
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      dirichlet_[i] = 0.0;
+      if (!extrapolate || row_of_[i] >= 0 || !is_fluid(ps_.kind[i])) continue;
+      Real sx = 0.0, sy = 0.0, sz = 0.0;  // towards the neighbours
+      Real gx = 0.0, gy = 0.0, gz = 0.0;  // the gradient's pair sum
+      for (std::uint32_t k = nl.offsets[i]; k < nl.near_end[i]; ++k) {
+        const std::uint32_t j = nl.indices[k];
+        const Real dx = ps_.x[j] - ps_.x[i], dy = ps_.y[j] - ps_.y[i], dz = ps_.z[j] - ps_.z[i];
+        const Real r2 = dx * dx + dy * dy + dz * dz;
+        if (r2 <= 0.0) continue;
+        if (r2 < re_n2) {
+          const Real wn = w(std::sqrt(r2), s_.density_lattice.re);
+          sx += wn * dx;
+          sy += wn * dy;
+          sz += wn * dz;
+        }
+        if (r2 < re_g2 && not_dummy(j)) {
+          const Real f = (p[j] - p[i]) / r2 * w(std::sqrt(r2), g.re);
+          gx += f * dx;
+          gy += f * dy;
+          gz += f * dz;
+        }
+      }
+      const Real s_norm = std::sqrt(sx * sx + sy * sy + sz * sz);
+      if (!(s_norm > 0.0)) continue;
+      gradient_factor(ps_, nl, w, g.re, g.n0, s_.dimension, GradientForm{false, true, s_.gradient_form.min_eigenvalue}, i, not_dummy, true)
+          .apply(gx, gy, gz);
+      dirichlet_[i] = std::max(Real(0), half_spacing * (sx * gx + sy * gy + sz * gz) / s_norm);
+    }
+  }, s_.weight);
+}
+
 // Pass 2: values. Eq. (9) + the source, divided by -1 to make the matrix positive definite:
 //   (2d/(lambda n0 rho)) [ sum_j w_ij (p_i - p_j) ] + (alpha/dt^2) p_i = source_i
-// Neighbours on the free surface (p = 0) add to the diagonal only; dummies are left out.
+// Neighbours that are not unknowns (the free surface) add to the diagonal, and their Dirichlet
+// value times a_ij to the right-hand side; dummies are left out.
 template <class W, class S>
 void MpsSolver::assemble_rows(const W& w, const S& source, Real dt) {
   const std::size_t rows = matrix_.rows;
@@ -298,7 +354,7 @@ void MpsSolver::assemble_rows(const W& w, const S& source, Real dt) {
     std::int32_t* cols = matrix_.col.data() + matrix_.row_ptr[r];
     Real* vals = matrix_.val.data() + matrix_.row_ptr[r];
     std::int32_t k = 0;
-    Real diag = 0.0;
+    Real diag = 0.0, boundary = 0.0;
     for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
       const std::uint32_t j = nl.indices[s];
       if (is_dummy(ps_.kind[j])) continue;
@@ -311,6 +367,8 @@ void MpsSolver::assemble_rows(const W& w, const S& source, Real dt) {
         cols[k] = row_of_[j];
         vals[k] = -a;
         ++k;
+      } else {
+        boundary += a * dirichlet_[j];
       }
     }
     cols[k] = static_cast<std::int32_t>(r);
@@ -329,7 +387,7 @@ void MpsSolver::assemble_rows(const W& w, const S& source, Real dt) {
       cols[b + 1] = c;
       vals[b + 1] = v;
     }
-    rhs_[r] = source.rhs(ps_.n[i], ps_.n_prev[i], ps_.n_prev2[i], n0, source_scale);
+    rhs_[r] = source.rhs(ps_.n[i], ps_.n_prev[i], ps_.n_prev2[i], n0, source_scale) + boundary;
     solution_[r] = ps_.p[i];  // warm start from the last pressure
   }
 }
@@ -342,7 +400,7 @@ void MpsSolver::solve_pressure() {
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     const std::int32_t r = row_of_[i];
-    Real p = r >= 0 ? solution_[r] : 0.0;
+    Real p = r >= 0 ? solution_[r] : dirichlet_[i];
     if (clamp && p < 0.0) p = 0.0;
     ps_.p[i] = p;
   }

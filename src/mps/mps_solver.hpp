@@ -36,6 +36,10 @@ struct MpsSettings {
   LatticeConstants density_lattice, gradient_lattice, laplacian_lattice;
   GradientForm gradient_form{true, false};  // Eq. (8) with the minimum pressure
   Real surface_threshold = 0.97;
+  // The Dirichlet value of a fluid particle on the free surface: 0 (the paper), or the pressure a
+  // linear profile has at the particle when it vanishes half a spacing outside it, from the last
+  // step's pressure gradient along the surface normal (docs/theory.md, "Free surface").
+  bool extrapolate_surface_pressure = false;
   // > 0: a particle is on the free surface only if also fewer than this fraction of the lattice's
   // neighbour count lie within r_e (Tanaka & Masunaga 2010's count as an auxiliary criterion).
   Real surface_count_threshold = 0.0;
@@ -106,6 +110,7 @@ class MpsSolver {
   void assemble_pressure_system(Real dt);
   template <class W, class S>
   void assemble_rows(const W& w, const S& source, Real dt);
+  void surface_dirichlet_values();
   void solve_pressure();
   void correct(Real dt);
   void collide(Real dt);
@@ -127,6 +132,7 @@ class MpsSolver {
   std::vector<Real> neighbor_count_;  // particles within r_e of the number density (count criterion)
   Real lattice_count_ = 0.0;           // ... at an interior particle of the lattice
   std::vector<std::int32_t> row_of_;  // particle -> pressure unknown, -1 when none
+  std::vector<Real> dirichlet_;       // the pressure of each particle that is not an unknown
   std::vector<std::uint32_t> particle_of_row_;
   std::vector<std::int32_t> row_size_;
   CsrMatrix matrix_;

@@ -47,11 +47,19 @@ void number_density(const ParticleSet& ps, const NeighborList& nl, const K& w, R
 struct GradientForm {
   bool minimum = false;
   bool corrected = false;
+  // The smallest eigenvalue of the moment matrix at which the correction applies, relative to the
+  // full lattice's n0/d (a flat free surface has 0.5): below it (a splash, a thin film, a corner
+  // of a few particles) Eq. (8)'s d/n0 is kept, so that C amplifies by at most 1/min_eigenvalue.
+  // Measured with the corrected-minimum form (docs/validation/mps.md): a determinant test at 5 %
+  // of the lattice's blew cases/dam_break_2d.toml up at t = 0.34 s; 0.2, 0.3 and 0.4 here all
+  // run it and three other aspect ratios stably, 0.4 with the calmest column.
+  Real min_eigenvalue = 0.4;
 };
 
 // The symmetric moment matrix sum_j w_ij r_ij (x) r_ij / |r_ij|^2 of the correction, and its
 // inverse scaled by n0 (C_i above). `invert` returns false when the matrix is near-singular (a
-// particle with its neighbours on a line or a plane, or too few of them): the caller then keeps
+// particle with its neighbours on a line or a plane, or too few of them; GradientForm's
+// min_eigenvalue): the caller then keeps
 // the uncorrected d I, rather than amplifying a one-sided sum without bound.
 struct MomentMatrix {
   Real xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
@@ -63,23 +71,26 @@ struct MomentMatrix {
     yz += weight_over_r2 * dy * dz;
     zz += weight_over_r2 * dz * dz;
   }
-  // The smallest determinant accepted, relative to that of the full lattice's (n0/d)^d.
-  static constexpr Real kMinRelativeDeterminant = 0.05;
-  bool invert(int dimension, Real n0, MomentMatrix& inv) const {
-    const Real d = static_cast<Real>(dimension);
+  // Whether every eigenvalue exceeds t: M - t I positive definite (Sylvester's criterion).
+  bool eigenvalues_above(int dimension, Real t) const {
+    const Real a = xx - t, b = yy - t;
+    if (!(a > 0.0) || !(a * b - xy * xy > 0.0)) return false;
+    if (dimension == 2) return true;
+    const Real c = zz - t;
+    return a * (b * c - yz * yz) - xy * (xy * c - yz * xz) + xz * (xy * yz - b * xz) > 0.0;
+  }
+  // The inverse scaled by n0, C = n0 M^-1, when the smallest eigenvalue of M exceeds min_relative
+  // times the full lattice's n0/d; the amplification of C over Eq. (8)'s d I is then at most
+  // 1/min_relative in any direction.
+  bool invert(int dimension, Real n0, Real min_relative, MomentMatrix& inv) const {
+    if (!eigenvalues_above(dimension, min_relative * n0 / static_cast<Real>(dimension))) return false;
     if (dimension == 2) {
-      const Real det = xx * yy - xy * xy;
-      const Real full = (n0 / d) * (n0 / d);
-      if (!(det > kMinRelativeDeterminant * full)) return false;
-      const Real s = n0 / det;
+      const Real s = n0 / (xx * yy - xy * xy);
       inv = MomentMatrix{s * yy, -s * xy, 0.0, s * xx, 0.0, 0.0};
       return true;
     }
     const Real c_xx = yy * zz - yz * yz, c_xy = xz * yz - xy * zz, c_xz = xy * yz - xz * yy;
-    const Real det = xx * c_xx + xy * c_xy + xz * c_xz;
-    const Real full = (n0 / d) * (n0 / d) * (n0 / d);
-    if (!(det > kMinRelativeDeterminant * full)) return false;
-    const Real s = n0 / det;
+    const Real s = n0 / (xx * c_xx + xy * c_xy + xz * c_xz);
     inv = MomentMatrix{s * c_xx, s * c_xy, s * c_xz, s * (xx * zz - xz * xz), s * (xy * xz - xx * yz),
                        s * (xx * yy - xy * xy)};
     return true;
@@ -113,7 +124,7 @@ MomentMatrix gradient_factor(const ParticleSet& ps, const NeighborList& nl, cons
     m.add(dx, dy, dz, w(std::sqrt(r2), re) / r2);
   }
   MomentMatrix inv;
-  if (m.invert(dimension, n0, inv)) {
+  if (m.invert(dimension, n0, form.min_eigenvalue, inv)) {
     const Real to_gradient = 1.0 / n0;  // C_i / n0
     factor = MomentMatrix{inv.xx * to_gradient, inv.xy * to_gradient, inv.xz * to_gradient,
                           inv.yy * to_gradient, inv.yz * to_gradient, inv.zz * to_gradient};

@@ -23,6 +23,7 @@ mps::MpsSettings mps_settings(const Scene& scene) {
   s.gradient_form.corrected = m.gradient != GradientChoice::Minimum;
   s.surface_threshold = m.effective_surface_threshold(s.dimension);
   s.surface_count_threshold = m.surface_count_threshold;
+  s.extrapolate_surface_pressure = m.surface_pressure == SurfacePressureChoice::Extrapolated;
   s.collision_distance = m.collision_distance * s.spacing;
   s.wall_collision_distance = m.effective_wall_collision_distance(s.dimension) * s.spacing;
   s.restitution = m.collision_restitution;
