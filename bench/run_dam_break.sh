@@ -29,6 +29,9 @@ print(f"particle-steps/s {statistics.median([y['particle_steps_per_s'] for y in 
 v = x["validation"]
 print(f"front error: RMS {100*v['martin_moyce_rms']:.1f} %, max {100*v['martin_moyce_max']:.1f} %; "
       f"+0.175 shift: RMS {100*v['martin_moyce_rms_shift_0.175']:.1f} %, max {100*v['martin_moyce_max_shift_0.175']:.1f} %")
+if "martin_moyce_third_rms" in v:  # the third-largest x, as the peer codes were scored
+    print(f"front error (third-largest x): RMS {100*v['martin_moyce_third_rms']:.1f} %; "
+          f"+0.175 shift: RMS {100*v['martin_moyce_third_rms_shift_0.175']:.1f} %")
 t = x["timing"]
 loop = t["time_loop_s"]
 print("where the time goes (run 1): " + ", ".join(f"{k[:-2]} {100*t[k]/loop:.0f} %" for k in t if k != "time_loop_s"))

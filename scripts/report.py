@@ -5,6 +5,10 @@ import os
 import sys
 
 
+FRONTS = [("martin_moyce", "leading particle + l0/2"),
+          ("martin_moyce_third", "third-largest x (as the peer codes were scored)")]
+
+
 def main(out_dir: str) -> int:
     path = os.path.join(out_dir, "summary.json")
     if not os.path.exists(path):
@@ -18,12 +22,15 @@ def main(out_dir: str) -> int:
     print(f"particles: {p['fluid']} fluid, {p['wall']} wall, {p['dummy']} dummy; lost over the top: {s['lost_particles']}")
     print(f"steps {s['steps']}, simulated {s['simulated_time']:.3f} s, wall {s['wall_time_s']:.2f} s, "
           f"{s['particle_steps_per_s']:.3g} particle-steps/s")
-    v = s.get("validation")
-    if v:
-        print(f"Martin & Moyce front error (no shift): RMS {100 * v['martin_moyce_rms']:.1f} %, "
-              f"max {100 * v['martin_moyce_max']:.1f} % over {v['martin_moyce_points']} points")
-        print(f"  with the customary +0.175 shift in T: RMS {100 * v['martin_moyce_rms_shift_0.175']:.1f} %, "
-              f"max {100 * v['martin_moyce_max_shift_0.175']:.1f} %")
+    v = s.get("validation") or {}
+    # The two front definitions of docs/output.md, each raw and with the customary +0.175 shift in T.
+    for prefix, label in FRONTS:
+        if prefix + "_rms" not in v:
+            continue
+        print(f"Martin & Moyce front error, {label}: RMS {100 * v[prefix + '_rms']:.1f} % "
+              f"(max {100 * v[prefix + '_max']:.1f} %) over {v[prefix + '_points']} points; "
+              f"+0.175 shift in T: RMS {100 * v[prefix + '_rms_shift_0.175']:.1f} % "
+              f"(max {100 * v[prefix + '_max_shift_0.175']:.1f} %)")
     print(f"results: {out_dir}/ particles.h5 particles.xdmf (ParaView) timeseries.csv summary.json")
     return 0
 

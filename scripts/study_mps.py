@@ -88,18 +88,30 @@ def column_stats(out, end_time):
             "umax": umax[last].max(), "ke": ke[last].mean() / COLUMN_PE}
 
 
-def fmt_pct(v, key, shift=False):
-    if key not in v:
+# The two surge-front definitions of summary.json (docs/output.md): the leading particle + l0/2
+# (martin_moyce_*) and the third-largest x (martin_moyce_third_*, how the peer codes were scored).
+FRONTS = ["martin_moyce", "martin_moyce_third"]
+FRONT_HEADER = "front RMS (max) | shifted RMS (max) | third-x RMS (max) | third-x shifted RMS (max)"
+FRONT_RULE = "---|---|---|---"
+
+
+def fmt_pct(v, prefix="martin_moyce", shift=False):
+    if prefix + "_rms" not in v:
         return "-"
     suffix = "_shift_0.175" if shift else ""
-    return f"{100 * v['martin_moyce_rms' + suffix]:.1f} % ({100 * v['martin_moyce_max' + suffix]:.1f} %)"
+    return f"{100 * v[prefix + '_rms' + suffix]:.1f} % ({100 * v[prefix + '_max' + suffix]:.1f} %)"
 
 
-def front_cell(v):
-    points = v.get("martin_moyce_points", 0)
+def front_cell(v, prefix="martin_moyce"):
+    points = v.get(prefix + "_points", 0)
     if not points:
         return "-"
-    return fmt_pct(v, "martin_moyce_rms") + ("" if points == 14 else f", {points} pts")
+    return fmt_pct(v, prefix) + ("" if points == 14 else f", {points} pts")
+
+
+def front_cells(v):
+    """The four front-error cells of FRONT_HEADER: each definition raw and shifted."""
+    return " | ".join(f"{front_cell(v, prefix)} | {fmt_pct(v, prefix, True)}" for prefix in FRONTS)
 
 
 def share(summary, key):
@@ -269,7 +281,9 @@ def main(argv):
                         report_only, started)
     lines += ["## 1. Kernels x source terms", "",
               "Dam break: `cases/dam_break_2d.toml` (l0 = 0.008 m, 1,250 fluid particles), front error against "
-              "Martin & Moyce (T with Z < 3.9), raw and with the +0.175 shift; pressure noise of the "
+              "Martin & Moyce (T with Z < 3.9), raw and with the +0.175 shift, for the two front definitions "
+              "(the leading particle + l0/2, and the third-largest x by which the peer codes were scored; "
+              "docs/output.md); pressure noise of the "
               "`left_wall_bottom` probe (RMS about a 0.05 s moving average over the second half, / rho g H). "
               f"Resting column: `cases/hydrostatic_2d.toml` (25 x 50 particles, H = 0.4 m) run for {column_end:g} s, "
               "probe at y = 0.02 m: mean error against rho g (H - y) over the second half and its noise, both / "
@@ -278,9 +292,9 @@ def main(argv):
               "energy (0.5 rho g H^2 W). The standard source is run as printed (relaxation 1) and with the 0.2 "
               "relaxation of the dam-break case. A front error over fewer than the 14 tabulated points comes "
               "from a run that stopped early.", "",
-              "| source | kernel | dam break | front RMS (max) | shifted RMS (max) | wall noise | wall time [s] | "
+              f"| source | kernel | dam break | {FRONT_HEADER} | wall noise | wall time [s] | "
               "particle-steps/s | CG its | column | mean error | noise | drift (early -> late) | u_max [m/s] | KE/PE |",
-              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+              f"|---|---|---|{FRONT_RULE}|---|---|---|---|---|---|---|---|---|---|"]
     for (label, src, rel, kernel, tag, dam, hydro) in results:
         v = dam.get("validation", {})
         wall_noise = v.get("pressure:left_wall_bottom", {}).get("noise")
@@ -288,7 +302,7 @@ def main(argv):
         cs = column_stats(os.path.join(OUT, "hydro_" + tag), column_end) if hydro["status"] == "ok" else {}
         drift = f"{cs['early']:+.3f} -> {cs['late']:+.3f}" if cs else "-"
         lines.append(
-            f"| {label} | {kernel} | {status_text(dam)} | {front_cell(v)} | {fmt_pct(v, 'martin_moyce_rms', True)} | "
+            f"| {label} | {kernel} | {status_text(dam)} | {front_cells(v)} | "
             f"{'-' if wall_noise is None else f'{wall_noise:.3f}'} | {dam['wall_time_s']:.1f} | "
             f"{dam['particle_steps_per_s']:.3g} | {dam['pressure_solver']['mean_iterations']:.0f} | "
             f"{status_text(hydro)} | {hv.get('mean_error', float('nan')):+.3f} | {hv.get('noise', float('nan')):.3f} | "
@@ -300,35 +314,35 @@ def main(argv):
               "![column](figures/mps_column.png)", ""]
 
     lines += ["## 2. Convergence (2D dam break at l0, l0/2, l0/4)", "",
-              "| variant | l0 [m] | particles (fluid / wall / dummy) | status | steps | front RMS (max) | "
-              "shifted RMS (max) | wall time [s] | CG its |", "|---|---|---|---|---|---|---|---|---|"]
+              f"| variant | l0 [m] | particles (fluid / wall / dummy) | status | steps | {FRONT_HEADER} | "
+              "wall time [s] | CG its |", f"|---|---|---|---|---|{FRONT_RULE}|---|---|"]
     for (label, l0, out, s) in convergence:
         n = s["particles"]
         lines.append(f"| {label} | {l0} | {n['fluid']:,} / {n['wall']:,} / {n['dummy']:,} | {status_text(s)} | "
-                     f"{s['steps']:,} | {front_cell(s.get('validation', {}))} | "
-                     f"{fmt_pct(s.get('validation', {}), 'martin_moyce_rms', True)} | {s['wall_time_s']:.1f} | "
+                     f"{s['steps']:,} | {front_cells(s.get('validation', {}))} | {s['wall_time_s']:.1f} | "
                      f"{s['pressure_solver']['mean_iterations']:.0f} |")
     lines += ["", "![convergence and 3D](figures/mps_convergence_3d.png)", ""]
 
     lines += ["## 3. The pressure solve (2D dam break as shipped: standard kernel, Eq. 10 x 0.2)", "",
               "| preconditioner | tolerance | wall time [s] | steps | CG its (mean / max) | solve share | "
-              "assembly share | neighbour share | front RMS |", "|---|---|---|---|---|---|---|---|---|"]
+              "assembly share | neighbour share | front RMS | third-x RMS |", "|---|---|---|---|---|---|---|---|---|---|"]
     for pc, tol, s in solver_runs:
         ps = s["pressure_solver"]
         lines.append(f"| {pc} | {tol:g} | {s['wall_time_s']:.2f} | {s['steps']:,} | {ps['mean_iterations']:.1f} / "
                      f"{ps['max_iterations']} | {share(s, 'solve_s'):.0f} % | {share(s, 'assembly_s'):.0f} % | "
-                     f"{share(s, 'neighbors_s'):.0f} % | {front_cell(s.get('validation', {}))} |")
+                     f"{share(s, 'neighbors_s'):.0f} % | {front_cell(s.get('validation', {}))} | "
+                     f"{front_cell(s.get('validation', {}), 'martin_moyce_third')} |")
     lines += ["", "One run each, one after the other; this machine's speed drifts by 10-25 % between periods.", ""]
 
     lines += ["## 4. 3D dam break (`cases/dam_break_3d.toml`)", "",
               "| variant | particles (fluid / wall / dummy) | status | steps | wall time [s] | particle-steps/s | "
-              "front RMS (max) | shifted RMS (max) | lost | solve / neighbour share | CG its |",
-              "|---|---|---|---|---|---|---|---|---|---|---|"]
+              f"{FRONT_HEADER} | lost | solve / neighbour share | CG its |",
+              f"|---|---|---|---|---|---|{FRONT_RULE}|---|---|---|"]
     for label, out, s in runs_3d:
         n = s["particles"]
         lines.append(f"| {label} | {n['fluid']:,} / {n['wall']:,} / {n['dummy']:,} | {status_text(s)} | "
                      f"{s['steps']:,} | {s['wall_time_s']:.0f} | {s['particle_steps_per_s']:.3g} | "
-                     f"{front_cell(s.get('validation', {}))} | {fmt_pct(s.get('validation', {}), 'martin_moyce_rms', True)} | "
+                     f"{front_cells(s.get('validation', {}))} | "
                      f"{s['lost_particles']} | {share(s, 'solve_s'):.0f} % / {share(s, 'neighbors_s'):.0f} % | "
                      f"{s['pressure_solver']['mean_iterations']:.0f} |")
     lines += [""]

@@ -24,7 +24,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from study_mps import BINARY, FIG, ROOT, load_martin_moyce, page_header, plot_fronts, series, status_text  # noqa: E402
+from study_mps import (BINARY, FIG, FRONT_HEADER, FRONT_RULE, FRONTS, ROOT, load_martin_moyce, page_header,  # noqa: E402
+                       plot_fronts, series, status_text)
 
 OUT = os.path.join(ROOT, "out", "study_sph")
 DOC = os.path.join(ROOT, "docs", "validation", "sph.md")
@@ -48,13 +49,18 @@ def run(case, out, overrides, report_only=False):
     return json.load(open(os.path.join(out, "summary.json")))
 
 
-def front(v, shift=False):
-    if "martin_moyce_rms" not in v:
+def front(v, shift=False, prefix="martin_moyce"):
+    if prefix + "_rms" not in v:
         return "-"
     sfx = "_shift_0.175" if shift else ""
-    pts = v.get("martin_moyce_points", 0)
-    return (f"{100 * v['martin_moyce_rms' + sfx]:.1f} % ({100 * v['martin_moyce_max' + sfx]:.1f} %)"
+    pts = v.get(prefix + "_points", 0)
+    return (f"{100 * v[prefix + '_rms' + sfx]:.1f} % ({100 * v[prefix + '_max' + sfx]:.1f} %)"
             + ("" if shift or pts == 14 else f", {pts} pts"))
+
+
+def fronts(v):
+    """The four front-error cells of FRONT_HEADER: each definition (docs/output.md) raw and shifted."""
+    return " | ".join(f"{front(v, False, prefix)} | {front(v, True, prefix)}" for prefix in FRONTS)
 
 
 def ns_per_pair(s, dim):
@@ -136,16 +142,17 @@ def main(argv):
               f"`cases/dam_break_2d_sph.toml`: {p['fluid']:,} fluid, {p['wall']:,} wall, {p['dummy']:,} dummy particles, "
               "l0 = 0.008 m, h = sqrt(2) l0, c0 = 10 sqrt(2 g H) = 27.9 m/s, Verlet, CFL 0.2, alpha = 0.01, Fourtakas "
               "diffusion 0.1, 1 s. The quintic spline and the Gaussian reach 3h, so their scenes get one dummy "
-              "layer more. Front error against Martin & Moyce (T with Z < 3.9), raw and with the +0.175 shift; "
+              "layer more. Front error against Martin & Moyce (T with Z < 3.9), raw and with the +0.175 shift, "
+              "for the leading particle + l0/2 and for the third-largest x (docs/output.md); "
               "wall noise: the `left_wall_bottom` probe's RMS about a 0.05 s moving average over the second half, "
               "/ rho g H.", "",
-              "| kernel | variant | particles (wall + dummy) | status | steps | front RMS (max) | shifted RMS (max) | "
-              "wall noise | wall time [s] | particle-steps/s |", "|---|---|---|---|---|---|---|---|---|---|"]
+              f"| kernel | variant | particles (wall + dummy) | status | steps | {FRONT_HEADER} | "
+              "wall noise | wall time [s] | particle-steps/s |", f"|---|---|---|---|---|{FRONT_RULE}|---|---|---|"]
     for kernel, label, out, s in rows:
         v = s.get("validation", {})
         noise = v.get("pressure:left_wall_bottom", {}).get("noise")
         b = s["particles"]["wall"] + s["particles"]["dummy"]
-        lines.append(f"| {kernel} | {label} | {b:,} | {status_text(s)} | {s['steps']:,} | {front(v)} | {front(v, True)} | "
+        lines.append(f"| {kernel} | {label} | {b:,} | {status_text(s)} | {s['steps']:,} | {fronts(v)} | "
                      f"{'-' if noise is None else f'{noise:.3f}'} | {s['wall_time_s']:.1f} | "
                      f"{s['particle_steps_per_s']:.3g} |")
     lines += ["", "![fronts](figures/sph_fronts.png)", "",
@@ -156,26 +163,27 @@ def main(argv):
     t = sp["timing"]
     lines += ["## 2. Speed against the DualSPHysics reference run", "",
               "The brief's reference: DualSPHysics 5.4 (CPU, 2 threads) on this case took 9.4-10.7 s for 1.0 s "
-              "(18,472 steps, about 4.5 million particle-steps/s), front error 8.2 % RMS raw, 3.2 % shifted. "
+              "(18,472 steps, about 4.5 million particle-steps/s), front error 8.2 % RMS raw, 3.2 % shifted "
+              "(third-largest x). "
               "ringflow on the same configuration (`--set sph.sound_speed=39.6`; everything else is the case as "
               "shipped):", "",
-              "| runs | median wall time [s] (min-max) | steps | particle-steps/s | front RMS (max) | shifted RMS (max) | "
+              f"| runs | median wall time [s] (min-max) | steps | particle-steps/s | {FRONT_HEADER} | "
               "neighbours / interaction / integration [s] | per particle-neighbour interaction and core |",
-              "|---|---|---|---|---|---|---|---|",
+              f"|---|---|---|---|{FRONT_RULE}|---|---|",
               f"| {len(speed)} | {statistics.median(walls):.2f} ({min(walls):.2f}-{max(walls):.2f}) | {sp['steps']:,} | "
-              f"{statistics.median([s['particle_steps_per_s'] for s in speed]):.3g} | {front(sp.get('validation', {}))} | "
-              f"{front(sp.get('validation', {}), True)} | {t['neighbors_s']:.2f} / {t['interaction_s']:.2f} / "
+              f"{statistics.median([s['particle_steps_per_s'] for s in speed]):.3g} | {fronts(sp.get('validation', {}))} | "
+              f"{t['neighbors_s']:.2f} / {t['interaction_s']:.2f} / "
               f"{sum(t.get(k, 0.0) for k in ('predictor_s', 'corrector_s', 'verlet_s')):.2f} | {ns_per_pair(sp, 2):.1f} ns |", "",
               "The last column divides the interaction time (x 2 cores) by steps x fluid particles x the "
               "lattice neighbour count within 2h (25.1): the cost of one particle-neighbour interaction (each "
               "pair is computed once and serves both particles); the fluid-boundary pairs are not counted.", ""]
     n3 = s3["particles"]
     lines += ["## 3. 3D dam break (`cases/dam_break_3d_sph.toml`)", "",
-              "| particles (fluid / wall / dummy) | status | steps | wall time [s] | particle-steps/s | front RMS (max) | "
-              "shifted RMS (max) | lost |", "|---|---|---|---|---|---|---|---|",
+              f"| particles (fluid / wall / dummy) | status | steps | wall time [s] | particle-steps/s | {FRONT_HEADER} | "
+              "lost |", f"|---|---|---|---|---|{FRONT_RULE}|---|",
               f"| {n3['fluid']:,} / {n3['wall']:,} / {n3['dummy']:,} | {status_text(s3)} | {s3['steps']:,} | "
-              f"{s3['wall_time_s']:.0f} | {s3['particle_steps_per_s']:.3g} | {front(s3.get('validation', {}))} | "
-              f"{front(s3.get('validation', {}), True)} | {s3['lost_particles']} |", ""]
+              f"{s3['wall_time_s']:.0f} | {s3['particle_steps_per_s']:.3g} | {fronts(s3.get('validation', {}))} | "
+              f"{s3['lost_particles']} |", ""]
     with open(DOC, "w") as f:
         f.write("\n".join(lines))
     print(f"wrote {DOC}")

@@ -85,7 +85,7 @@ TEST(Output, TimeseriesAndSummary) {
   ASSERT_EQ(run.code, 0);
   const std::string csv = test::read_file(run.out / "timeseries.csv");
   EXPECT_EQ(csv.rfind("step,time,dt,fluid_particles,max_speed,kinetic_energy,pressure_iterations,pressure_residual,"
-                      "surge_front\n",
+                      "surge_front,surge_front_third\n",
                       0),
             0u);
   const auto rows = std::count(csv.begin(), csv.end(), '\n') - 1;
@@ -96,7 +96,8 @@ TEST(Output, TimeseriesAndSummary) {
   const std::string summary = test::read_file(run.out / "summary.json");
   for (const char* key : {"\"case\": \"case\"", "\"method\": \"mps\"", "\"kernel\": \"standard\"", "\"dimension\": 2",
                           "\"fluid\": 200", "\"status\": \"ok\"", "\"lost_particles\": 0", "\"particle_steps_per_s\"",
-                          "\"martin_moyce_rms\"", "\"timing\"", "\"solve_s\""})
+                          "\"martin_moyce_rms\"", "\"martin_moyce_third_rms\"", "\"martin_moyce_third_rms_shift_0.175\"",
+                          "\"timing\"", "\"solve_s\""})
     EXPECT_NE(summary.find(key), std::string::npos) << key << " missing in\n" << summary;
 }
 

@@ -9,7 +9,7 @@
 
 namespace ringflow {
 
-Real SurgeFrontProbe::evaluate(const ParticleSet& ps, std::vector<Real>& scratch) const {
+SurgeFrontProbe::Fronts SurgeFrontProbe::evaluate(const ParticleSet& ps, std::vector<Real>& scratch) const {
   scratch.clear();
   const Real band = 3.0 * spacing;
   for (std::size_t i = 0; i < ps.size(); ++i) {
@@ -17,13 +17,13 @@ Real SurgeFrontProbe::evaluate(const ParticleSet& ps, std::vector<Real>& scratch
     if (ps.y[i] - floor > band) continue;
     scratch.push_back(direction * (ps.x[i] - wall));
   }
-  if (scratch.empty()) return 0.0;
-  // The four farthest, in decreasing order.
+  if (scratch.empty()) return {};
+  // The four farthest, in decreasing order: enough for both definitions.
   const std::size_t k = std::min<std::size_t>(4, scratch.size());
   std::partial_sort(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(k), scratch.end(), std::greater<>());
   std::size_t lead = 0;
   while (lead < 2 && lead + 1 < k && scratch[lead] - scratch[lead + 1] > 2.0 * spacing) ++lead;
-  return scratch[lead] + 0.5 * spacing;
+  return {scratch[lead] + 0.5 * spacing, scratch[std::min<std::size_t>(2, k - 1)]};
 }
 
 Real PressureProbe::evaluate(const ParticleSet& ps) const {
@@ -122,7 +122,7 @@ RestingColumnProbe::Statistics RestingColumnProbe::statistics() const {
 
 std::vector<std::string> ProbeSet::columns() const {
   std::vector<std::string> c;
-  for (const auto& p : surge_fronts) c.push_back(p.column);
+  for (const auto& p : surge_fronts) c.insert(c.end(), {p.column, p.column_third});
   for (const auto& p : pressures) c.push_back(p.column);
   for (const auto& p : body_loads)
     for (const auto& name : p.columns()) c.push_back(name);
@@ -131,7 +131,7 @@ std::vector<std::string> ProbeSet::columns() const {
 }
 
 std::vector<std::uint8_t> ProbeSet::keeps_history() const {
-  std::vector<std::uint8_t> keep(surge_fronts.size() + pressures.size(), 1);
+  std::vector<std::uint8_t> keep(2 * surge_fronts.size() + pressures.size(), 1);  // a front: two columns
   for (const auto& p : body_loads) keep.resize(keep.size() + p.columns().size(), 0);
   keep.resize(keep.size() + resting_columns.size(), 0);
   return keep;
@@ -139,7 +139,10 @@ std::vector<std::uint8_t> ProbeSet::keeps_history() const {
 
 void ProbeSet::evaluate(const ParticleSet& ps, Real time, const std::vector<BodyLoad>& loads,
                         const std::vector<BodyState>& states, std::vector<double>& out) {
-  for (const auto& p : surge_fronts) out.push_back(p.evaluate(ps, scratch));
+  for (const auto& p : surge_fronts) {
+    const auto front = p.evaluate(ps, scratch);
+    out.insert(out.end(), {front.leading, front.third});
+  }
   for (const auto& p : pressures) out.push_back(p.evaluate(ps));
   for (const auto& p : body_loads) p.evaluate(loads[p.index], states[p.index], out);
   for (auto& p : resting_columns) out.push_back(p.evaluate(ps, time));
@@ -156,6 +159,7 @@ ProbeSet make_probes(const Scene& scene, const Vec3& fluid_min, const Vec3& flui
       // A single unnamed surge-front probe gives the plain column name of docs/output.md.
       const bool plain = fronts == 1 && p.name == "surge_front0";
       s.column = plain ? "surge_front" : "surge_front:" + p.name;
+      s.column_third = plain ? "surge_front_third" : "surge_front_third:" + p.name;
       s.direction = p.direction;
       s.wall = p.wall.value_or(p.direction > 0 ? fluid_min[0] : fluid_max[0]);
       s.floor = p.floor.value_or(fluid_min[1]);

@@ -46,15 +46,23 @@ struct ProbeSpec {
   Real interior_depth = 3.0;      // a surface flag deeper than this below the top is a misfire [l0]
 };
 
-// Leading edge of the fluid on the floor: the farthest fluid particle (from `wall`, along
-// `direction`) within 3 l0 of the floor, ignoring up to two detached particles (a particle more
-// than 2 l0 ahead of the next one), plus l0/2 for the particle's own extent, so Z = 1 at t = 0.
+// Leading edge of the fluid on the floor, two ways, both over the fluid particles within 3 l0 of
+// the floor and measured from `wall` along `direction`:
+//   leading  the farthest particle, ignoring up to two detached ones (a particle more than 2 l0
+//            ahead of the next one), plus l0/2 for the particle's own extent, so Z = 1 at t = 0;
+//   third    the third-farthest particle centre (the nearest of them when fewer than three):
+//            the definition by which public peer codes (DualSPHysics, MPS-Basic) were scored on
+//            Martin & Moyce, so that their errors and ringflow's compare.
+// Columns `column` and `column_third` [m].
 struct SurgeFrontProbe {
-  std::string column;
+  std::string column, column_third;
   Real wall = 0.0, floor = 0.0, spacing = 0.0, column_width = 0.0;
   int direction = 1;
   std::string reference;  // absolute path, or empty
-  Real evaluate(const ParticleSet& ps, std::vector<Real>& scratch) const;
+  struct Fronts {
+    Real leading = 0.0, third = 0.0;  // [m] from the wall; 0 without fluid on the floor
+  };
+  Fronts evaluate(const ParticleSet& ps, std::vector<Real>& scratch) const;
 };
 
 // Kernel-weighted mean pressure of the fluid and wall particles within `radius` of `position`

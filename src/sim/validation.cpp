@@ -25,16 +25,22 @@ std::optional<Json> validation_block(const Simulation& sim, const std::vector<Re
     const auto& probe = probes.surge_fronts[k];
     const ReferenceSeries& reference = references[k];
     if (reference.x.empty()) continue;
-    const std::vector<Real>& front = recorder.history(probe.column);
     const std::string prefix = k == 0 ? "" : probe.column + ":";
-    const auto raw = compare_surge_front(reference, recorder.times(), front, probe.column_width, g_norm, kMartinMoyceZMax, 0.0);
-    const auto shifted = compare_surge_front(reference, recorder.times(), front, probe.column_width, g_norm,
-                                             kMartinMoyceZMax, kMartinMoyceTimeShift);
-    validation.set(prefix + "martin_moyce_rms", raw.rms)
-        .set(prefix + "martin_moyce_max", raw.max)
-        .set(prefix + "martin_moyce_points", static_cast<unsigned long>(raw.points))
-        .set(prefix + "martin_moyce_rms_shift_0.175", shifted.rms)
-        .set(prefix + "martin_moyce_max_shift_0.175", shifted.max);
+    // Each front definition (model/probes.hpp) under its own keys: martin_moyce_* for the leading
+    // particle, martin_moyce_third_* for the third-farthest.
+    auto compare = [&](const std::string& column, const std::string& keys) {
+      const std::vector<Real>& front = recorder.history(column);
+      const auto raw = compare_surge_front(reference, recorder.times(), front, probe.column_width, g_norm, kMartinMoyceZMax, 0.0);
+      const auto shifted = compare_surge_front(reference, recorder.times(), front, probe.column_width, g_norm,
+                                               kMartinMoyceZMax, kMartinMoyceTimeShift);
+      validation.set(prefix + keys + "_rms", raw.rms)
+          .set(prefix + keys + "_max", raw.max)
+          .set(prefix + keys + "_points", static_cast<unsigned long>(raw.points))
+          .set(prefix + keys + "_rms_shift_0.175", shifted.rms)
+          .set(prefix + keys + "_max_shift_0.175", shifted.max);
+    };
+    compare(probe.column, "martin_moyce");
+    compare(probe.column_third, "martin_moyce_third");
     any = true;
   }
   // Pressure probes: noise (and the error of the mean against hydrostatics), normalised by rho g H.
