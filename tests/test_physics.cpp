@@ -109,8 +109,14 @@ TEST(Physics, CoarseDamBreakFrontFollowsMartinMoyce) {
   EXPECT_EQ(run.summary_number("wall_penetrations"), 0.0);  // the 2D walls hold every particle
   EXPECT_LT(rms, 0.18);
   EXPECT_LT(shifted, 0.08);
+  // The third-largest x (the peer codes' definition) under its own keys; measured 8.3 % raw and
+  // 3.2 % shifted (the leading particle: 12.5 % and 4.5 %).
+  EXPECT_EQ(run.summary_number("martin_moyce_third_points"), run.summary_number("martin_moyce_points"));
+  EXPECT_LT(run.summary_number("martin_moyce_third_rms"), 0.13);
+  EXPECT_LT(run.summary_number("martin_moyce_third_rms_shift_0.175"), 0.06);
   const auto s = run.series();
   EXPECT_NEAR(s.rows.front()[s.column("surge_front")], 0.2, 1e-12);  // Z = 1 at t = 0
+  EXPECT_NEAR(s.rows.front()[s.column("surge_front_third")], 0.195, 1e-12);  // the last column's centres
   // And it is the standard MPS of the literature: within a few percent of Koshizuka & Oka's own
   // 1996 calculation (measured: 1.0 % RMS, 1.8 % max over 17 points).
   const auto ko = read_reference_csv(std::string(RINGFLOW_SOURCE_DIR) +
