@@ -6,7 +6,8 @@
 // A solver indexes the buffer at the start of its load passes (slots for the body particles, in
 // particle order, with the body and the point the force acts at: body particles do not move
 // within a step), adds each pair's reaction into its thread's own sums, and reduces the threads'
-// sums in thread order at the end.
+// sums in thread order at the end. A pair term that acts elsewhere than at the body particle adds
+// its moment about the particle (add_moment).
 #include <algorithm>
 #include <cstdint>
 #include <vector>
@@ -19,6 +20,7 @@ struct BodyReactions {
   std::vector<std::int32_t> body;  // per slot: the body index
   std::vector<Real> x, y, z;       // per slot: where the force acts [m]
   std::vector<Real> fx, fy, fz;    // per slot: the force [N] (N/m in 2D)
+  std::vector<Real> mx, my, mz;    // per slot: a moment about (x, y, z) on top [N m] (N m/m in 2D)
   std::size_t size() const { return body.size(); }
 };
 
@@ -49,8 +51,11 @@ class ReactionBuffer {
     r_.fx.assign(slots, 0.0);
     r_.fy.assign(slots, 0.0);
     r_.fz.assign(slots, 0.0);
+    r_.mx.assign(slots, 0.0);
+    r_.my.assign(slots, 0.0);
+    r_.mz.assign(slots, 0.0);
     threads_ = threads > 0 ? threads : 1;
-    sums_.assign(3 * slots * static_cast<std::size_t>(threads_), 0.0);
+    sums_.assign(kStride * slots * static_cast<std::size_t>(threads_), 0.0);
   }
   bool empty() const { return r_.body.empty(); }
   // After the particles were reordered: slot(i) follows each particle (by its id) to its new index.
@@ -66,18 +71,23 @@ class ReactionBuffer {
   }
   // The slot of particle i (-1: not a body particle). Valid until the particles are reordered.
   std::int32_t slot(std::size_t i) const { return slot_of_[i]; }
-  // The sums of one thread (3 per slot: x, y, z).
-  Real* thread_sums(int thread) { return sums_.data() + 3 * r_.body.size() * static_cast<std::size_t>(thread); }
+  // The sums of one thread (kStride per slot: the force's x, y, z, then the moment's).
+  static constexpr std::size_t kStride = 6;
+  Real* thread_sums(int thread) { return sums_.data() + kStride * r_.body.size() * static_cast<std::size_t>(thread); }
   // Adds the threads' sums, in thread order, to the reactions and zeroes them.
   void reduce() {
     const std::size_t slots = r_.body.size();
     for (int t = 0; t < threads_; ++t) {
       Real* s = thread_sums(t);
       for (std::size_t k = 0; k < slots; ++k) {
-        r_.fx[k] += s[3 * k];
-        r_.fy[k] += s[3 * k + 1];
-        r_.fz[k] += s[3 * k + 2];
-        s[3 * k] = s[3 * k + 1] = s[3 * k + 2] = 0.0;
+        Real* sk = s + kStride * k;
+        r_.fx[k] += sk[0];
+        r_.fy[k] += sk[1];
+        r_.fz[k] += sk[2];
+        r_.mx[k] += sk[3];
+        r_.my[k] += sk[4];
+        r_.mz[k] += sk[5];
+        for (std::size_t c = 0; c < kStride; ++c) sk[c] = 0.0;
       }
     }
   }
@@ -99,10 +109,18 @@ class ReactionBuffer {
 
 // Adds force (fx, fy, fz) to slot k of a thread's sums.
 inline void add_reaction(Real* sums, std::int32_t k, Real fx, Real fy, Real fz) {
-  Real* s = sums + 3 * static_cast<std::size_t>(k);
+  Real* s = sums + ReactionBuffer::kStride * static_cast<std::size_t>(k);
   s[0] += fx;
   s[1] += fy;
   s[2] += fz;
+}
+// Adds the moment (mx, my, mz) about the slot's particle to slot k of a thread's sums: a force
+// added with add_reaction that acts at a point p instead has the moment (p - x_k) x f.
+inline void add_moment(Real* sums, std::int32_t k, Real mx, Real my, Real mz) {
+  Real* s = sums + ReactionBuffer::kStride * static_cast<std::size_t>(k) + 3;
+  s[0] += mx;
+  s[1] += my;
+  s[2] += mz;
 }
 
 }  // namespace ringflow

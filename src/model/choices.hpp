@@ -17,6 +17,7 @@ enum class Method { Mps, Sph };
 enum class PreconditionerChoice { Jacobi, IncompleteCholesky };
 enum class DiffusionTermChoice { Fourtakas, Molteni };
 enum class IntegratorChoice { Symplectic, Verlet };
+enum class WallVelocityChoice { Body, NoSlip };
 enum class LengthUnit { Metre, Centimetre, Millimetre, Inch };
 
 template <class E>
@@ -40,6 +41,12 @@ template <>
 struct ChoiceNames<IntegratorChoice> {
   static constexpr std::array names{std::pair{IntegratorChoice::Symplectic, "symplectic"},
                                     std::pair{IntegratorChoice::Verlet, "verlet"}};
+};
+
+template <>
+struct ChoiceNames<WallVelocityChoice> {
+  static constexpr std::array names{std::pair{WallVelocityChoice::Body, "body"},
+                                    std::pair{WallVelocityChoice::NoSlip, "no-slip"}};
 };
 
 template <>

@@ -297,6 +297,11 @@ const std::vector<KeySpec<MpsParams>>& mps_keys() {
                             "only if also fewer than this fraction of the lattice's neighbour count lie within r_e "
                             "(the neighbour count of Tanaka & Masunaga 2010 as an auxiliary criterion, e.g. 0.85); "
                             "0 = off"));
+    k.push_back(choice_key<S>("wall_velocity", &S::wall_velocity,
+                              "{choices}: the velocity wall and body particles carry in the viscous term (Eq. 9): "
+                              "their own (the wall's, the body's rigid motion), or the no-slip wall of Adami, Hu & "
+                              "Adams 2012, 2 u_b − the Shepard mean of the fluid's velocity relative to the body "
+                              "(docs/bodies.md: Loads)"));
     k.push_back(real_key<S>("collision_distance", &S::collision_distance,
                             interval(0.0, true, 1.0, false, " spacings (0 = no collision model)"),
                             "collision model distance, in l0; 0 = no collision model"));

@@ -46,6 +46,9 @@ struct MpsParams {
   mps::SourceTerm source = mps::StandardSource{};  // with its parameters (mps/source_terms.hpp)
   Real surface_threshold = 0.0;  // 0 = 0.97 (2D), 0.98 (3D)
   Real surface_count_threshold = 0.0;  // 0 = off (Tanaka & Masunaga 2010's auxiliary count)
+  // The velocity wall and body particles show the viscous term (Eq. 9): their own (the body's
+  // rigid motion), or the no-slip extrapolation of Adami, Hu & Adams (2012).
+  WallVelocityChoice wall_velocity = WallVelocityChoice::Body;
   Real collision_distance = 0.5; // in l0; 0 = off
   Real wall_collision_distance = -1.0;  // in l0, against wall and dummy particles; < 0 = automatic
   Real collision_restitution = 0.2;

@@ -51,7 +51,13 @@ void MpsSolver::build_pipeline() {
     return t;
   };
   if (s_.viscosity > 0.0) {
-    os << "Laplacian of the velocity (Eq. 9, r_e = " << s_.laplacian_lattice.re / l0 << " l0)";
+    if (no_slip()) {
+      os << "no-slip wall velocity 2 u_b - (Shepard mean of u - u_b over the fluid within r_e = "
+         << s_.laplacian_lattice.re / l0 << " l0; Adami, Hu & Adams 2012, Eqs. 22-23)";
+      pipeline_.add("wall_velocity", text(), [this](Real) { extrapolate_wall_velocity(); });
+    }
+    os << "Laplacian of the velocity (Eq. 9, r_e = " << s_.laplacian_lattice.re / l0 << " l0"
+       << (no_slip() ? ", walls with the no-slip velocity)" : ")");
     pipeline_.add("viscosity", text(), [this](Real) { viscous_acceleration(); });
     if (bodies) {
       pipeline_.add("viscous_loads",
@@ -113,6 +119,11 @@ void MpsSolver::resize_work_arrays() {
   ay_.resize(n);
   az_.resize(n);
   if (s_.surface_count_threshold > 0.0) neighbor_count_.resize(n);
+  if (no_slip()) {
+    wvx_.resize(n);
+    wvy_.resize(n);
+    wvz_.resize(n);
+  }
   row_of_.resize(n);
 }
 
@@ -156,14 +167,68 @@ void MpsSolver::build_neighbors(bool reorder) {
   cells_.neighbor_list(ps_.x.data(), ps_.y.data(), ps_.z.data(), list_radius_, query_.data(), neighbors_, near_radius_);
 }
 
+// The no-slip wall of Adami, Hu & Adams (2012): a wall particle w shows the viscous term
+//   u_w = 2 u_b - u~_w,   u~_w = sum_f w_wf u_f / sum_f w_wf        (their Eqs. 22 and 23)
+// over the fluid particles f within r_e, with the MPS weight of the Laplacian. The mean and the
+// wall velocity cancel at the wall's surface, half-way between the two, where a wall particle
+// showing u_b (a constant extension) halves the shear that the first fluid layer feels.
+// A moving body has no one u_b: its rigid motion u_b(x) = v + omega x (x - c) varies over the
+// stencil. The rule is applied to the velocity relative to that motion, which is zero on the
+// body's surface and, in rigid co-rotation, everywhere:
+//   u_w = u_b(x_w) - sum_f w_wf (u_f - u_b(x_f)) / sum_f w_wf.
+// For a wall at rest or in translation (u_b uniform) it is Adami's Eq. (22) itself; in rigid
+// co-rotation it gives u_w = u_b(x_w) (nothing to correct), where 2 u_b(x_w) - u~_w would show
+// omega x (x_w - x~_w) of spurious shear. A wall particle without fluid within r_e keeps its own
+// velocity. Static walls: u_b is the wall particle's own velocity.
+// Dummies have no neighbour list (build_neighbors): the sums walk the cell list, whose cells are
+// at least r_e plus the list's skin wide, so the pairs the fluid's rows hold are all found.
+void MpsSolver::extrapolate_wall_velocity() {
+  const std::size_t n = ps_.size();
+  const auto& lap = s_.laplacian_lattice;
+  const std::vector<BodyState>* states = has_bodies() ? body_states_ : nullptr;
+  std::visit([&](const auto& w) {
+#pragma omp parallel for schedule(static)
+    for (std::size_t j = 0; j < n; ++j) {
+      wvx_[j] = ps_.vx[j];
+      wvy_[j] = ps_.vy[j];
+      wvz_[j] = ps_.vz[j];
+      if (is_fluid(ps_.kind[j])) continue;
+      const std::int32_t b = states ? ps_.body[j] : -1;
+      const BodyState* body = b >= 0 ? &(*states)[static_cast<std::size_t>(b)] : nullptr;
+      const Vec3 xj{ps_.x[j], ps_.y[j], ps_.z[j]};
+      Real sw = 0.0, sx = 0.0, sy = 0.0, sz = 0.0;
+      cells_.for_each_within(xj, lap.re, ps_.x.data(), ps_.y.data(), ps_.z.data(), [&](std::uint32_t f) {
+        if (!is_fluid(ps_.kind[f])) return;
+        const Real dx = ps_.x[f] - xj[0], dy = ps_.y[f] - xj[1], dz = ps_.z[f] - xj[2];
+        const Real wf = w(std::sqrt(dx * dx + dy * dy + dz * dz), lap.re);
+        // u_b at the fluid particle: the body's rigid motion there, or the wall's own velocity.
+        const Vec3 ub = body ? body->velocity_at({ps_.x[f], ps_.y[f], ps_.z[f]}) : Vec3{ps_.vx[j], ps_.vy[j], ps_.vz[j]};
+        sw += wf;
+        sx += wf * (ps_.vx[f] - ub[0]);
+        sy += wf * (ps_.vy[f] - ub[1]);
+        sz += wf * (ps_.vz[f] - ub[2]);
+      });
+      if (sw <= 0.0) continue;
+      wvx_[j] -= sx / sw;
+      wvy_[j] -= sy / sw;
+      wvz_[j] -= sz / sw;
+    }
+  }, s_.weight);
+}
+
 void MpsSolver::viscous_acceleration() {
-  // Eq. (9) on each velocity component, over every neighbour (walls carry their velocity).
+  // Eq. (9) on each velocity component, over every neighbour: walls carry their velocity, or
+  // with wall_velocity = no-slip the extrapolation above.
   const auto fluid = [&](std::size_t i) { return is_fluid(ps_.kind[i]); };
   const auto any = [](std::size_t) { return true; };
   const auto& lap = s_.laplacian_lattice;
+  const bool mirrored = no_slip();
+  const Real* ux = mirrored ? wvx_.data() : ps_.vx.data();
+  const Real* uy = mirrored ? wvy_.data() : ps_.vy.data();
+  const Real* uz = mirrored ? wvz_.data() : ps_.vz.data();
   std::visit([&](const auto& w) {
-    laplacian_vector(ps_, neighbors_, w, lap.re, lap.n0, lap.lambda, s_.dimension, ps_.vx.data(), ps_.vy.data(),
-                     ps_.vz.data(), ax_.data(), ay_.data(), az_.data(), fluid, any);
+    laplacian_vector(ps_, neighbors_, w, lap.re, lap.n0, lap.lambda, s_.dimension, ux, uy, uz, ax_.data(), ay_.data(),
+                     az_.data(), fluid, any);
   }, s_.weight);
 }
 
@@ -432,15 +497,30 @@ void MpsSolver::collide(Real dt) {
 void MpsSolver::reset_body_loads() { reactions_.index(ps_, has_bodies(), omp_get_max_threads()); }
 
 // The viscous load. The pair term of Eq. (9) between fluid particle i and body particle j,
-// m nu (2d/(lambda n0)) (u_j - u_i) w_ij on i, is the mu grad(u) part of the traction only; its
-// mu grad(u)^T part, which a Newtonian fluid also exerts on a rigid body, is missing, and a fluid
-// turning rigidly with the body would still pull on it (by 2 mu V omega in the continuum, V the
-// volume inside the wetted surface). The load therefore takes, per pair, the velocity the body's
-// rigid motion has at the fluid particle, u_b(x_i) = v + omega x (x_i - c), in place of u_j:
-//   f_body = m nu (2d/(lambda n0)) w_ij (u_i - u_b(x_i)),
-// zero for rigid co-rotation and, for Taylor-Couette, the exact -4 pi mu B (docs/bodies.md:
-// Loads). The difference to the fluid's own pair term is the power rigid_power_ (see the
-// dissipation diagnostic).
+// m nu (2d/(lambda n0)) (u'_j - u_i) w_ij on i (u'_j what j shows the viscous term: its own
+// velocity u_j, or the no-slip u_w of extrapolate_wall_velocity), is the mu grad(u) part of the
+// traction only; its mu grad(u)^T part, which a Newtonian fluid also exerts on a rigid body, is
+// missing, and a fluid turning rigidly with the body would still pull on it (by 2 mu V omega in
+// the continuum, V the volume inside the wetted surface). The load on j is therefore two terms,
+// with a = m nu (2d/(lambda n0)) w_ij:
+//   f_j = a (u_i - u'_j)           the exact reaction of what i receives from j, and
+//       + a (u_j - u_b(x_i))       the grad(u)^T part: the body's rigid motion u_b(x) =
+//                                  v + omega x (x - c) between j and i (fluid-independent),
+// written here as a (u_i - u_b(x_i)) + a (u_j - u'_j). The second term is zero for translation,
+// and cancels the first in rigid co-rotation (u_i = u_b(x_i), u'_j = u_j): no torque on a drum
+// that turns with its water. With u'_j = u_j (wall_velocity = body) it is the traction at the
+// body's rigid velocity of the fluid particle, for Taylor-Couette the exact -4 pi mu B in the
+// continuum (docs/bodies.md: Loads). Since the first term is exactly opposite to the fluid's
+// pair term, momentum passes between fluid and body without loss; the power of the second, which
+// the fluid does not feel, is rigid_power_ (see the dissipation diagnostic), so that
+// shaft power = dissipation + dKE/dt holds to round-off with either wall velocity.
+// Where it acts: with wall_velocity = body at the body particle (x_j). With the no-slip wall
+// velocity at the pair's midpoint (x_i + x_j) / 2: Adami's extrapolation mirrors the fluid about
+// the wall surface, which lies between the two, and the traction acts on that surface. At x_j the
+// torque's lever is short by about a wall layer: the grad(u)^T term's torque on the Taylor-Couette
+// rotor came out 12 % below -2 mu V omega at l0 = 2 mm (9 to 18 % at 1.5 to 3 mm), at the
+// midpoint within 0.5 % of it at 1.5, 2 and 3 mm (docs/validation/bodies.md). The force is the
+// same either way; the midpoint adds the moment (x_i - x_j) / 2 x f_j about the particle.
 void MpsSolver::add_viscous_body_loads() {
   const auto& lap = s_.laplacian_lattice;
   const Real coef = particle_mass() * s_.viscosity * 2.0 * s_.dimension / (lap.lambda * lap.n0);
@@ -448,6 +528,10 @@ void MpsSolver::add_viscous_body_loads() {
   const std::size_t n = ps_.size();
   const auto& nl = neighbors_;
   const auto& states = *body_states_;
+  const Real* ux = no_slip() ? wvx_.data() : ps_.vx.data();
+  const Real* uy = no_slip() ? wvy_.data() : ps_.vy.data();
+  const Real* uz = no_slip() ? wvz_.data() : ps_.vz.data();
+  const bool mid = no_slip();
   Real rigid_power = 0.0;
   std::visit([&](const auto& w) {
 #pragma omp parallel
@@ -466,11 +550,17 @@ void MpsSolver::add_viscous_body_loads() {
         if (r2 >= re2) continue;
         const Real a = coef * w(std::sqrt(r2), lap.re);
         const Vec3 ub = states[static_cast<std::size_t>(b)].velocity_at(xi);
-        const Vec3 f{a * (ps_.vx[i] - ub[0]), a * (ps_.vy[i] - ub[1]), a * (ps_.vz[i] - ub[2])};
+        // (u_j - u'_j is exactly 0 with wall_velocity = body: the sums are those of the traction alone.)
+        const Vec3 f{a * (ps_.vx[i] - ub[0]) + a * (ps_.vx[j] - ux[j]), a * (ps_.vy[i] - ub[1]) + a * (ps_.vy[j] - uy[j]),
+                     a * (ps_.vz[i] - ub[2]) + a * (ps_.vz[j] - uz[j])};
         add_reaction(sums, reactions_.slot(j), f[0], f[1], f[2]);
-        // The fluid pair term's power less the shaft's through this load.
+        if (mid) add_moment(sums, reactions_.slot(j), -0.5 * (dy * f[2] - dz * f[1]), -0.5 * (dz * f[0] - dx * f[2]),
+                            -0.5 * (dx * f[1] - dy * f[0]));
+        // The grad(u)^T term's power through the shaft (the fluid does not receive it), at the
+        // rigid velocity of the point it acts at.
+        const Vec3 ul = lever_velocity(j, ub);
         const Real ex = ps_.vx[j] - ub[0], ey = ps_.vy[j] - ub[1], ez = ps_.vz[j] - ub[2];
-        rigid_power += a * (ex * ps_.vx[j] + ey * ps_.vy[j] + ez * ps_.vz[j]);
+        rigid_power += a * (ex * ul[0] + ey * ul[1] + ez * ul[2]);
       }
     }
     }
@@ -478,12 +568,26 @@ void MpsSolver::add_viscous_body_loads() {
   rigid_power_ = rigid_power;
 }
 
+// The discrete budget of the viscous term, with a = m nu (2d/(lambda n0)) w_ij and u'_j as above.
+// The fluid's kinetic energy changes by -1/2 sum_fluid pairs a |u_j - u_i|^2 (each pair once:
+// the fluid pairs are antisymmetric) + sum_wall pairs a (u'_j - u_i) . u_i, the shaft puts in
+// -sum_body j f_j . u_j. What goes neither way is dissipated:
+//   D = 1/2 sum_fluid a |u_j - u_i|^2 + sum_wall a (u'_j - u_i) . (u_j - u_i) - rigid_power_,
+// the wall pairs' term with the velocity of the point the load acts at: the wall particle's own
+// u_j (0 on a static wall), or with no-slip on a body the rigid velocity at the pair's midpoint,
+// (u_j + u_b(x_i)) / 2 (see add_viscous_body_loads; rigid_power_ likewise). With u'_j = u_j it
+// is a |u_j - u_i|^2; with the no-slip u'_j it is about twice that (u'_j - u_i ~ 2 (u_j - u_i)),
+// the shear the wall layer now carries.
 void MpsSolver::measure_dissipation() {
   const auto& lap = s_.laplacian_lattice;
   const Real coef = particle_mass() * s_.viscosity * 2.0 * s_.dimension / (lap.lambda * lap.n0);
   const Real re2 = lap.re * lap.re;
   const std::size_t n = ps_.size();
   const auto& nl = neighbors_;
+  const Real* ux = no_slip() ? wvx_.data() : ps_.vx.data();
+  const Real* uy = no_slip() ? wvy_.data() : ps_.vy.data();
+  const Real* uz = no_slip() ? wvz_.data() : ps_.vz.data();
+  const bool mid = no_slip();
   Real sum = 0.0;
   std::visit([&](const auto& w) {
 #pragma omp parallel for schedule(static) reduction(+ : sum)
@@ -494,8 +598,20 @@ void MpsSolver::measure_dissipation() {
         const Real dx = ps_.x[j] - ps_.x[i], dy = ps_.y[j] - ps_.y[i], dz = ps_.z[j] - ps_.z[i];
         const Real r2 = dx * dx + dy * dy + dz * dz;
         if (r2 >= re2) continue;
-        const Real ux = ps_.vx[j] - ps_.vx[i], uy = ps_.vy[j] - ps_.vy[i], uz = ps_.vz[j] - ps_.vz[i];
-        sum += (is_fluid(ps_.kind[j]) ? 0.5 : 1.0) * w(std::sqrt(r2), lap.re) * (ux * ux + uy * uy + uz * uz);
+        const Real wij = w(std::sqrt(r2), lap.re);
+        const Real ux_ = ps_.vx[j] - ps_.vx[i], uy_ = ps_.vy[j] - ps_.vy[i], uz_ = ps_.vz[j] - ps_.vz[i];
+        if (is_fluid(ps_.kind[j])) {
+          sum += 0.5 * wij * (ux_ * ux_ + uy_ * uy_ + uz_ * uz_);
+        } else {
+          const Real sx = ux[j] - ps_.vx[i], sy = uy[j] - ps_.vy[i], sz = uz[j] - ps_.vz[i];
+          if (mid && ps_.body[j] >= 0) {
+            const Vec3 ul = lever_velocity(j, (*body_states_)[static_cast<std::size_t>(ps_.body[j])].velocity_at(
+                                                  {ps_.x[i], ps_.y[i], ps_.z[i]}));
+            sum += wij * (sx * (ul[0] - ps_.vx[i]) + sy * (ul[1] - ps_.vy[i]) + sz * (ul[2] - ps_.vz[i]));
+          } else {
+            sum += wij * (sx * ux_ + sy * uy_ + sz * uz_);
+          }
+        }
       }
     }
   }, s_.weight);

@@ -25,6 +25,10 @@ struct StepReport {
   std::size_t surface_particles = 0;
 };
 
+// What a wall or body particle shows the fluid's viscous term (Eq. 9): its own velocity (the
+// wall's, or the body's rigid motion), or the no-slip extrapolation of Adami, Hu & Adams (2012).
+enum class WallVelocity { Body, NoSlip };
+
 struct MpsSettings {
   int dimension = 2;
   Real spacing = 0.0;
@@ -37,6 +41,7 @@ struct MpsSettings {
   // > 0: a particle is on the free surface only if also fewer than this fraction of the lattice's
   // neighbour count lie within r_e (Tanaka & Masunaga 2010's count as an auxiliary criterion).
   Real surface_count_threshold = 0.0;
+  WallVelocity wall_velocity = WallVelocity::Body;
   Real collision_distance = 0.0;  // [m]; 0 = off
   Real wall_collision_distance = 0.0;  // [m], between fluid and wall/dummy particles
   Real restitution = 0.2;
@@ -95,9 +100,18 @@ class MpsSolver {
  private:
   void build_pipeline();
   bool has_bodies() const { return body_states_ && !body_states_->empty(); }
+  bool no_slip() const { return s_.wall_velocity == WallVelocity::NoSlip; }
+  // The rigid velocity of the point a viscous body load acts at (add_viscous_body_loads), for body
+  // particle j and the body's rigid velocity ub_i at the fluid particle: body particle j's own,
+  // or with no-slip the midpoint's, (u_j + u_b(x_i)) / 2 (u_b is linear in x).
+  Vec3 lever_velocity(std::size_t j, const Vec3& ub_i) const {
+    if (!no_slip()) return {ps_.vx[j], ps_.vy[j], ps_.vz[j]};
+    return {0.5 * (ps_.vx[j] + ub_i[0]), 0.5 * (ps_.vy[j] + ub_i[1]), 0.5 * (ps_.vz[j] + ub_i[2])};
+  }
   void resize_work_arrays();
   void build_neighbors(bool reorder);
   void update_density_history();
+  void extrapolate_wall_velocity();
   void viscous_acceleration();
   void explicit_step(Real dt);
   void compute_number_density();
@@ -122,6 +136,9 @@ class MpsSolver {
 
   std::vector<std::uint8_t> query_;  // which particles get a neighbour list
   std::vector<Real> ax_, ay_, az_;  // per-particle work arrays (accelerations, gradients)
+  // wall_velocity = no-slip: the velocity each particle shows the viscous term, a fluid
+  // particle's own, a wall or body particle's extrapolation (extrapolate_wall_velocity).
+  std::vector<Real> wvx_, wvy_, wvz_;
   std::vector<Real> neighbor_count_;  // particles within r_e of the number density (count criterion)
   Real lattice_count_ = 0.0;           // ... at an interior particle of the lattice
   std::vector<std::int32_t> row_of_;  // particle -> pressure unknown, -1 when none

@@ -88,7 +88,11 @@ void BodyCoupling::collect_loads(Real dt) {
   sums_.assign(6 * loads_.size(), 0.0);
   for (std::size_t k = 0; k < r.size(); ++k) {
     const auto b = static_cast<std::size_t>(r.body[k]);
-    add_force_and_torque(sums_.data() + 6 * b, states_[b].center, {r.x[k], r.y[k], r.z[k]}, {r.fx[k], r.fy[k], r.fz[k]});
+    Real* s = sums_.data() + 6 * b;
+    add_force_and_torque(s, states_[b].center, {r.x[k], r.y[k], r.z[k]}, {r.fx[k], r.fy[k], r.fz[k]});
+    s[3] += r.mx[k];  // the moments of pair terms that act off the particle (core/reactions.hpp)
+    s[4] += r.my[k];
+    s[5] += r.mz[k];
   }
   for (std::size_t b = 0; b < loads_.size(); ++b)
     for (int a = 0; a < 3; ++a) {

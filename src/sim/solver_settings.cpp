@@ -21,6 +21,7 @@ mps::MpsSettings mps_settings(const Scene& scene) {
   s.laplacian_lattice = mps::lattice_constants(s.weight, s.dimension, s.spacing, m.radius_laplacian * s.spacing);
   s.surface_threshold = m.effective_surface_threshold(s.dimension);
   s.surface_count_threshold = m.surface_count_threshold;
+  s.wall_velocity = m.wall_velocity == WallVelocityChoice::NoSlip ? mps::WallVelocity::NoSlip : mps::WallVelocity::Body;
   s.collision_distance = m.collision_distance * s.spacing;
   s.wall_collision_distance = m.effective_wall_collision_distance(s.dimension) * s.spacing;
   s.restitution = m.collision_restitution;
