@@ -4,15 +4,16 @@
 
 1. solid-body rotation (cases/solid_body_rotation_2d.toml): u_theta = omega r, p = rho omega^2 r^2 / 2 + c;
 2. Taylor-Couette (cases/taylor_couette_2d.toml): the profile A r + B / r and the torque -4 pi mu B on the
-   rotor; ring against lattice walls, and a resolution series (l0 = 3, 2, 1.5 mm);
+   rotor; ring against lattice walls, and a resolution series (l0 = 3, 2, 1.5 mm) with each wall velocity of
+   the viscous term ([mps] wall_velocity: the case's "no-slip" and the default "body");
 3. the free rotor (cases/free_rotor_2d.toml): I d(omega)/dt against the fluid's torque, spin-up to the drum;
 4. the eccentric rotor (cases/eccentric_rotor_2d.toml): shaft power against dissipation + dKE/dt.
 
 The findings (docs/validation/bodies-findings.md, written by hand from these runs) are included at the top.
 
-usage: scripts/study_bodies.py [--quick] [--report-only]
+usage: scripts/study_bodies.py [--quick] [--report-only] [--threads N]
   --quick: short runs, a smoke test of the script; --report-only: rebuild the page from the runs
-  already in out/study_bodies
+  already in out/study_bodies; --threads: OpenMP threads per run (default 2)
 """
 import json
 import os
@@ -37,12 +38,17 @@ DOC = os.path.join(ROOT, "docs", "validation", "bodies.md")
 FINDINGS = os.path.join(ROOT, "docs", "validation", "bodies-findings.md")
 LATTICE = ['wall[0].placement="lattice"', 'body[0].placement="lattice"']
 COUETTE_SPACINGS = [0.003, 0.002, 0.0015]  # 0.002: the case as shipped
+WALL_VELOCITIES = ["no-slip", "body"]  # the case's choice, then the default of [mps] for comparison
+THREADS = int(sys.argv[sys.argv.index("--threads") + 1]) if "--threads" in sys.argv else 2
 WINDOW_START = 0.5  # [s]: the eccentric rotor's power balance runs from here to the end
 # (key, case, overrides, label); the end time of the --quick smoke test
 RUNS = [("solid", "solid_body_rotation_2d.toml", [], "solid-body rotation")]
-RUNS += [(f"couette_rings_{l0 * 1000:g}mm", "taylor_couette_2d.toml",
-          [] if l0 == 0.002 else [f"simulation.spacing={l0}"], f"Couette, rings, l0 = {l0 * 1000:g} mm")
-         for l0 in COUETTE_SPACINGS]
+RUNS += [(f"couette_rings_{l0 * 1000:g}mm" + ("" if wall == WALL_VELOCITIES[0] else f"_{wall}"),
+          "taylor_couette_2d.toml",
+          ([] if l0 == 0.002 else [f"simulation.spacing={l0}"])
+          + ([] if wall == WALL_VELOCITIES[0] else [f'mps.wall_velocity="{wall}"']),
+          f"Couette, rings, {wall} wall, l0 = {l0 * 1000:g} mm")
+         for wall in WALL_VELOCITIES for l0 in COUETTE_SPACINGS]
 RUNS += [("couette_lattice_2mm", "taylor_couette_2d.toml", LATTICE, "Couette, lattice walls, l0 = 2 mm"),
          ("free_rotor", "free_rotor_2d.toml", [], "free rotor"),
          ("eccentric", "eccentric_rotor_2d.toml", [], "eccentric rotor")]
@@ -54,7 +60,7 @@ QUICK_END = {"solid_body_rotation_2d.toml": 0.2, "taylor_couette_2d.toml": 0.2, 
 
 def command(case, out, overrides):
     cmd = [os.path.relpath(BINARY, ROOT), "run", f"cases/{case}", "--out", os.path.relpath(out, ROOT), "--quiet",
-           "--threads", "2"]
+           "--threads", str(THREADS)]
     for o in overrides:
         cmd += ["--set", o]
     return cmd
@@ -171,6 +177,13 @@ def couette_measures(out, s):
     torque = window_mean(ts["time"], ts["torque_z:rotor"], 0.75 * end)
     exact = -4.0 * np.pi * rho * nu * B
     l0 = sc["simulation"]["spacing"]
+    # The power balance over the same window: shaft power against dissipation + dKE/dt.
+    m = ts["time"] > 0.75 * end
+    start = np.nonzero(~m)[0][-1]
+    span = ts["dt"][m].sum()
+    shaft = np.sum(ts["power:rotor"][m] * ts["dt"][m]) / span
+    diss = np.sum(ts["viscous_dissipation"][m] * ts["dt"][m]) / span
+    dke = (ts["kinetic_energy"][-1] - ts["kinetic_energy"][start]) / (end - ts["time"][start])
     edges = np.arange(R1, R2 + 0.5 * l0, l0)
     idx = np.digitize(r, edges) - 1
     centres, means = [], []
@@ -182,6 +195,7 @@ def couette_measures(out, s):
     return {"R1": R1, "R2": R2, "omega": w1, "rho": rho, "nu": nu, "A": A, "B": B, "l0": l0, "t": t,
             "profile_err": np.sqrt(np.mean((ut - (A * r + B / r)) ** 2)) / (w1 * R1), "torque": torque,
             "torque_exact": exact, "torque_err": torque / exact - 1.0, "window": (0.75 * end, end),
+            "wall": sc["mps"].get("wall_velocity", "body"), "balance": shaft / (diss + dke),
             "bins": (np.array(centres), np.array(means)), "history": (ts["time"], ts["torque_z:rotor"])}
 
 
@@ -272,7 +286,8 @@ def figure_couette(rows, path):
     ax.plot(rr, ref["A"] * rr + ref["B"] / rr, "k-", lw=1.2, label="A r + B / r")
     for k, (label, m) in enumerate(rows):
         c, u = m["bins"]
-        ax.plot(c, u, "o--" if "lattice" in label else "o-", ms=3, lw=0.8, color=f"C{k}", label=label)
+        ax.plot(c, u, "o--" if "lattice" in label else ("o:" if "body wall" in label else "o-"), ms=3, lw=0.8,
+                color=f"C{k}", label=label)
     ax.set_xlabel("r [m]")
     ax.set_ylabel("binned mean u_theta [m/s]")
     ax.set_title("profile in the last frame (bins of l0)", fontsize=9)
@@ -281,7 +296,7 @@ def figure_couette(rows, path):
         t, q = m["history"]
         dt = np.median(np.diff(t)) if len(t) > 1 else 1.0
         ax.plot(t, smooth(q, max(1, int(round(0.02 / dt)))), lw=1.6 if "2 mm" in label else 0.8,
-                ls="--" if "lattice" in label else "-", color=f"C{k}", label=label)
+                ls="--" if "lattice" in label else (":" if "body wall" in label else "-"), color=f"C{k}", label=label)
     ax.axhline(ref["torque_exact"], color="k", lw=1.2, label="-4 pi mu B")
     w0, w1 = ref["window"]
     ax.axvspan(w0, w1, color="0.9", zorder=0)
@@ -416,6 +431,7 @@ def main(argv):
     # --- The page.
     lines = page_header("Rigid bodies: verification cases", "study-bodies", "study_bodies.py", OUT, FINDINGS, quick,
                         report_only, started)
+    lines[2] = lines[2].replace("(2 threads)", f"({THREADS} thread{'s' if THREADS > 1 else ''} per run)")
     lines += ["All four cases are 2D MPS runs in closed domains without gravity (compressibility 1e-7 1/Pa on the "
               "diagonal, the Kondo-Koshizuka source, ring placement unless noted; the case files' header comments "
               "give the reasons). What each one verifies:", "",
@@ -428,7 +444,10 @@ def main(argv):
               "and the torque on the rotor -4 pi mu B per metre of depth (mu = rho nu). Measured: "
               "RMS(u_theta - A r - B / r) / (omega1 R1) over the fluid in the last frame, and the time mean of "
               "`torque_z:rotor` over the last quarter of the run against -4 pi mu B. Ring against lattice "
-              "placement of the wall and rotor particles, and l0 = 3, 2, 1.5 mm with rings.",
+              "placement of the wall and rotor particles, and l0 = 3, 2, 1.5 mm with rings, with the no-slip wall "
+              "velocity of Adami, Hu & Adams (2012) in the viscous term (`[mps] wall_velocity = \"no-slip\"`, the "
+              "case's choice) and with the wall particles' own velocity (`\"body\"`, the default; docs/bodies.md: "
+              "Loads).",
               "3. **Free rotor** (`cases/free_rotor_2d.toml`): the two-way coupling. A rotor of inertia I, free to "
               "turn, is driven by the fluid inside a drum spun up to its rate; I (omega(t) - omega(0)) must equal "
               "the impulse of the measured torque, sum of `torque_z:rotor` x `dt` over the steps (the largest "
@@ -502,22 +521,36 @@ def main(argv):
                   f"over [{ref['window'][0]:.2f}, {ref['window'][1]:.2f}] s, the last quarter of the run; its error is "
                   "T / T_exact - 1 (negative: smaller in magnitude). A run that went "
                   "unstable is measured up to its failure (marked).", ""]
-    lines += ["| placement | l0 [mm] | fluid particles | steps | wall time [s] | profile RMS / (omega1 R1) | "
-              "torque [N m/m] | torque error |", "|---|---|---|---|---|---|---|---|"]
+    lines += ["| placement | wall velocity | l0 [mm] | fluid particles | steps | wall time [s] | "
+              "profile RMS / (omega1 R1) | torque [N m/m] | torque error | shaft / (diss. + dKE/dt) |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
     for k in couette_keys:
         m, s = couette[k], runs[k]["summary"]
         placement = "lattice" if "lattice" in k else "rings"
         if m and not ok(s):
             placement += f" ({status_text(s)}; the last good frame, the torque over [{m['window'][0]:.2f}, {m['window'][1]:.2f}] s)"
         if m:
-            lines.append(f"| {placement} | {m['l0'] * 1000:g} | {s['particles']['fluid']:,} | {s['steps']:,} | "
-                         f"{s['wall_time_s']:.1f} | {pct(m['profile_err'])} | {m['torque']:.5f} | "
-                         f"{pct(m['torque_err'], True)} |")
+            lines.append(f"| {placement} | {m['wall']} | {m['l0'] * 1000:g} | {s['particles']['fluid']:,} | "
+                         f"{s['steps']:,} | {s['wall_time_s']:.1f} | {pct(m['profile_err'])} | {m['torque']:.5f} | "
+                         f"{pct(m['torque_err'], True)} | {m['balance']:.4f} |")
         else:
             l0 = next((float(o.split("=")[1]) for o in runs[k]["overrides"] if o.startswith("simulation.spacing=")), None)
-            lines.append(f"| {placement} | {'-' if l0 is None else f'{l0 * 1000:g}'} | - | - | - | {status_text(s)} | - | - |")
+            lines.append(f"| {placement} | - | {'-' if l0 is None else f'{l0 * 1000:g}'} | - | - | - | "
+                         f"{status_text(s)} | - | - | - |")
+    lines += [""]
+    # Observed orders of convergence between successive spacings, p = ln(e1 / e2) / ln(h1 / h2).
+    for wall in WALL_VELOCITIES:
+        series_ = [couette[k] for k in couette_keys if couette[k] and "lattice" not in k and ok(runs[k]["summary"])
+                   and couette[k]["wall"] == wall]
+        if len(series_) < 2:
+            continue
+        def orders(key):
+            return ", ".join(f"{np.log(abs(a[key]) / abs(b[key])) / np.log(a['l0'] / b['l0']):.2f} "
+                             f"({a['l0'] * 1000:g} -> {b['l0'] * 1000:g} mm)" for a, b in zip(series_, series_[1:]))
+        lines.append(f"- Observed order, {wall} wall: torque error {orders('torque_err')}; "
+                     f"profile error {orders('profile_err')}.")
     lines += ["", "Left: u_theta binned by r (bins one l0 wide) in the last frame; right: the torque on the rotor "
-              "(a 0.02 s moving mean of the samples), with the analytic value.", ""]
+              "(a 0.02 s moving mean of the samples), with the analytic value. Dotted: the body wall velocity.", ""]
     lines += fig_line("couette", "Taylor-Couette")
 
     lines += ["## 3. Free rotor", ""]

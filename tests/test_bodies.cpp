@@ -34,6 +34,9 @@ const auto* const kEnvironment = ::testing::AddGlobalTestEnvironment(new Install
 
 constexpr Real kPi = std::numbers::pi;
 
+// The --set override of [mps] wall_velocity.
+std::string wall_velocity(const std::string& choice) { return "mps.wall_velocity=\"" + choice + "\""; }
+
 // A closed 2D domain for MPS (docs/bodies.md: Closed domains).
 std::string closed_header(Real l0, Real end, Real nu, Real dt_max, const std::string& extra = "") {
   std::ostringstream os;
@@ -135,24 +138,28 @@ body = "drum"
 }  // namespace
 
 TEST(Bodies, SolidBodyRotationSpinsTheWaterUpToOmegaR) {
-  // nu = 2e-3: the spin-up takes about R^2 / (15 nu) = 0.08 s; 0.6 s is seven of it.
+  // nu = 2e-3: the spin-up takes about R^2 / (15 nu) = 0.08 s; 0.6 s is seven of it. With either
+  // wall velocity of the viscous term (the no-slip one is exact for rigid co-rotation too).
   const Real omega = 2.0 * kPi, radius = 0.05, rho = 1000.0;
-  CaseRun run("solid_body", closed_header(0.004, 0.6, 2.0e-3, 1.0e-3) + kDrum);
-  ASSERT_EQ(run.code, 0) << run.summary();
-  const Profile e = profile_error(
-      run.out / "particles.h5", [&](Real r) { return omega * r; }, [&](Real r) { return 0.5 * rho * omega * omega * r * r; });
-  const Real u_scale = omega * radius, p_scale = 0.5 * rho * omega * omega * radius * radius;
-  std::printf("  u_theta error %.2f %% of omega R, pressure error %.2f %% of rho omega^2 R^2 / 2\n",
-              100 * e.velocity_rms / u_scale, 100 * e.pressure_rms / p_scale);
-  EXPECT_LT(e.velocity_rms / u_scale, 0.02);
-  EXPECT_LT(e.pressure_rms / p_scale, 0.05);
-  // Rigid rotation has no shear: the drum's torque (with the rigid-body correction) is ~0 against
-  // the spin-up's peak torque.
-  const Series s = run.series();
-  const double late = std::abs(time_mean(s, "torque_z:drum", 0.5, 0.6));
-  const double peak = std::abs(time_mean(s, "torque_z:drum", 0.02, 0.06));
-  EXPECT_LT(late, 0.05 * peak);
-  EXPECT_EQ(run.summary_number("penetration_corrections"), 0.0);
+  for (const std::string wall : {"body", "no-slip"}) {
+    SCOPED_TRACE(wall);
+    CaseRun run("solid_body", closed_header(0.004, 0.6, 2.0e-3, 1.0e-3) + kDrum, {wall_velocity(wall)});
+    ASSERT_EQ(run.code, 0) << run.summary();
+    const Profile e = profile_error(
+        run.out / "particles.h5", [&](Real r) { return omega * r; }, [&](Real r) { return 0.5 * rho * omega * omega * r * r; });
+    const Real u_scale = omega * radius, p_scale = 0.5 * rho * omega * omega * radius * radius;
+    std::printf("  %s: u_theta error %.2f %% of omega R, pressure error %.2f %% of rho omega^2 R^2 / 2\n", wall.c_str(),
+                100 * e.velocity_rms / u_scale, 100 * e.pressure_rms / p_scale);
+    EXPECT_LT(e.velocity_rms / u_scale, 0.02);
+    EXPECT_LT(e.pressure_rms / p_scale, 0.05);
+    // Rigid rotation has no shear: the drum's torque (with the rigid-body correction) is ~0 against
+    // the spin-up's peak torque.
+    const Series s = run.series();
+    const double late = std::abs(time_mean(s, "torque_z:drum", 0.5, 0.6));
+    const double peak = std::abs(time_mean(s, "torque_z:drum", 0.02, 0.06));
+    EXPECT_LT(late, 0.05 * peak);
+    EXPECT_EQ(run.summary_number("penetration_corrections"), 0.0);
+  }
 }
 
 namespace {
@@ -193,6 +200,54 @@ TEST(Bodies, TaylorCouetteProfileAndTorque) {
   EXPECT_NEAR(torque / exact, 1.0, 0.25);
 }
 
+TEST(Bodies, NoSlipWallTaylorCouetteAtCoarseResolution) {
+  // l0 = 3 mm, 10 particles across the gap. With the body's own velocity at its particles
+  // (wall_velocity = "body") the first fluid ring slips along the rotor and the torque is 20 %
+  // short; with the no-slip wall of Adami, Hu & Adams (2012) the ring turns with the rotor, the
+  // profile and the torque come within a few per cent, and the shaft power still balances the
+  // dissipation (a concentric case: no pressure work).
+  const Real r1 = 0.02, r2 = 0.05, w1 = 10.0, mu = 1.0, l0 = 0.003;
+  const Real a = -w1 * r1 * r1 / (r2 * r2 - r1 * r1), b = w1 * r1 * r1 * r2 * r2 / (r2 * r2 - r1 * r1);
+  const auto exact_u = [&](Real r) { return a * r + b / r; };
+  const double exact_torque = -4.0 * kPi * mu * b;
+  struct Result {
+    double first_ring = 0.0, profile = 0.0, torque = 0.0, balance = 0.0;
+  };
+  auto run_with = [&](const std::string& wall) {
+    CaseRun run("couette_" + wall, couette_scene(l0, 1.2, "rings"), {wall_velocity(wall)});
+    EXPECT_EQ(run.code, 0) << run.summary();
+    Result res;
+    // The first fluid ring (r < R1 + l0): its mean u_theta over A r + B / r.
+    const FrameData f = read_particle_file(run.out / "particles.h5").frames.back();
+    double sum = 0.0;
+    int count = 0;
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      const Real x = f.position[3 * i], y = f.position[3 * i + 1], r = std::hypot(x, y);
+      if (f.kind[i] != 0 || r >= r1 + l0) continue;
+      sum += (-y * f.velocity[3 * i] + x * f.velocity[3 * i + 1]) / r / exact_u(r);
+      ++count;
+    }
+    res.first_ring = count ? sum / count : 0.0;
+    res.profile = profile_error(run.out / "particles.h5", exact_u, [](Real) { return 0.0; }).velocity_rms / (w1 * r1);
+    const Series s = run.series();
+    res.torque = time_mean(s, "torque_z:rotor", 0.9, 1.2) / exact_torque - 1.0;
+    const double dke = (value_at(s, "kinetic_energy", 1.2) - value_at(s, "kinetic_energy", 0.9)) / 0.3;
+    res.balance = time_mean(s, "power:rotor", 0.9, 1.2) / (time_mean(s, "viscous_dissipation", 0.9, 1.2) + dke);
+    std::printf("  %s: first ring at %.3f of A r + B / r, profile error %.2f %% of omega1 R1, torque %+.1f %%, "
+                "shaft / (dissipation + dKE/dt) %.4f\n",
+                wall.c_str(), res.first_ring, 100 * res.profile, 100 * res.torque, res.balance);
+    return res;
+  };
+  const Result body = run_with("body"), no_slip = run_with("no-slip");
+  EXPECT_LT(body.first_ring, 0.9);  // the slip this option removes
+  EXPECT_NEAR(no_slip.first_ring, 1.0, 0.03);
+  EXPECT_LT(no_slip.profile, 0.5 * body.profile);
+  EXPECT_LT(no_slip.profile, 0.02);
+  EXPECT_LT(body.torque, -0.15);
+  EXPECT_LT(std::abs(no_slip.torque), 0.05);
+  for (const Result* r : {&body, &no_slip}) EXPECT_NEAR(r->balance, 1.0, 0.02);
+}
+
 TEST(Bodies, ABodyAtRestIsAStaticWall) {
   // A column falls around a cylinder: as a [[wall]] and as a [[body]] that does not move, the
   // particles are built in the same order and the runs must agree bit for bit.
@@ -227,7 +282,9 @@ max = [0.6, 0.5]
 
 TEST(Bodies, AFreeRotorIsSpunUpByTheFluid) {
   const Real inertia = 1.0e-3;
-  CaseRun run("free_rotor", closed_header(0.0025, 1.5, 1.0e-3, 1.0e-3) + kAnnulusWater + R"(
+  for (const std::string wall : {"body", "no-slip"}) {
+    SCOPED_TRACE(wall);
+    CaseRun run("free_rotor", closed_header(0.0025, 1.5, 1.0e-3, 1.0e-3) + kAnnulusWater + R"(
 [[body]]
 name = "drum"
 shape = "cylinder"
@@ -246,26 +303,29 @@ motion = { type = "free_rotation", center = [0.0, 0.0], inertia = 1.0e-3 }
 [[probe]]
 type = "body_load"
 body = "rotor"
-)");
-  ASSERT_EQ(run.code, 0) << run.summary();
-  const Series s = run.series();
-  // I d(omega)/dt = torque: the rotor's rate is the time integral of the fluid's torque over I
-  // (each step applies the torque of the step before).
-  const auto t = s.column("time"), w = s.column("omega:rotor"), tq = s.column("torque_z:rotor");
-  double integral = 0.0;
-  for (std::size_t k = 1; k < s.rows.size(); ++k) {
-    integral += (s.rows[k][t] - s.rows[k - 1][t]) * s.rows[k - 1][tq];
-    ASSERT_NEAR(inertia * s.rows[k][w], integral, 1e-9 + 1e-6 * std::abs(integral)) << "row " << k;
+)", {wall_velocity(wall)});
+    ASSERT_EQ(run.code, 0) << run.summary();
+    const Series s = run.series();
+    // I d(omega)/dt = torque: the rotor's rate is the time integral of the fluid's torque over I
+    // (each step applies the torque of the step before).
+    const auto t = s.column("time"), w = s.column("omega:rotor"), tq = s.column("torque_z:rotor");
+    double integral = 0.0;
+    for (std::size_t k = 1; k < s.rows.size(); ++k) {
+      integral += (s.rows[k][t] - s.rows[k - 1][t]) * s.rows[k - 1][tq];
+      ASSERT_NEAR(inertia * s.rows[k][w], integral, 1e-9 + 1e-6 * std::abs(integral)) << "row " << k;
+    }
+    // ... and the fluid drives it towards the drum's 10 rad/s.
+    const double final_rate = s.rows.back()[w];
+    std::printf("  %s: rotor at %.3f rad/s after %.2f s (drum 10 rad/s)\n", wall.c_str(), final_rate, s.rows.back()[t]);
+    EXPECT_GT(final_rate, 7.0);
+    EXPECT_LT(final_rate, 10.2);
   }
-  // ... and the fluid drives it towards the drum's 10 rad/s.
-  const double final_rate = s.rows.back()[w];
-  std::printf("  rotor at %.3f rad/s after %.2f s (drum 10 rad/s)\n", final_rate, s.rows.back()[t]);
-  EXPECT_GT(final_rate, 7.0);
-  EXPECT_LT(final_rate, 10.2);
 }
 
 TEST(Bodies, EccentricRotorPowerBalance) {
-  CaseRun run("eccentric", closed_header(0.0025, 0.8, 1.0e-3, 4.0e-4) + kRingWater + kFixedDrum + R"(
+  for (const std::string wall : {"body", "no-slip"}) {
+    SCOPED_TRACE(wall);
+    CaseRun run("eccentric", closed_header(0.0025, 0.8, 1.0e-3, 4.0e-4) + kRingWater + kFixedDrum + R"(
 [[body]]
 name = "rotor"
 shape = "cylinder"
@@ -276,24 +336,25 @@ motion = { type = "rotation", center = [0.0, 0.0], omega = 10.0, ramp_time = 0.1
 [[probe]]
 type = "body_load"
 body = "rotor"
-)");
-  ASSERT_EQ(run.code, 0) << run.summary();
-  const Series s = run.series();
-  const double t0 = 0.3, t1 = 0.8;
-  const double shaft = time_mean(s, "power:rotor", t0, t1);
-  const double dissipation = time_mean(s, "viscous_dissipation", t0, t1);
-  const double pressure = time_mean(s, "pressure_power", t0, t1), collision = time_mean(s, "collision_power", t0, t1);
-  const double dke = (value_at(s, "kinetic_energy", t1) - value_at(s, "kinetic_energy", t0)) / (t1 - t0);
-  std::printf("  shaft %.4f, dissipation %.4f, dKE/dt %.4f, pressure step %.4f, collisions %.4f W/m\n", shaft,
-              dissipation, dke, pressure, collision);
-  EXPECT_GT(shaft, 0.0);
-  // The discrete energy budget closes: what the shaft puts in plus the pressure step's and the
-  // collisions' work is dissipated or stored ...
-  EXPECT_NEAR((shaft + pressure + collision) / (dissipation + dke), 1.0, 0.08);
-  // ... and the pressure step's own work is what keeps shaft ~ dissipation + dKE/dt from holding
-  // (docs/bodies.md: Power balance): the shaft delivers most of it, not all.
-  EXPECT_GT(shaft / (dissipation + dke), 0.5);
-  EXPECT_LT(shaft / (dissipation + dke), 1.05);
+)", {wall_velocity(wall)});
+    ASSERT_EQ(run.code, 0) << run.summary();
+    const Series s = run.series();
+    const double t0 = 0.3, t1 = 0.8;
+    const double shaft = time_mean(s, "power:rotor", t0, t1);
+    const double dissipation = time_mean(s, "viscous_dissipation", t0, t1);
+    const double pressure = time_mean(s, "pressure_power", t0, t1), collision = time_mean(s, "collision_power", t0, t1);
+    const double dke = (value_at(s, "kinetic_energy", t1) - value_at(s, "kinetic_energy", t0)) / (t1 - t0);
+    std::printf("  %s: shaft %.4f, dissipation %.4f, dKE/dt %.4f, pressure step %.4f, collisions %.4f W/m\n", wall.c_str(), shaft,
+                dissipation, dke, pressure, collision);
+    EXPECT_GT(shaft, 0.0);
+    // The discrete energy budget closes: what the shaft puts in plus the pressure step's and the
+    // collisions' work is dissipated or stored ...
+    EXPECT_NEAR((shaft + pressure + collision) / (dissipation + dke), 1.0, 0.08);
+    // ... and the pressure step's own work is what keeps shaft ~ dissipation + dKE/dt from holding
+    // (docs/bodies.md: Power balance): the shaft delivers most of it, not all.
+    EXPECT_GT(shaft / (dissipation + dke), 0.5);
+    EXPECT_LT(shaft / (dissipation + dke), 1.05);
+  }
 }
 
 TEST(Bodies, BodyParticlesFollowEveryPrescribedMotionExactly) {

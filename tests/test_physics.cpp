@@ -3,6 +3,7 @@
 // surface threshold, viscosity switch, solver limits).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <sstream>
@@ -601,4 +602,85 @@ TEST(Physics, NeighbourCountKeepsAStretchedInteriorParticleInsideTheFluid) {
   EXPECT_FALSE(surface_flag(0.85).first);
   // A true surface (nothing above the particle): 7 of 12 neighbours, flagged by both criteria.
   EXPECT_TRUE(surface_flag(0.85, true).first);
+}
+
+namespace {
+// A 2D block of fluid (10 x 6 particles, l0 = 1 cm) over a body block (10 x 4, its top row the
+// wall layer, the rest dummies), the fluid with a sheared velocity, the body translating at
+// v_body. All particles are on the free surface (threshold above n0): p = 0, and the step is
+// the viscous term alone.
+struct ShearOverBody {
+  ParticleSet ps;
+  std::vector<BodyState> states{1};
+  Real dt = 1e-4;
+  Vec3 fluid_momentum_before{}, fluid_momentum_after{}, body_force{};
+  std::vector<std::string> stages;
+  ShearOverBody(mps::WallVelocity choice, Vec3 v_body) {
+    const Real l0 = 0.01;
+    auto s = bare_settings(l0);
+    s.viscosity = 1e-3;
+    s.collision_distance = s.wall_collision_distance = 0.0;
+    s.surface_threshold = 2.0;
+    s.wall_velocity = choice;
+    for (int i = 0; i < 10; ++i) {
+      for (int k = 0; k < 4; ++k) {
+        ps.add({i * l0, -(k + 0.5) * l0, 0.0}, k == 0 ? ParticleKind::Wall : ParticleKind::Dummy);
+        ps.body.back() = 0;
+        ps.vx.back() = v_body[0];
+        ps.vy.back() = v_body[1];
+      }
+      for (int k = 0; k < 6; ++k) {
+        ps.add({i * l0, (k + 0.5) * l0, 0.0}, ParticleKind::Fluid);
+        ps.vx.back() = 0.02 * (k + 1) + 0.003 * i;  // sheared, not uniform along the wall
+        ps.vy.back() = 0.001 * (i - 4.5);
+      }
+    }
+    states[0].velocity = v_body;
+    const Real m = 1000.0 * l0 * l0;
+    for (std::size_t i = 0; i < ps.size(); ++i)
+      if (is_fluid(ps.kind[i])) {
+        fluid_momentum_before[0] += m * ps.vx[i];
+        fluid_momentum_before[1] += m * ps.vy[i];
+      }
+    mps::MpsSolver solver(s, ps);
+    solver.set_body_states(states);
+    solver.prepare();
+    solver.step(dt);
+    stages = solver.pipeline().names();
+    for (std::size_t i = 0; i < ps.size(); ++i)
+      if (is_fluid(ps.kind[i])) {
+        fluid_momentum_after[0] += m * ps.vx[i];
+        fluid_momentum_after[1] += m * ps.vy[i];
+      }
+    const BodyReactions& r = solver.body_reactions();
+    for (std::size_t k = 0; k < r.size(); ++k) {
+      body_force[0] += r.fx[k];
+      body_force[1] += r.fy[k];
+    }
+  }
+};
+}  // namespace
+
+TEST(Physics, NoSlipWallVelocityIsAStageAndItsLoadIsTheFluidsReaction) {
+  // The viscous pair terms between fluid and body particles pass momentum without loss: the
+  // fluid's momentum change over the step is minus the body's load times dt (the fluid pairs
+  // cancel among themselves), with the body's own velocity at its particles ("body") and with
+  // Adami's no-slip extrapolation ("no-slip"), which puts about twice the shear on the wall layer.
+  const Vec3 v_body{0.01, 0.0, 0.0};
+  ShearOverBody body(mps::WallVelocity::Body, v_body), no_slip(mps::WallVelocity::NoSlip, v_body);
+  EXPECT_EQ(std::count(body.stages.begin(), body.stages.end(), "wall_velocity"), 0);
+  EXPECT_EQ(std::count(no_slip.stages.begin(), no_slip.stages.end(), "wall_velocity"), 1);
+  EXPECT_LT(std::find(no_slip.stages.begin(), no_slip.stages.end(), "wall_velocity"),
+            std::find(no_slip.stages.begin(), no_slip.stages.end(), "viscosity"));
+  for (const ShearOverBody* run : {&body, &no_slip})
+    for (int a = 0; a < 2; ++a) {
+      const Real gained = run->fluid_momentum_after[a] - run->fluid_momentum_before[a];
+      EXPECT_NEAR(gained + run->dt * run->body_force[a], 0.0, 1e-6 * std::abs(run->dt * run->body_force[0])) << a;
+    }
+  // The fluid moves faster than the body: the body is dragged along (+x), harder with no-slip.
+  EXPECT_GT(body.body_force[0], 0.0);
+  const Real ratio = no_slip.body_force[0] / body.body_force[0];
+  std::printf("  body drag %.4e N/m (body), %.4e N/m (no-slip): x %.2f\n", body.body_force[0], no_slip.body_force[0], ratio);
+  EXPECT_GT(ratio, 1.5);
+  EXPECT_LT(ratio, 3.0);
 }

@@ -277,6 +277,17 @@ TEST(Scene, WallCollisionDistance) {
   EXPECT_DOUBLE_EQ(parse(resolved_scene_toml(s)).mps.wall_collision_distance, 0.6);
 }
 
+TEST(Scene, WallVelocity) {
+  // [mps] wall_velocity: "body" by default, "no-slip" (Adami, Hu & Adams 2012) by name; through
+  // the resolved scene and into the solver's settings.
+  EXPECT_EQ(parse(kMinimal).mps.wall_velocity, WallVelocityChoice::Body);
+  const Scene s = parse(kMinimal, {"mps.wall_velocity=\"no-slip\""});
+  EXPECT_EQ(s.mps.wall_velocity, WallVelocityChoice::NoSlip);
+  EXPECT_EQ(parse(resolved_scene_toml(s)).mps.wall_velocity, WallVelocityChoice::NoSlip);
+  EXPECT_NE(resolved_scene_toml(s).find("wall_velocity = 'no-slip'"), std::string::npos) << resolved_scene_toml(s);
+  expect_error(kMinimal, "mps.wall_velocity", "is not one of", {"mps.wall_velocity=\"mirror\""});
+}
+
 TEST(Scene, MalformedTomlNamesTheLine) {
   expect_error("[simulation\nmethod = 1\n", "(syntax)", "line 1");
 }

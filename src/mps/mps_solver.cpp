@@ -167,7 +167,8 @@ void MpsSolver::build_neighbors(bool reorder) {
   cells_.neighbor_list(ps_.x.data(), ps_.y.data(), ps_.z.data(), list_radius_, query_.data(), neighbors_, near_radius_);
 }
 
-// The no-slip wall of Adami, Hu & Adams (2012): a wall particle w shows the viscous term
+// The no-slip wall of Adami, Hu & Adams (2012; "A generalized wall boundary condition for smoothed
+// particle hydrodynamics", J. Comput. Phys. 231, 7057-7075): a wall particle w shows the viscous term
 //   u_w = 2 u_b - u~_w,   u~_w = sum_f w_wf u_f / sum_f w_wf        (their Eqs. 22 and 23)
 // over the fluid particles f within r_e, with the MPS weight of the Laplacian. The mean and the
 // wall velocity cancel at the wall's surface, half-way between the two, where a wall particle
