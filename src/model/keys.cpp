@@ -299,9 +299,9 @@ const std::vector<KeySpec<MpsParams>>& mps_keys() {
                             "0 = off"));
     k.push_back(choice_key<S>("wall_velocity", &S::wall_velocity,
                               "{choices}: the velocity wall and body particles carry in the viscous term (Eq. 9): "
-                              "their own (the wall's, the body's rigid motion), or the no-slip wall of Adami, Hu & "
-                              "Adams 2012, 2 u_b − the Shepard mean of the fluid's velocity relative to the body "
-                              "(docs/bodies.md: Loads)"));
+                              "their own (the wall's, the body's rigid motion u_b), or the no-slip wall of Adami, Hu & "
+                              "Adams 2012 (Eqs. 22–23): u_b less the Shepard mean of the fluid's velocity relative to "
+                              "u_b, 2 u_b − ũ on a wall at rest (docs/bodies.md: Loads)"));
     k.push_back(real_key<S>("collision_distance", &S::collision_distance,
                             interval(0.0, true, 1.0, false, " spacings (0 = no collision model)"),
                             "collision model distance, in l0; 0 = no collision model"));

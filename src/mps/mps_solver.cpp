@@ -52,8 +52,8 @@ void MpsSolver::build_pipeline() {
   };
   if (s_.viscosity > 0.0) {
     if (no_slip()) {
-      os << "no-slip wall velocity 2 u_b - (Shepard mean of u - u_b over the fluid within r_e = "
-         << s_.laplacian_lattice.re / l0 << " l0; Adami, Hu & Adams 2012, Eqs. 22-23)";
+      os << "no-slip wall velocity u_b - (Shepard mean of u - u_b over the fluid within r_e = "
+         << s_.laplacian_lattice.re / l0 << " l0; Adami, Hu & Adams 2012, Eqs. 22-23, relative to the rigid motion)";
       pipeline_.add("wall_velocity", text(), [this](Real) { extrapolate_wall_velocity(); });
     }
     os << "Laplacian of the velocity (Eq. 9, r_e = " << s_.laplacian_lattice.re / l0 << " l0"
@@ -61,8 +61,10 @@ void MpsSolver::build_pipeline() {
     pipeline_.add("viscosity", text(), [this](Real) { viscous_acceleration(); });
     if (bodies) {
       pipeline_.add("viscous_loads",
-                    "the viscous loads on the bodies (the pair terms with the body's rigid velocity at the fluid particle) "
-                    "and the viscous dissipation",
+                    no_slip() ? "the viscous loads on the bodies (the reactions of the pair terms plus the rigid grad(u)^T "
+                                "term, at the pairs' midpoints) and the viscous dissipation"
+                              : "the viscous loads on the bodies (the pair terms with the body's rigid velocity at the fluid "
+                                "particle) and the viscous dissipation",
                     [this](Real) {
                       add_viscous_body_loads();
                       measure_dissipation();
