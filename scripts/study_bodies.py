@@ -177,12 +177,12 @@ def couette_measures(out, s):
     torque = window_mean(ts["time"], ts["torque_z:rotor"], 0.75 * end)
     exact = -4.0 * np.pi * rho * nu * B
     l0 = sc["simulation"]["spacing"]
-    # The power balance over the same window: shaft power against dissipation + dKE/dt.
+    # The power balance over the same window: shaft power against dissipation + dKE/dt (MPS only).
     m = ts["time"] > 0.75 * end
     start = np.nonzero(~m)[0][-1]
     span = ts["dt"][m].sum()
     shaft = np.sum(ts["power:rotor"][m] * ts["dt"][m]) / span
-    diss = np.sum(ts["viscous_dissipation"][m] * ts["dt"][m]) / span
+    diss = np.sum(ts["viscous_dissipation"][m] * ts["dt"][m]) / span if "viscous_dissipation" in ts else np.nan
     dke = (ts["kinetic_energy"][-1] - ts["kinetic_energy"][start]) / (end - ts["time"][start])
     edges = np.arange(R1, R2 + 0.5 * l0, l0)
     idx = np.digitize(r, edges) - 1
