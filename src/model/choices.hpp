@@ -19,6 +19,7 @@ enum class DiffusionTermChoice { Fourtakas, Molteni };
 enum class IntegratorChoice { Symplectic, Verlet };
 enum class GradientChoice { Minimum, Corrected, CorrectedMinimum };
 enum class SurfacePressureChoice { Zero, Extrapolated };
+enum class WallVelocityChoice { Body, NoSlip };
 enum class LengthUnit { Metre, Centimetre, Millimetre, Inch };
 
 template <class E>
@@ -55,6 +56,12 @@ template <>
 struct ChoiceNames<SurfacePressureChoice> {
   static constexpr std::array names{std::pair{SurfacePressureChoice::Zero, "zero"},
                                     std::pair{SurfacePressureChoice::Extrapolated, "extrapolated"}};
+};
+
+template <>
+struct ChoiceNames<WallVelocityChoice> {
+  static constexpr std::array names{std::pair{WallVelocityChoice::Body, "body"},
+                                    std::pair{WallVelocityChoice::NoSlip, "no-slip"}};
 };
 
 template <>
