@@ -33,7 +33,7 @@ bench: build
 	@bench/run_dam_break.sh
 
 study-mps: build
-	@/usr/bin/python3 scripts/study_mps.py
+	@/usr/bin/python3 scripts/study_mps.py && /usr/bin/python3 scripts/study_mps_column.py
 
 study-sph: build
 	@/usr/bin/python3 scripts/study_sph.py

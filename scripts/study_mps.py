@@ -41,6 +41,13 @@ SPACINGS = [0.008, 0.004, 0.002]
 # (label, kernel, source, relaxation): the case as shipped, and the stabilised MPS of the paper
 CORNERS = [("standard, Eq. 10 x 0.2", "standard", "standard", 0.2),
            ("hyperbolic, Eq. 11", "hyperbolic", "kondo-koshizuka", 1.0)]
+# This study compares the paper's schemes (kernel x source) as the paper defines them: the keys the
+# defaults changed in issue 12 are set back to Eq. 8, p = 0 on the surface, r_e = 2.1 l0 for the
+# number density, no compressibility and (2D) 0.5 l0 against walls (the ringflow defaults and the steps
+# towards them are studied in scripts/study_mps_column.py). An `extra` key given later wins.
+PAPER_KEYS = [a for k in ["mps.gradient=minimum", "mps.surface_pressure=zero", "mps.radius_density=2.1",
+                          "mps.compressibility=0"] for a in ("--set", k)]
+PAPER_KEYS_2D = ["--set", "mps.wall_collision_distance=0.5"]  # 3D keeps its 0.8 l0
 RHO_G_H = 1000.0 * 9.8 * 0.4
 COLUMN_PE = 0.5 * 1000.0 * 9.8 * 0.4 * 0.4 * 0.2  # [J/m]: the column's potential energy about its floor
 
@@ -50,7 +57,7 @@ def run(case, kernel, source, relax, out, extra, report_only=False):
         return json.load(open(os.path.join(out, "summary.json")))
     cmd = [BINARY, "run", os.path.join(ROOT, "cases", case), "--out", out, "--quiet", "--threads", "2",
            "--set", f"mps.kernel={kernel}", "--set", f"mps.source={source}",
-           "--set", f"mps.source_relaxation={relax}"] + extra
+           "--set", f"mps.source_relaxation={relax}"] + PAPER_KEYS + (PAPER_KEYS_2D if "_2d" in case else []) + extra
     t0 = time.time()
     subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     summary = json.load(open(os.path.join(out, "summary.json")))
@@ -166,6 +173,8 @@ def main(argv):
     results = []
     for label, source, relax in SOURCES:
         for kernel in KERNELS:
+            if kernel == "kondo" and source == "kondo-koshizuka":
+                continue  # refused by the scene since issue 12 (unstable; docs/theory.md, "Stability")
             tag = f"{kernel}_{source}_{relax}"
             dam = run("dam_break_2d.toml", kernel, source, relax, os.path.join(OUT, "dam_" + tag), dam_extra, report_only)
             hydro = run("hydrostatic_2d.toml", kernel, source, relax, os.path.join(OUT, "hydro_" + tag), hydro_extra,

@@ -735,3 +735,26 @@ TEST(Physics, NoSlipWallVelocityIsAStageAndItsLoadIsTheFluidsReaction) {
   EXPECT_GT(ratio, 1.5);
   EXPECT_LT(ratio, 3.0);
 }
+
+TEST(Physics, DefaultMpsStaysStableInDamBreaksOfOtherAspectRatios) {
+  // The stabilised default must hold long after the impact in any dam break, not only the shipped
+  // one: columns of width : height 1 : 2, 1 : 1 and 2 : 1 in tanks 4 column widths long, run to
+  // 2 s past the impact on the far wall (front speed about 2 sqrt(g H)), at a coarse l0 = 2 cm.
+  // With the fluid-wall collision distance of 0.5 l0 (the 2D default before issue 12) the 1 : 2
+  // and 1 : 1 columns stop at t = 1.20 and 1.04 s, a particle through the wall (measured; also
+  // at l0 = 8 mm, docs/validation/mps-column.md).
+  struct Column {
+    double width, height;
+  };
+  for (const Column c : {Column{0.2, 0.4}, Column{0.2, 0.2}, Column{0.4, 0.2}}) {
+    const double tank = 4.0 * c.width;
+    const double end = (tank - c.width) / (2.0 * std::sqrt(9.8 * c.height)) + 2.0;
+    std::ostringstream scene;
+    scene << "[simulation]\nmethod = \"mps\"\ndimension = 2\nspacing = 0.02\nend_time = " << end
+          << "\noutput_interval = 0.5\n[fluid]\n[mps]\nsolver_tolerance = 1.0e-5\n[[fluid_region]]\nmin = [0.0, 0.0]\nmax = ["
+          << c.width << ", " << c.height << "]\n[[wall]]\nshape = \"tank\"\nmin = [0.0, 0.0]\nmax = [" << tank << ", 1.0]\n";
+    CaseRun run("aspect", scene.str());
+    EXPECT_EQ(run.code, 0) << c.width << " x " << c.height << ": " << run.summary();
+    EXPECT_NEAR(run.summary_number("simulated_time"), end, 1e-4 * end);  // ran to the end
+  }
+}

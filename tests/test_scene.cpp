@@ -247,8 +247,12 @@ motion = { type = "table", file = "angle.csv", center = [0.45, 0.45] }
 }
 
 TEST(Scene, StabilisedMpsChoices) {
-  for (const char* k : {"standard", "log", "hyperbolic", "cubic", "kondo"})
+  for (const char* k : {"standard", "log", "hyperbolic", "cubic"})
     EXPECT_EQ(parse(kMinimal, {std::string("mps.kernel=") + k}).mps.kernel, k);
+  // The kondo kernel works with the standard source only: with Eq. (11) it is refused, naming why.
+  EXPECT_EQ(parse(kMinimal, {"mps.kernel=kondo", "mps.source=standard"}).mps.kernel, "kondo");
+  expect_error(kMinimal, "mps.kernel", "\"kondo\" with source = \"kondo-koshizuka\" is unstable", {"mps.kernel=kondo"});
+  expect_error(kMinimal, "mps.kernel", "is unstable", {"mps.kernel=kondo", "mps.source=kondo-koshizuka"});
   const Scene s = parse(kMinimal, {"mps.source=kondo-koshizuka", "mps.source_beta=0.4", "mps.source_gamma=0.1"});
   ASSERT_TRUE(std::holds_alternative<mps::KondoKoshizukaSource>(s.mps.source));
   EXPECT_DOUBLE_EQ(std::get<mps::KondoKoshizukaSource>(s.mps.source).beta, 0.4);

@@ -379,6 +379,14 @@ void read_mps(Reader& r, MpsParams& m, int dimension) {
   for (const auto& k : mps_keys()) k.read(r, m, dimension);
   if (m.collision_distance == 0.0 && m.wall_collision_distance > 0.0)
     r.fail("wall_collision_distance", "needs the collision model (collision_distance = 0 turns it off)");
+  // Measured, not assumed (docs/theory.md, "Why a source term oscillates"; issue 12 item 3): the
+  // kondo weight's steep slope makes the projection's gain exceed what Eq. (11) tolerates, and the
+  // 2D dam break blew up with every radius and gradient tried.
+  if (m.kernel == "kondo" && std::holds_alternative<mps::KondoKoshizukaSource>(m.source))
+    r.fail("kernel", "\"kondo\" with source = \"kondo-koshizuka\" is unstable: the 2D dam break blows up at "
+                     "t = 0.11-0.88 s with every number-density radius and gradient tried (docs/theory.md, "
+                     "\"Why a source term oscillates\"); choose another kernel, or source = \"standard\" with "
+                     "source_relaxation = 0.2");
 }
 
 void read_sph(Reader& r, SphParams& p, int dimension) {

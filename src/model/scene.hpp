@@ -72,7 +72,7 @@ struct MpsParams {
   // its rows (0.5 l0 from the nearest wall particles) or its holes (0.71 l0): 0.8 l0 closes both.
   // In 2D the gap is the groove between two columns of the wall and dummy lattice, 0.5 l0 from
   // both: a particle pushed into it at 0.5 l0 goes through, since the dummies exert no pressure
-  // (three 2D dam breaks of other aspect ratios did, at t = 0.9-2.95 s, with the corrected
+  // (three 2D dam breaks of other aspect ratios did, at t = 1.0-2.95 s, with the corrected
   // gradient); 0.7 l0 closes it and stays below the 1 l0 at which fluid rests on a wall.
   Real effective_wall_collision_distance(int dimension) const {
     if (collision_distance == 0.0) return 0.0;
