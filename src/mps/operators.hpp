@@ -157,18 +157,28 @@ void gradient(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re
       }
     }
     Real sx = 0.0, sy = 0.0, sz = 0.0;
+    MomentMatrix m;  // the correction's moment matrix, summed in the same pass (gradient_factor)
     for (std::uint32_t s = nl.offsets[i]; s < end; ++s) {
       const std::uint32_t j = nl.indices[s];
       if (!use(j)) continue;
       const Real dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
       const Real r2 = dx * dx + dy * dy + dz * dz;
       if (r2 >= re2 || r2 <= 0.0) continue;
-      const Real f = (phi[j] - phi_hat) / r2 * w(std::sqrt(r2), re);
+      const Real wij = w(std::sqrt(r2), re);
+      const Real f = (phi[j] - phi_hat) / r2 * wij;
       sx += f * dx;
       sy += f * dy;
       sz += f * dz;
+      if (form.corrected) m.add(dx, dy, dz, wij / r2);
     }
-    gradient_factor(ps, nl, w, re, n0, dimension, form, i, use, near_only).apply(sx, sy, sz);
+    const Real plain = static_cast<Real>(dimension) / n0;
+    MomentMatrix factor{plain, 0.0, 0.0, plain, 0.0, dimension == 3 ? plain : 0.0}, inv;
+    if (form.corrected && m.invert(dimension, n0, form.min_eigenvalue, inv)) {
+      const Real to_gradient = 1.0 / n0;  // C_i / n0, as gradient_factor
+      factor = MomentMatrix{inv.xx * to_gradient, inv.xy * to_gradient, inv.xz * to_gradient,
+                            inv.yy * to_gradient, inv.yz * to_gradient, inv.zz * to_gradient};
+    }
+    factor.apply(sx, sy, sz);
     gx[i] = sx;
     gy[i] = sy;
     gz[i] = sz;
