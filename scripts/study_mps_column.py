@@ -26,6 +26,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from study_mps import series  # noqa: E402  (a column of a run's timeseries.csv)
+
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
 BINARY = os.path.join(ROOT, "build", "ringflow")
 OUT = os.path.join(ROOT, "out", "study_mps_column")
@@ -109,13 +112,6 @@ shape = "tank"
 min = [0.0, 0.0]
 max = [{tank}, 1.0]
 """)
-
-
-def series(out, column):
-    path = os.path.join(out, "timeseries.csv")
-    header = open(path).readline().strip().split(",")
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    return data[:, header.index("time")], data[:, header.index(column)]
 
 
 def status(s):

@@ -95,6 +95,17 @@ struct MomentMatrix {
                        s * (xx * yy - xy * xy)};
     return true;
   }
+  // The factor that turns sum_j (...) r_ij/|r_ij|^2 w_ij into the gradient: C_i/n0 where
+  // `corrected` and the matrix is regular enough (invert), Eq. (8)'s d/n0 otherwise.
+  MomentMatrix gradient_factor(int dimension, Real n0, bool corrected, Real min_relative) const {
+    const Real plain = static_cast<Real>(dimension) / n0;
+    MomentMatrix inv;
+    if (!corrected || !invert(dimension, n0, min_relative, inv))
+      return MomentMatrix{plain, 0.0, 0.0, plain, 0.0, dimension == 3 ? plain : 0.0};
+    const Real to_gradient = 1.0 / n0;
+    return MomentMatrix{inv.xx * to_gradient, inv.xy * to_gradient, inv.xz * to_gradient,
+                        inv.yy * to_gradient, inv.yz * to_gradient, inv.zz * to_gradient};
+  }
   void apply(Real& vx, Real& vy, Real& vz) const {
     const Real ox = xx * vx + xy * vy + xz * vz, oy = xy * vx + yy * vy + yz * vz, oz = xz * vx + yz * vy + zz * vz;
     vx = ox;
@@ -109,13 +120,10 @@ struct MomentMatrix {
 template <class K, class Use>
 MomentMatrix gradient_factor(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re, Real n0,
                              int dimension, GradientForm form, std::size_t i, Use&& use, bool near_only) {
-  const Real plain = static_cast<Real>(dimension) / n0;
-  MomentMatrix factor{plain, 0.0, 0.0, plain, 0.0, dimension == 3 ? plain : 0.0};
-  if (!form.corrected) return factor;
   MomentMatrix m;
   const Real re2 = re * re;
   const std::uint32_t end = nl.end(i, near_only);
-  for (std::uint32_t s = nl.offsets[i]; s < end; ++s) {
+  for (std::uint32_t s = nl.offsets[i]; form.corrected && s < end; ++s) {
     const std::uint32_t j = nl.indices[s];
     if (!use(j)) continue;
     const Real dx = ps.x[j] - ps.x[i], dy = ps.y[j] - ps.y[i], dz = ps.z[j] - ps.z[i];
@@ -123,13 +131,7 @@ MomentMatrix gradient_factor(const ParticleSet& ps, const NeighborList& nl, cons
     if (r2 >= re2 || r2 <= 0.0) continue;
     m.add(dx, dy, dz, w(std::sqrt(r2), re) / r2);
   }
-  MomentMatrix inv;
-  if (m.invert(dimension, n0, form.min_eigenvalue, inv)) {
-    const Real to_gradient = 1.0 / n0;  // C_i / n0
-    factor = MomentMatrix{inv.xx * to_gradient, inv.xy * to_gradient, inv.xz * to_gradient,
-                          inv.yy * to_gradient, inv.yz * to_gradient, inv.zz * to_gradient};
-  }
-  return factor;
+  return m.gradient_factor(dimension, n0, form.corrected, form.min_eigenvalue);
 }
 
 // Eq. (8): grad phi_i = (d/n0) sum_j (phi_j - phi_hat_i) r_ij / |r_ij|^2 w_ij over neighbours
@@ -171,14 +173,7 @@ void gradient(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re
       sz += f * dz;
       if (form.corrected) m.add(dx, dy, dz, wij / r2);
     }
-    const Real plain = static_cast<Real>(dimension) / n0;
-    MomentMatrix factor{plain, 0.0, 0.0, plain, 0.0, dimension == 3 ? plain : 0.0}, inv;
-    if (form.corrected && m.invert(dimension, n0, form.min_eigenvalue, inv)) {
-      const Real to_gradient = 1.0 / n0;  // C_i / n0, as gradient_factor
-      factor = MomentMatrix{inv.xx * to_gradient, inv.xy * to_gradient, inv.xz * to_gradient,
-                            inv.yy * to_gradient, inv.yz * to_gradient, inv.zz * to_gradient};
-    }
-    factor.apply(sx, sy, sz);
+    m.gradient_factor(dimension, n0, form.corrected, form.min_eigenvalue).apply(sx, sy, sz);
     gx[i] = sx;
     gy[i] = sy;
     gz[i] = sz;
