@@ -758,3 +758,29 @@ TEST(Physics, DefaultMpsStaysStableInDamBreaksOfOtherAspectRatios) {
     EXPECT_NEAR(run.summary_number("simulated_time"), end, 1e-4 * end);  // ran to the end
   }
 }
+
+TEST(Physics, ExtrapolatedSurfacePressurePutsTheSurfaceWhereTheWaterEnds) {
+  // With p = 0 at the centres of the top particles the resting column's pressure is that of a
+  // surface l0/2 too low: low by rho g l0/2 everywhere, l0/(2H) = 2.5 % of rho g H on this
+  // 10 x 20 column (measured 2.2 %). `surface_pressure = "extrapolated"` gives the surface
+  // particles the pressure of a profile that vanishes l0/2 outside them (measured 0.84 %).
+  auto mean_error = [](const std::string& surface) {
+    CaseRun run("surface_" + surface,
+                hydrostatic_scene() + "[[probe]]\ntype = \"resting_column\"\nname = \"column\"\nsettle_time = 0.5\n",
+                {"mps.gradient=corrected-minimum", "mps.surface_pressure=" + surface});
+    EXPECT_EQ(run.code, 0) << surface << ": " << run.summary();
+    return run.summary_number("mean_error");
+  };
+  const double zero = mean_error("zero"), extrapolated = mean_error("extrapolated");
+  EXPECT_GT(zero, 0.015);
+  EXPECT_LT(zero, 0.035);
+  EXPECT_LT(extrapolated, 0.5 * zero);
+  // And the pipeline says which condition it applies.
+  for (const std::string surface : {"zero", "extrapolated"}) {
+    const auto scene = parse_scene_text(hydrostatic_scene(), "hydro.toml", {"mps.surface_pressure=" + surface});
+    auto built = build_scene(scene);
+    mps::MpsSolver solver(mps_settings(scene), built.particles);
+    const std::string text = solver.pipeline().find("assembly")->description;
+    EXPECT_EQ(text.find("extrapolated") != std::string::npos, surface == "extrapolated") << text;
+  }
+}
