@@ -46,7 +46,7 @@ CORNERS = [("standard, Eq. 10 x 0.2", "standard", "standard", 0.2),
 # number density, no compressibility and (2D) 0.5 l0 against walls (the ringflow defaults and the steps
 # towards them are studied in scripts/study_mps_column.py). An `extra` key given later wins.
 PAPER_KEYS = [a for k in ["mps.gradient=minimum", "mps.surface_pressure=zero", "mps.radius_density=2.1",
-                          "mps.compressibility=0"] for a in ("--set", k)]
+                          "mps.compressibility=0", "mps.surface_count_threshold=0"] for a in ("--set", k)]
 PAPER_KEYS_2D = ["--set", "mps.wall_collision_distance=0.5"]  # 3D keeps its 0.8 l0
 RHO_G_H = 1000.0 * 9.8 * 0.4
 COLUMN_PE = 0.5 * 1000.0 * 9.8 * 0.4 * 0.4 * 0.2  # [J/m]: the column's potential energy about its floor

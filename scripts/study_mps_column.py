@@ -38,7 +38,8 @@ COLUMN_PE = 0.5 * 1000.0 * 9.8 * 0.4 * 0.4 * 0.2  # [J/m]: 1/2 rho g H^2 W
 
 # The paper's standard MPS: every key that the defaults changed, set back (cases/dam_break_2d_standard.toml).
 PAPER = ["mps.kernel=standard", "mps.source=standard", "mps.source_relaxation=0.2", "mps.radius_density=2.1",
-         "mps.gradient=minimum", "mps.surface_pressure=zero", "mps.compressibility=0", "mps.wall_collision_distance=0.5"]
+         "mps.gradient=minimum", "mps.surface_pressure=zero", "mps.compressibility=0", "mps.wall_collision_distance=0.5",
+         "mps.surface_count_threshold=0"]
 STABILISED = ["mps.kernel=hyperbolic", "mps.source=kondo-koshizuka"]
 
 
@@ -60,7 +61,10 @@ LADDER = [
     ("wall07", "+ wall collision 0.7 l0",
      variant(PAPER, *STABILISED, "mps.radius_density=3.1", "mps.compressibility=4.5e-10", "mps.gradient=corrected-minimum",
              "mps.wall_collision_distance=-1")),
-    ("default", "+ extrapolated surface pressure = **ringflow's defaults**", []),
+    ("extrap", "+ extrapolated surface pressure",
+     variant(PAPER, *STABILISED, "mps.radius_density=3.1", "mps.compressibility=4.5e-10", "mps.gradient=corrected-minimum",
+             "mps.wall_collision_distance=-1", "mps.surface_pressure=extrapolated")),
+    ("default", "+ neighbour-count surface criterion 0.85 = **ringflow's defaults**", []),
 ]
 # Alternatives at the defaults' other settings.
 OTHERS = [
@@ -85,8 +89,14 @@ def run(case, out, overrides, threads, report_only, resume=False):
     cmd = [BINARY, "run", case, "--out", out, "--quiet", "--threads", str(threads)]
     for o in overrides:
         cmd += ["--set", o]
-    subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    s = json.load(open(os.path.join(out, "summary.json")))
+    r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    if not os.path.exists(done):  # refused by the scene (exit 2): nothing was written
+        os.makedirs(out, exist_ok=True)
+        message = (r.stderr.strip().splitlines() or ["no output"])[0]
+        s = {"status": "refused", "message": message, "simulated_time": 0.0, "wall_time_s": 0.0, "lost_particles": 0}
+        with open(done, "w") as f:
+            json.dump(s, f)
+    s = json.load(open(done))
     with open(os.path.join(out, "overrides.json"), "w") as f:
         json.dump(overrides, f)
     return s
@@ -115,6 +125,8 @@ max = [{tank}, 1.0]
 
 
 def status(s):
+    if s["status"] == "refused":
+        return "refused by the scene"
     return "ok" if s["status"] == "ok" else f"{s['status']} at t = {s['simulated_time']:.2f} s"
 
 

@@ -41,6 +41,7 @@ kernel = "standard"
 radius_density = 2.1
 gradient = "minimum"
 surface_pressure = "zero"
+surface_count_threshold = 0.0
 )") + kStandardSource + (sets_compressibility ? "" : "compressibility = 0.0\n") + extra_mps + R"(
 [[fluid_region]]
 min = [0.0, 0.0]

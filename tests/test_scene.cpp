@@ -71,6 +71,7 @@ TEST(Scene, DefaultsFollowTheInterfaces) {
   EXPECT_EQ(s.mps.gradient, GradientChoice::CorrectedMinimum);
   EXPECT_EQ(s.mps.surface_pressure, SurfacePressureChoice::Extrapolated);
   EXPECT_DOUBLE_EQ(s.mps.compressibility, 4.5e-10);
+  EXPECT_DOUBLE_EQ(s.mps.surface_count_threshold, 0.85);
   EXPECT_DOUBLE_EQ(s.mps.effective_surface_threshold(2), 0.97);
   EXPECT_DOUBLE_EQ(s.mps.effective_surface_threshold(3), 0.98);
   EXPECT_DOUBLE_EQ(s.mps.effective_wall_collision_distance(2), 0.7);

@@ -42,7 +42,8 @@ struct MpsParams {
   // The defaults are the configuration the study (docs/validation/mps.md) found best on the
   // resting column, the dam break and Taylor-Couette together: the stabilised MPS of the paper
   // (hyperbolic kernel, Eq. 11) with a number-density radius of 3.1 l0, the corrected gradient,
-  // the extrapolated surface pressure and water's compressibility. The paper's standard MPS is
+  // the extrapolated surface pressure, the neighbour-count surface criterion and water's
+  // compressibility. The paper's standard MPS is
   // cases/dam_break_2d_standard.toml.
   std::string kernel = "hyperbolic";
   Real radius_density = 3.1;    // in l0
@@ -51,7 +52,7 @@ struct MpsParams {
   mps::SourceTerm source = mps::KondoKoshizukaSource{};  // with its parameters (mps/source_terms.hpp)
   GradientChoice gradient = GradientChoice::CorrectedMinimum;  // the pressure gradient's form
   Real surface_threshold = 0.0;  // 0 = 0.97 (2D), 0.98 (3D)
-  Real surface_count_threshold = 0.0;  // 0 = off (Tanaka & Masunaga 2010's auxiliary count)
+  Real surface_count_threshold = 0.85;  // 0 = off (Tanaka & Masunaga 2010's auxiliary count)
   SurfacePressureChoice surface_pressure = SurfacePressureChoice::Extrapolated;
   // The velocity wall and body particles show the viscous term (Eq. 9): their own (the body's
   // rigid motion), or the no-slip extrapolation of Adami, Hu & Adams (2012).
