@@ -161,3 +161,35 @@ TEST(Probes, RestingColumnMeasuresEachParticlesPressureAgainstHydrostatics) {
   EXPECT_EQ(st.misfires, 201);  // one per step from t = 1 s (steps 200 ... 400)
   EXPECT_EQ(st.most_misfires, 1);
 }
+
+TEST(Probes, WaterHeightIsTheHighestFluidParticleNearTheGaugeLine) {
+  // A 3D column 6 l0 high at x in [0, 0.1), z in [0, 0.1) (l0 = 0.01 m): a gauge at its middle reads
+  // the top of the column, 0.06 m (the highest centre, 5.5 l0, plus l0/2).
+  const Real l0 = 0.01;
+  ParticleSet ps;
+  for (int k = 0; k < 10; ++k)
+    for (int j = 0; j < 6; ++j)
+      for (int i = 0; i < 10; ++i) ps.add({(i + 0.5) * l0, (j + 0.5) * l0, (k + 0.5) * l0}, ParticleKind::Fluid);
+  ps.add({0.05, 0.5, 0.05}, ParticleKind::Wall);  // not fluid: ignored
+  WaterHeightProbe probe;
+  probe.position = {0.05, 0.0, 0.05};
+  probe.radius = 2.0 * l0;
+  probe.spacing = l0;
+  probe.dimension = 3;
+  EXPECT_NEAR(probe.evaluate(ps), 0.06, 1e-12);
+  // Measured from the foot's height.
+  probe.position[1] = 0.02;
+  EXPECT_NEAR(probe.evaluate(ps), 0.04, 1e-12);
+  // Beyond the column (more than `radius` away in x or z): no water, 0.
+  probe.position = {0.3, 0.0, 0.05};
+  EXPECT_EQ(probe.evaluate(ps), 0.0);
+  probe.position = {0.05, 0.0, 0.3};
+  EXPECT_EQ(probe.evaluate(ps), 0.0);
+  // A drop high above the line counts (as in the public codes' gauges); in 2D z is ignored.
+  ps.add({0.06, 0.3, 0.05}, ParticleKind::Fluid);
+  probe.position = {0.05, 0.0, 0.05};
+  EXPECT_NEAR(probe.evaluate(ps), 0.305, 1e-12);
+  probe.dimension = 2;
+  probe.position = {0.05, 0.0, 5.0};
+  EXPECT_NEAR(probe.evaluate(ps), 0.305, 1e-12);
+}

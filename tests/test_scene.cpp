@@ -380,3 +380,19 @@ TEST(Scene, RestingColumnProbeKeys) {
   expect_error(text, "probe[0].settle_time", "must be in [0, end_time)", {"probe[0].settle_time=5"});
   expect_error(text, "probe[0].position", "unknown key", {"probe[0].position=[0.1, 0.1]"});
 }
+
+TEST(Scene, WaterHeightProbeKeys) {
+  const std::string text = std::string(kMinimal) + "\n[[probe]]\ntype = \"water_height\"\nname = \"H1\"\nposition = [0.3, 0.0]\n";
+  const Scene s = parse(text);
+  ASSERT_EQ(s.probes.size(), 1u);
+  EXPECT_EQ(s.probes[0].type, ProbeType::WaterHeight);
+  EXPECT_EQ(s.probes[0].name, "H1");
+  EXPECT_DOUBLE_EQ(s.probes[0].position[0], 0.3);
+  EXPECT_FALSE(s.probes[0].radius.has_value());  // 2 l0
+  const Scene again = parse_scene_text(resolved_scene_toml(s), "again.toml");
+  EXPECT_EQ(again.probes[0].type, ProbeType::WaterHeight);
+  EXPECT_DOUBLE_EQ(again.probes[0].position[0], 0.3);
+  expect_error(text, "probe[0].radius", "must be positive", {"probe[0].radius=0"});
+  expect_error(text, "probe[0].position", "expected 2 components", {"probe[0].position=[0.1, 0.1, 0.1]"});
+  expect_error(text, "probe[0].settle_time", "unknown key", {"probe[0].settle_time=0.1"});
+}

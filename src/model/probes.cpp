@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 
 #include "model/keys.hpp"
 #include "model/scene.hpp"
@@ -40,6 +41,20 @@ Real PressureProbe::evaluate(const ParticleSet& ps) const {
     sum_wp += w * ps.p[i];
   }
   return sum_w > 0.0 ? sum_wp / sum_w : 0.0;
+}
+
+Real WaterHeightProbe::evaluate(const ParticleSet& ps) const {
+  Real top = -std::numeric_limits<Real>::infinity();
+  const std::size_t n = ps.size();
+  const Real r2 = radius * radius;
+#pragma omp parallel for reduction(max : top) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!is_fluid(ps.kind[i])) continue;
+    const Real dx = ps.x[i] - position[0], dz = dimension == 3 ? ps.z[i] - position[2] : 0.0;
+    if (dx * dx + dz * dz >= r2) continue;
+    top = std::max(top, ps.y[i]);
+  }
+  return std::isfinite(top) ? std::max<Real>(0.0, top + 0.5 * spacing - position[1]) : 0.0;
 }
 
 std::vector<std::string> BodyLoadProbe::columns() const {
@@ -127,13 +142,14 @@ std::vector<std::string> ProbeSet::columns() const {
   for (const auto& p : body_loads)
     for (const auto& name : p.columns()) c.push_back(name);
   for (const auto& p : resting_columns) c.push_back(p.column);
+  for (const auto& p : water_heights) c.push_back(p.column);
   return c;
 }
 
 std::vector<std::uint8_t> ProbeSet::keeps_history() const {
   std::vector<std::uint8_t> keep(2 * surge_fronts.size() + pressures.size(), 1);  // a front: two columns
   for (const auto& p : body_loads) keep.resize(keep.size() + p.columns().size(), 0);
-  keep.resize(keep.size() + resting_columns.size(), 0);
+  keep.resize(keep.size() + resting_columns.size() + water_heights.size(), 0);
   return keep;
 }
 
@@ -146,6 +162,7 @@ void ProbeSet::evaluate(const ParticleSet& ps, Real time, const std::vector<Body
   for (const auto& p : pressures) out.push_back(p.evaluate(ps));
   for (const auto& p : body_loads) p.evaluate(loads[p.index], states[p.index], out);
   for (auto& p : resting_columns) out.push_back(p.evaluate(ps, time));
+  for (const auto& p : water_heights) out.push_back(p.evaluate(ps));
 }
 
 ProbeSet make_probes(const Scene& scene, const Vec3& fluid_min, const Vec3& fluid_max) {
@@ -189,6 +206,15 @@ ProbeSet make_probes(const Scene& scene, const Vec3& fluid_min, const Vec3& flui
       q.g = std::sqrt(gv[0] * gv[0] + gv[1] * gv[1] + gv[2] * gv[2]);
       q.rho_g = scene.fluid.density * q.g;
       set.resting_columns.push_back(q);
+    } else if (p.type == ProbeType::WaterHeight) {
+      WaterHeightProbe q;
+      q.name = p.name;
+      q.column = "water_height:" + p.name;
+      q.position = p.position;
+      q.radius = p.radius.value_or(2.0 * l0);
+      q.spacing = l0;
+      q.dimension = scene.simulation.dimension;
+      set.water_heights.push_back(q);
     } else if (p.type == ProbeType::Pressure) {
       PressureProbe q;
       q.name = p.name;
@@ -255,6 +281,10 @@ ProbeSpec parse_probe(Reader& r, const Scene& s, const std::filesystem::path& fi
     require(p.depth_fraction > 0.0 && p.depth_fraction <= 1.0, r, "depth_fraction", "must be in (0, 1]");
     p.interior_depth = r.real("interior_depth", p.interior_depth);
     require(p.interior_depth >= 0.0, r, "interior_depth", "must be >= 0 (spacings)");
+  } else if (p.type == ProbeType::WaterHeight) {
+    p.position = r.vec("position", d);
+    p.radius = r.optional_real("radius");
+    if (p.radius) require(*p.radius > 0.0, r, "radius", "must be positive");
   } else {
     p.position = r.vec("position", d);
     p.radius = r.optional_real("radius");
@@ -283,6 +313,9 @@ toml::table write_probe(const ProbeSpec& p, int d) {
     t.insert("sample_interval", p.sample_interval);
     t.insert("depth_fraction", p.depth_fraction);
     t.insert("interior_depth", p.interior_depth);
+  } else if (p.type == ProbeType::WaterHeight) {
+    t.insert("position", vector_array(p.position, d));
+    if (p.radius) t.insert("radius", *p.radius);
   } else {
     t.insert("position", vector_array(p.position, d));
     if (p.radius) t.insert("radius", *p.radius);

@@ -16,12 +16,13 @@
 
 namespace ringflow {
 
-enum class ProbeType { SurgeFront, Pressure, BodyLoad, RestingColumn };
+enum class ProbeType { SurgeFront, Pressure, BodyLoad, RestingColumn, WaterHeight };
 template <>
 struct ChoiceNames<ProbeType> {
   static constexpr std::array names{std::pair{ProbeType::SurgeFront, "surge_front"}, std::pair{ProbeType::Pressure, "pressure"},
                                     std::pair{ProbeType::BodyLoad, "body_load"},
-                                    std::pair{ProbeType::RestingColumn, "resting_column"}};
+                                    std::pair{ProbeType::RestingColumn, "resting_column"},
+                                    std::pair{ProbeType::WaterHeight, "water_height"}};
 };
 
 struct ProbeSpec {
@@ -34,9 +35,9 @@ struct ProbeSpec {
   std::optional<Real> floor;      // y of the floor
   std::optional<Real> column_width;  // L of Martin & Moyce; default: the fluid's extent along x
   std::string reference;          // CSV (T, Z) to validate against, resolved to an absolute path
-  // pressure
+  // pressure; water_height (position: the gauge's foot on the floor, radius: about its vertical line)
   Vec3 position{};
-  std::optional<Real> radius;     // [m]; default r_e of the number density
+  std::optional<Real> radius;     // [m]; default r_e of the number density (water_height: 2 l0)
   bool hydrostatic = false;       // expected = "hydrostatic": compare the mean with rho g (H - y)
   std::optional<Real> settle_time;  // statistics from this time on [s]; default end_time / 2
   Real noise_window = 0.05;       // width of the moving average the noise is measured about [s]
@@ -74,6 +75,19 @@ struct PressureProbe {
   kernels::MpsWeight weight;
   bool hydrostatic = false;
   Real settle_time = 0.0, noise_window = 0.05;
+  Real evaluate(const ParticleSet& ps) const;
+};
+
+// Water height at a vertical gauge: the highest fluid particle whose horizontal distance (in x
+// and z; in 2D along x) from the gauge's line through `position` is below `radius`, plus l0/2 for
+// the particle's extent, less the foot's height position[1]; 0 when no fluid particle is near the
+// line. Like the wave gauges of the public codes it counts every particle above the gauge, a
+// detached drop included. Column `column` [m].
+struct WaterHeightProbe {
+  std::string name, column;
+  Vec3 position{};
+  Real radius = 0.0, spacing = 0.0;
+  int dimension = 2;
   Real evaluate(const ParticleSet& ps) const;
 };
 
@@ -131,6 +145,7 @@ struct ProbeSet {
   std::vector<PressureProbe> pressures;
   std::vector<BodyLoadProbe> body_loads;
   std::vector<RestingColumnProbe> resting_columns;
+  std::vector<WaterHeightProbe> water_heights;
   // The columns in order, and which of them keep a history (the surge fronts and pressures: their
   // validation reads it).
   std::vector<std::string> columns() const;
