@@ -66,13 +66,12 @@ LADDER = [
              "mps.wall_collision_distance=-1", "mps.surface_pressure=extrapolated")),
     ("default", "+ neighbour-count surface criterion 0.85 = **ringflow's defaults**", []),
 ]
-# Alternatives at the defaults' other settings.
+# Alternatives at the defaults' other settings. (The kondo kernel with Eq. 11 is refused by the
+# scene since issue 12; its runs before the refusal are in docs/validation/mps-column-findings.md.)
 OTHERS = [
     ("default_standard", "defaults with the standard kernel and Eq. 10 x 0.2 (the claim's partner)",
      ["mps.kernel=standard", "mps.source=standard", "mps.source_relaxation=0.2"]),
-    ("default_kondo", "defaults with the kondo kernel", ["mps.kernel=kondo"]),
     ("default_consistent", "defaults with gradient = corrected (p_hat = p_i)", ["mps.gradient=corrected"]),
-    ("paper_kondo", "the paper's stabilised MPS with the kondo kernel", variant(PAPER, "mps.kernel=kondo", STABILISED[1])),
 ]
 FINE = [("default_4mm", "ringflow's defaults, l0 = 4 mm", ["simulation.spacing=0.004"]),
         ("standard_4mm", "standard MPS, l0 = 4 mm", PAPER + ["simulation.spacing=0.004"])]
