@@ -355,8 +355,9 @@ void MpsSolver::assemble_pressure_system(Real dt) {
 // pressure is low by rho g l0/2 everywhere), and a particle that crosses the surface threshold
 // jumps between p = 0 and the interior value, kicking the surface.
 void MpsSolver::surface_dirichlet_values() {
+  // With p = 0 on the surface the values stay the zeros they were sized with: nothing to do.
+  if (!s_.extrapolate_surface_pressure) return;
   const std::size_t n = ps_.size();
-  const bool extrapolate = s_.extrapolate_surface_pressure;
   const auto& g = s_.gradient_lattice;
   const Real re_n2 = s_.density_lattice.re * s_.density_lattice.re, re_g2 = g.re * g.re;
   const Real half_spacing = 0.5 * s_.spacing;
@@ -367,7 +368,7 @@ void MpsSolver::surface_dirichlet_values() {
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       dirichlet_[i] = 0.0;
-      if (!extrapolate || row_of_[i] >= 0 || !is_fluid(ps_.kind[i])) continue;
+      if (row_of_[i] >= 0 || !is_fluid(ps_.kind[i])) continue;
       Real sx = 0.0, sy = 0.0, sz = 0.0;  // towards the neighbours
       Real gx = 0.0, gy = 0.0, gz = 0.0;  // the gradient's pair sum
       for (std::uint32_t k = nl.offsets[i]; k < nl.near_end[i]; ++k) {
