@@ -471,8 +471,8 @@ struct GuardedBody {
 
 class BodyGuard final : public PenetrationGuard {
  public:
-  BodyGuard(std::vector<GuardedBody> bodies, Real l0, Real tolerance, int d)
-      : bodies_(std::move(bodies)), offset_(0.5 * l0), tolerance2_(tolerance * tolerance), d_(d) {}
+  BodyGuard(std::vector<GuardedBody> bodies, Real tolerance, int d)
+      : bodies_(std::move(bodies)), tolerance_(tolerance), tolerance2_(tolerance * tolerance), d_(d) {}
 
   std::size_t correct(ParticleSet& ps, const std::vector<BodyState>& states) override {
     for (const auto& b : bodies_)
@@ -495,7 +495,12 @@ class BodyGuard final : public PenetrationGuard {
         if (!b.shape->penetration(q, c, nr)) continue;
         const Vec3 depth = q - c;
         if (dot(depth, depth) <= tolerance2_) continue;  // not yet past the wall layer's mid-line
-        x = st.place(c + nr * offset_);
+        // Back along the normal to the tolerance depth, no further: the least move that stops
+        // the particle going deeper. Putting it out at the surface + l0/2 moved particles that
+        // sat in the notches of a turning lattice body (0.5-0.6 l0 below the mesh surface) by
+        // about l0, onto a fluid neighbour, and the pair's pressure and collision then kicked
+        // both (the 2D pump slice's blow-up, docs/pump.md).
+        x = st.place(c - nr * tolerance_);
         if (d_ == 2) x[2] = 0.0;
         const auto& r = st.rotation;
         Vec3 nw{r[0] * nr[0] + r[1] * nr[1] + r[2] * nr[2], r[3] * nr[0] + r[4] * nr[1] + r[5] * nr[2],
@@ -528,7 +533,7 @@ class BodyGuard final : public PenetrationGuard {
 
  private:
   std::vector<GuardedBody> bodies_;
-  Real offset_;
+  Real tolerance_;   // depth below the surface that a particle is held at
   Real tolerance2_;  // squared depth below the surface that counts as a penetration
   int d_;
 };
@@ -560,7 +565,7 @@ std::unique_ptr<PenetrationGuard> make_penetration_guard(const Scene& scene, Rea
     bodies.push_back(std::move(g));
   }
   if (bodies.empty()) return nullptr;
-  return std::make_unique<BodyGuard>(std::move(bodies), l0, tolerance * l0, d);
+  return std::make_unique<BodyGuard>(std::move(bodies), tolerance * l0, d);
 }
 
 }  // namespace ringflow::geometry

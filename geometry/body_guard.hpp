@@ -1,7 +1,7 @@
 #pragma once
 // The penetration guard (core/bodies.hpp: PenetrationGuard) over the moving [[body]]s of a scene:
-// a fluid particle that ended a step inside a body's material is put back onto the surface, at
-// the nearest surface point + l0/2 along the normal (from the material into the fluid), and the
+// a fluid particle that ended a step deeper inside a body's material than the tolerance is moved
+// back along the normal to that depth below the nearest surface point (the least move), and the
 // normal component of its velocity relative to the body there (BodyState::velocity_at) is set to
 // zero (the tangential part is kept). Everything is done in the body's reference frame (the shape
 // as written in the scene, BodyState::to_reference / place).

@@ -92,7 +92,7 @@ struct Probe {
 // Places the probes (world = state.place(reference)), each with a velocity, plus a wall particle
 // at the first inside probe; runs the guard; checks positions, velocities and the count.
 void check(PenetrationGuard& guard, const std::vector<Probe>& probes, const BodyState& st, std::size_t body_index, int d,
-           double l0) {
+           double /*l0*/) {
   ParticleSet ps;
   std::vector<Vec3> v0;
   std::size_t expected = 0;
@@ -126,7 +126,7 @@ void check(PenetrationGuard& guard, const std::vector<Probe>& probes, const Body
       EXPECT_EQ(ps.vz[i], before.vz[i]) << "probe " << i;
       continue;
     }
-    const Vec3 want = st.place(p.surface + p.normal * (0.5 * l0));
+    const Vec3 want = st.place(p.surface);  // tolerance 0: held on the surface
     for (int a = 0; a < 3; ++a) EXPECT_NEAR(x[a], d == 2 && a == 2 ? 0.0 : want[a], kTol) << "probe " << i << " axis " << a;
     const Vec3 n = rotate(st, p.normal);
     const Vec3 vb = st.velocity_at(x);
@@ -257,6 +257,41 @@ TEST(BodyGuard, RotatingCylinder2D) {
     pc.push_back({c + u * (R - 0.01 * l0), false});
   }
   check(*g2, pc, state_2d(), 0, 2, l0);
+}
+
+// With the scene's tolerance (l0/2) a particle deeper than that is moved back to l0/2 below the
+// surface, no further: a particle in a notch of a turning lattice body, 0.6 l0 deep, moves by
+// 0.1 l0, not by the l0 that putting it out at the surface + l0/2 took (onto its fluid
+// neighbour: the 2D pump slice's blow-up, docs/pump.md). Shallower particles stay.
+TEST(BodyGuard, DefaultToleranceHoldsADeepParticleAtHalfASpacingWithTheLeastMove) {
+  const double l0 = 0.001, R = 0.02;
+  const Vec3 c{0.012, -0.005, 0.0};
+  Scene s = scene_of(2, l0);
+  s.bodies.push_back(rotating("rotor", cylinder(c, R, "solid")));
+  auto guard = make_penetration_guard(s);
+  ASSERT_NE(guard, nullptr);
+  const BodyState st = state_of(c, c, {0, 0, 1}, 0.4, {}, {0, 0, 40.0});
+  const Vec3 u{std::cos(0.9), std::sin(0.9), 0.0};
+  ParticleSet ps;
+  for (const double depth : {0.6, 0.4, 1.3}) {
+    ps.add(st.place(c + u * (R - depth * l0)), ParticleKind::Fluid);
+    ps.vx.back() = -0.5 * u[0];  // moving into the body
+    ps.vy.back() = -0.5 * u[1];
+  }
+  const ParticleSet before = ps;
+  EXPECT_EQ(guard->correct(ps, {st}), 2u);
+  auto depth_of = [&](std::size_t i) { return (R - std::hypot(ps.x[i] - c[0], ps.y[i] - c[1])) / l0; };
+  EXPECT_NEAR(depth_of(0), 0.5, 1e-9);
+  EXPECT_NEAR(std::hypot(ps.x[0] - before.x[0], ps.y[0] - before.y[0]), 0.1 * l0, 1e-9);
+  EXPECT_EQ(ps.x[1], before.x[1]);
+  EXPECT_EQ(ps.y[1], before.y[1]);
+  EXPECT_NEAR(depth_of(2), 0.5, 1e-9);
+  // No normal velocity relative to the body is left (the rotor's surface moves tangentially).
+  for (const std::size_t i : {0u, 2u}) {
+    const Vec3 x{ps.x[i], ps.y[i], 0.0}, vb = st.velocity_at(x);
+    const Vec3 n = unit(Vec3{ps.x[i] - c[0], ps.y[i] - c[1], 0.0});
+    EXPECT_NEAR(dot(Vec3{ps.vx[i], ps.vy[i], 0.0} - vb, n), 0.0, 1e-12) << i;
+  }
 }
 
 TEST(BodyGuard, RotatingCylinder3DSideAndCaps) {
@@ -444,12 +479,14 @@ TEST(BodyGuard, MeshIn2DIsTheDistanceToTheCut) {
   std::filesystem::remove_all(dir);
 }
 
-// The pump's impeller: lattice points in the body frame classified by the inside test; the
-// guard corrects exactly those inside, to l0/2 outside the surface, and leaves the rest.
+// The pump's impeller: lattice points in the body frame classified by the inside test. With
+// tolerance 0 the guard corrects exactly those inside, onto the surface, and leaves the rest;
+// with the scene's tolerance (l0/2) it corrects those deeper than l0/2 and holds them at l0/2.
 void impeller_lattice(int d, double l0, double angle) {
   Scene s = scene_of(d, l0);
   s.bodies.push_back(rotating("impeller", mesh_wall(kImpeller, "solid")));
   auto guard = make_penetration_guard(s, 0.0);
+  auto held = make_penetration_guard(s);
   ASSERT_NE(guard, nullptr);
   std::printf("  %s\n", guard->describe()[0].c_str());
   const TriangleMesh mesh = load_scene_mesh(*s.bodies[0].geometry.mesh, d, "body[0]");
@@ -462,16 +499,19 @@ void impeller_lattice(int d, double l0, double angle) {
   const std::vector<std::uint8_t> inside = inside_points(mesh, points, true);
   const BodyState st = state_of({0.008, 0, 0}, {0.008, 0.001, 0}, {0, 0, 1}, angle, {}, {0, 0, 200.0});
   ParticleSet ps;
-  std::size_t n_inside = 0;
+  std::size_t n_inside = 0, n_deep = 0;
   for (std::size_t i = 0; i < points.size(); ++i) {
     ps.add(st.place(points[i]), ParticleKind::Fluid);
     n_inside += inside[i];
+    n_deep += inside[i] && dist.distance(points[i]) > 0.5 * l0;
   }
+  ParticleSet ps_held = ps;
   const ParticleSet before = ps;
   EXPECT_EQ(guard->correct(ps, {st}), n_inside);
+  EXPECT_EQ(held->correct(ps_held, {st}), n_deep);
   ASSERT_GT(n_inside, 100u);
-  std::vector<Vec3> after;
-  std::size_t shallow = 0, shallow_exact = 0;
+  ASSERT_GT(n_deep, 50u);
+  std::size_t at_half = 0;
   double farthest = 0.0;
   for (std::size_t i = 0; i < points.size(); ++i) {
     if (!inside[i]) {
@@ -480,25 +520,23 @@ void impeller_lattice(int d, double l0, double angle) {
       ASSERT_EQ(ps.z[i], before.z[i]);
       continue;
     }
-    const Vec3 q = st.to_reference({ps.x[i], ps.y[i], ps.z[i]});
-    after.push_back({q[0], q[1], d == 2 ? 0.0 : q[2]});
-    const double e = dist.distance(after.back());
-    farthest = std::max(farthest, e);
-    if (dist.distance(points[i]) < 0.5 * l0) {  // a penetration of up to l0/2, as in a step
-      ++shallow;
-      shallow_exact += std::abs(e - 0.5 * l0) < 1e-9;
+    Vec3 q = st.to_reference({ps.x[i], ps.y[i], ps.z[i]});
+    if (d == 2) q[2] = 0.0;
+    farthest = std::max(farthest, dist.distance(q));
+    if (dist.distance(points[i]) <= 0.5 * l0) {  // shallow: the held guard leaves it
+      ASSERT_EQ(ps_held.x[i], before.x[i]);
+      continue;
     }
+    Vec3 qh = st.to_reference({ps_held.x[i], ps_held.y[i], ps_held.z[i]});
+    if (d == 2) qh[2] = 0.0;
+    at_half += std::abs(dist.distance(qh) - 0.5 * l0) < 1e-9;
   }
-  // Never farther than l0/2 from the surface; exactly l0/2 except where the nearest point lies
-  // within l0/2 of a concave corner (blade roots), where another face is nearer.
-  EXPECT_LT(farthest, 0.5 * l0 + 1e-9);
-  EXPECT_GT(static_cast<double>(shallow_exact), 0.9 * static_cast<double>(shallow));
-  const std::vector<std::uint8_t> still = inside_points(mesh, after, true);
-  std::size_t still_inside = 0;
-  for (auto f : still) still_inside += f;
-  EXPECT_EQ(still_inside, 0u);
-  std::printf("  %zu points, %zu inside corrected, none left inside; of %zu within l0/2 of the surface %zu end exactly at l0/2\n",
-              points.size(), n_inside, shallow, shallow_exact);
+  // On the surface (the nearest point of a face); held ones exactly l0/2 below it except where
+  // the nearest point lies within l0/2 of a concave corner (blade roots), where another face is nearer.
+  EXPECT_LT(farthest, 1e-9);
+  EXPECT_GT(static_cast<double>(at_half), 0.9 * static_cast<double>(n_deep));
+  std::printf("  %zu points, %zu inside put on the surface; %zu deeper than l0/2, %zu of them held exactly at l0/2\n",
+              points.size(), n_inside, n_deep, at_half);
 }
 
 TEST(BodyGuard, ImpellerMesh3D) { impeller_lattice(3, 0.002, 0.37); }

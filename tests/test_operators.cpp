@@ -7,6 +7,7 @@
 #include "kernels/registry.hpp"
 #include "mps/lattice.hpp"
 #include "mps/operators.hpp"
+#include "mps/source_terms.hpp"
 #include "neighbor/cell_list.hpp"
 
 using namespace ringflow;
@@ -224,4 +225,32 @@ TEST(MpsOperators, GradientCorrectionKeepsEquationEightWhereTheMomentMatrixIsSin
     EXPECT_TRUE(std::isfinite(corrected[i]));
     EXPECT_DOUBLE_EQ(corrected[i], plain[i]);
   }
+}
+
+// Eq. (11) in its variable-step form (mps/source_terms.hpp): for a constant step it is the printed
+// equation; for a number density that changes at a steady rate, its second difference is zero
+// whatever the ratio of the two steps (the printed form, read with the current step only, is not:
+// a step cut to a quarter multiplied the history term by 16 and made the pump slice's pressure jump).
+TEST(MpsSources, KondoKoshizukaIsEquationElevenAtAConstantStepAndExactForASteadyRate) {
+  const mps::KondoKoshizukaSource kk{0.5, 0.05};
+  const double n0 = 6.5, nk = 6.47, nk1 = 6.52, ns = 6.41, dt = 2e-4;
+  const double printed = ((ns - 2.0 * nk + nk1) + 0.5 * (nk - nk1) + 0.05 * (nk - n0)) / (n0 * dt * dt);
+  EXPECT_NEAR(kk.rhs(ns, nk, nk1, n0, kk.scale(dt, dt)), printed, 1e-9 * std::abs(printed));
+  EXPECT_NEAR(kk.rhs(ns, nk, nk1, n0, kk.scale(dt, 0.0)), printed, 1e-9 * std::abs(printed));  // first step: r = 1
+
+  const mps::KondoKoshizukaSource second_difference{0.0, 0.0};
+  const double rate = -40.0;  // dn/dt [1/s]
+  for (const double ratio : {0.25, 1.0, 3.0}) {
+    const double dt_last = 1e-4, step = ratio * dt_last;
+    const double n_k1 = 6.5, n_k = n_k1 + rate * dt_last, n_star = n_k + rate * step;
+    EXPECT_NEAR(second_difference.rhs(n_star, n_k, n_k1, n0, second_difference.scale(step, dt_last)), 0.0, 1e-6) << ratio;
+    // The printed form sees a spurious acceleration of the density when the step changes.
+    const double printed_form = (n_star - 2.0 * n_k + n_k1) / (n0 * step * step);
+    if (ratio != 1.0) EXPECT_GT(std::abs(printed_form), 1e3) << ratio;
+  }
+  // The history term scales with r: halving the step halves its share of n0 dt^2 times the source.
+  const mps::KondoKoshizukaSource damping{0.5, 0.0};
+  const double d1 = damping.rhs(nk, nk, nk1, n0, damping.scale(dt, dt)) * dt * dt;
+  const double d2 = damping.rhs(nk, nk, nk1, n0, damping.scale(0.5 * dt, dt)) * (0.25 * dt * dt);
+  EXPECT_NEAR(d2, 0.5 * d1, 1e-12);
 }

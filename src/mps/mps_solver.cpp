@@ -108,7 +108,10 @@ void MpsSolver::build_pipeline() {
   }
   if (needs_history(s_.source))
     pipeline_.add("density_history", "the number densities n^k, n^(k-1) at the step's end (for Eq. 11)",
-                  [this](Real) { update_density_history(); });
+                  [this](Real dt) {
+                    update_density_history();
+                    last_dt_ = dt;  // the length of the step that n^k - n^(k-1) spans
+                  });
 }
 
 Real MpsSolver::stable_dt(Real u_max, Real cfl, Real dt_max) const {
@@ -415,7 +418,7 @@ void MpsSolver::assemble_rows(const W& w, const S& source, Real dt) {
   const Real coef = 2.0 * s_.dimension / (s_.laplacian_lattice.lambda * s_.laplacian_lattice.n0 * s_.density);
   const Real diag_extra = s_.compressibility / (dt * dt);
   const Real n0 = s_.density_lattice.n0;
-  const Real source_scale = source.scale(dt);
+  const auto source_scale = source.scale(dt, last_dt_);
   const bool sort_rows = s_.preconditioner == Preconditioner::IncompleteCholesky;
 #pragma omp parallel for schedule(static)
   for (std::int64_t r = 0; r < rows_i; ++r) {

@@ -160,6 +160,7 @@ class MpsSolver {
   const std::vector<BodyState>* body_states_ = nullptr;
   ReactionBuffer reactions_;
   Real dissipation_ = 0.0, pressure_power_ = 0.0, collision_power_ = 0.0, rigid_power_ = 0.0;
+  Real last_dt_ = 0.0;  // the last completed step's length (Eq. 11's history rate); 0 before the first
 };
 
 }  // namespace ringflow::mps

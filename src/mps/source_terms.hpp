@@ -44,14 +44,17 @@ struct StandardSource {
     os << ")";
     return os.str();
   }
-  // scale = relaxation / dt^2, computed once per assembly.
-  Real scale(Real dt) const { return relaxation / (dt * dt); }
+  // scale = relaxation / dt^2, computed once per assembly (the last step's length plays no part).
+  Real scale(Real dt, Real /*dt_last*/) const { return relaxation / (dt * dt); }
   Real rhs(Real n_star, Real /*n_k*/, Real /*n_k1*/, Real n0, Real scale) const { return (n_star - n0) / n0 * scale; }
 };
 
 // Eq. (11), Kondo & Koshizuka 2011: the second difference of n over the last two steps plus
-// beta times the first difference and gamma times the deviation from n0, over n0 dt^2. Every
-// term uses the current dt: the second difference assumes a constant step (docs/theory.md).
+// beta times the first difference and gamma times the deviation from n0, over n0 dt^2, in its
+// variable-step form (docs/theory.md): the history difference n^k - n^(k-1) is a rate over the
+// last step's length, so it enters scaled by r = dt / dt_last. With a constant step (r = 1) this
+// is Eq. 11 as printed; without r, a step cut by the CFL rule to a quarter multiplies the history
+// term by 16 and the pressure jumps (measured on the 2D pump slice, docs/pump.md).
 struct KondoKoshizukaSource {
   Real beta = 0.5, gamma = 0.05;
   static constexpr std::string_view name = "kondo-koshizuka";
@@ -65,9 +68,15 @@ struct KondoKoshizukaSource {
     os << "Kondo-Koshizuka source (Eq. 11, beta = " << beta << ", gamma = " << gamma << ")";
     return os.str();
   }
-  Real scale(Real dt) const { return dt; }
-  Real rhs(Real n_star, Real n_k, Real n_k1, Real n0, Real dt) const {
-    return ((n_star - 2.0 * n_k + n_k1) + beta * (n_k - n_k1) + gamma * (n_k - n0)) / (n0 * dt * dt);
+  struct Scale {
+    Real inv_dt2;  // 1 / dt^2
+    Real ratio;    // r = dt / dt_last
+  };
+  Scale scale(Real dt, Real dt_last) const { return {1.0 / (dt * dt), dt_last > 0.0 ? dt / dt_last : 1.0}; }
+  // [(n* - n^k) - (1 - beta) r (n^k - n^(k-1)) + gamma (n^k - n0)] / (n0 dt^2); for r = 1 the
+  // printed (n* - 2 n^k + n^(k-1)) + beta (n^k - n^(k-1)) + gamma (n^k - n0).
+  Real rhs(Real n_star, Real n_k, Real n_k1, Real n0, const Scale& sc) const {
+    return ((n_star - n_k) - (1.0 - beta) * sc.ratio * (n_k - n_k1) + gamma * (n_k - n0)) * sc.inv_dt2 / n0;
   }
 };
 

@@ -114,8 +114,11 @@ bool Simulation::step() {
   // The CFL condition also holds for the fastest body surface (an impeller spins up fluid at rest).
   vmax = std::max(vmax, coupling_.max_surface_speed());
   Real dt = method_->stable_dt(vmax, sim.cfl, sim.dt_max);
-  if (time_ + dt > t_end) dt = t_end - time_;
-  if (t_end - (time_ + dt) < 1e-3 * dt) dt = t_end - time_;  // no sliver of a last step
+  // No sliver of a last step: the remainder is split over two steps once it is under two. MPS
+  // reads the step in its source (1/dt^2), and a step cut to a sliver makes the pressure jump.
+  const Real left = t_end - time_;
+  if (left <= dt * (1.0 + 1e-9)) dt = left;
+  else if (left < 2.0 * dt) dt = 0.5 * left;
   dt_ = dt;
 
   last_good_.assign_state(ps);
