@@ -44,6 +44,8 @@ add_library(ringflow_core
   src/model/motions.cpp
   src/model/probes.cpp
   src/model/overrides.cpp
+  src/model/pump.cpp
+  src/model/water_ring.cpp
   src/io/hdf5_writer.cpp
   src/io/text_output.cpp
   src/io/reference_data.cpp

@@ -1,6 +1,9 @@
 #include "geometry/pump.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <random>
+#include <system_error>
 #include <stdexcept>
 #include <vector>
 
@@ -8,13 +11,8 @@ namespace ringflow::geometry {
 
 namespace {
 constexpr Real kPi = 3.14159265358979323846;
-Real rad(Real deg) { return deg * kPi / 180.0; }
 
-// The angle between the blade and the radial direction grows linearly from 0 at the hub to
-// blade_angle at the tip: psi(r). The centreline obeys r dtheta/dr = tan(psi).
-Real psi(const PumpParams& p, Real r) {
-  return rad(p.blade_angle) * (r - p.hub_radius) / (p.impeller_radius - p.hub_radius);
-}
+Real psi(const PumpParams& p, Real r) { return ringflow::blade_psi(p, r); }
 
 struct P2 {
   Real x, y;
@@ -35,36 +33,11 @@ TriangleMesh extrude(const std::vector<P2>& pts, const std::vector<Triangle>& ca
 }  // namespace
 
 void validate(const PumpParams& p) {
-  if (p.blades < 1) throw std::invalid_argument("--blades: must be at least 1");
-  if (!(p.hub_radius > 0.0)) throw std::invalid_argument("--hub-radius: must be positive");
-  if (!(p.impeller_radius > p.hub_radius)) throw std::invalid_argument("--impeller-radius: must exceed the hub radius");
-  if (!(p.length > 0.0)) throw std::invalid_argument("--length: must be positive");
-  if (!(p.blade_thickness > 0.0)) throw std::invalid_argument("--blade-thickness: must be positive");
-  if (!(p.clearance >= 0.0)) throw std::invalid_argument("--clearance: must not be negative");
-  if (!(p.eccentricity >= 0.0)) throw std::invalid_argument("--eccentricity: must not be negative");
-  if (!(std::abs(p.blade_angle) <= 75.0)) throw std::invalid_argument("--blade-angle: must lie within [-75, 75] degrees");
-  if (!(p.impeller_radius + p.eccentricity < p.casing_radius))
-    throw std::invalid_argument("--casing-radius: the impeller (radius + eccentricity) must fit inside the casing");
-  // Blades may not touch each other on the hub: their roots take 2 asin(t / 2 r_h) each.
-  if (!(p.blade_thickness < 2.0 * p.hub_radius) ||
-      !(p.blades * 2.0 * std::asin(p.blade_thickness / (2.0 * p.hub_radius)) < 1.6 * kPi))
-    throw std::invalid_argument("--blade-thickness: the blades overlap on the hub (too many or too thick)");
-  if (p.hub_segments < 8 || p.blade_segments < 1 || p.casing_segments < 8)
-    throw std::invalid_argument("segments: too few facets");
-}
-
-Real blade_turn(const PumpParams& p, Real r) {
-  // Simpson's rule on dtheta/dr = tan(psi(r)) / r from the hub to r.
-  if (p.blade_angle == 0.0 || r <= p.hub_radius) return 0.0;
-  const int n = 64;
-  const Real h = (r - p.hub_radius) / n;
-  Real s = 0.0;
-  for (int i = 0; i <= n; ++i) {
-    const Real ri = p.hub_radius + i * h;
-    const Real f = std::tan(psi(p, ri)) / ri;
-    s += f * (i == 0 || i == n ? 1.0 : (i % 2 ? 4.0 : 2.0));
+  if (const auto problem = check_pump(p)) {
+    std::string flag = "--" + problem->key;
+    std::replace(flag.begin(), flag.end(), '_', '-');
+    throw std::invalid_argument(flag + ": " + problem->reason);
   }
-  return s * h / 3.0;
 }
 
 TriangleMesh make_impeller(const PumpParams& p) {
@@ -162,6 +135,20 @@ void write_pump_geometry(const PumpParams& p, const std::filesystem::path& dir) 
   std::filesystem::create_directories(dir);
   write_stl_binary(impeller, dir / "impeller.stl", "ringflow impeller");
   write_stl_binary(casing, dir / "casing.stl", "ringflow casing");
+}
+
+void ensure_pump_meshes(const PumpParams& p, const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  if (fs::exists(dir / "impeller.stl") && fs::exists(dir / "casing.stl")) return;
+  fs::create_directories(dir.parent_path());
+  std::random_device rd;
+  const fs::path tmp = dir.parent_path() / (dir.filename().string() + ".tmp" + std::to_string(rd()));
+  write_pump_geometry(p, tmp);
+  std::error_code ec;
+  fs::rename(tmp, dir, ec);  // another run may have put the same meshes there first
+  if (ec) fs::remove_all(tmp, ec);
+  if (!fs::exists(dir / "impeller.stl") || !fs::exists(dir / "casing.stl"))
+    throw std::runtime_error("cannot write the pump meshes into " + dir.string());
 }
 
 }  // namespace ringflow::geometry

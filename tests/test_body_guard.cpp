@@ -37,7 +37,7 @@ using namespace ringflow;
 using namespace ringflow::geometry;
 
 namespace {
-const std::filesystem::path kImpeller = std::filesystem::path(RINGFLOW_SOURCE_DIR) / "meshes" / "impeller.stl";
+const std::filesystem::path kImpeller = std::filesystem::path(RINGFLOW_SOURCE_DIR) / "meshes" / "variants" / "r50_gap2mm" / "impeller.stl";  // axis at 8 mm
 constexpr double kTol = 1e-12;
 
 

@@ -137,7 +137,7 @@ TEST(GeometryScene, MeshFluidRegionFillsTheInside) {
 
 TEST(GeometryScene, TwoDimensionalPumpSliceRuns) {
   const auto dir = test::temp_dir("geo_scene_2d");
-  const std::string meshes = std::string(RINGFLOW_SOURCE_DIR) + "/meshes/";
+  const std::string meshes = std::string(RINGFLOW_SOURCE_DIR) + "/meshes/variants/r50_gap2mm/";
   const std::string text = header(2, 0.004) +
                            "[[fluid_region]]\nmin = [-0.06, -0.06]\nmax = [0.06, -0.025]\n"
                            "[[wall]]\nshape = \"mesh\"\nmesh = \"" + meshes + "casing.stl\"\nrole = \"container\"\n"
@@ -206,7 +206,7 @@ TEST(GeometryScene, CylinderAndAnnulusFluidRegions) {
 
 TEST(GeometryScene, WaterRingInThePumpIsTheAnnulusMinusTheImpeller) {
   CacheDir cache;
-  const std::string meshes = std::string(RINGFLOW_SOURCE_DIR) + "/meshes/";
+  const std::string meshes = std::string(RINGFLOW_SOURCE_DIR) + "/meshes/variants/r50_gap2mm/";
   const double l0 = 0.002;
   const std::string text = header(2, l0) +
                            "[[fluid_region]]\nshape = \"annulus\"\ncenter = [0.0, 0.0]\ninner_radius = 0.045\nouter_radius = 0.06\n"

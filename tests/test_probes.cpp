@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
 #include "sim/probes.hpp"
 
@@ -192,4 +193,82 @@ TEST(Probes, WaterHeightIsTheHighestFluidParticleNearTheGaugeLine) {
   probe.dimension = 2;
   probe.position = {0.05, 0.0, 5.0};
   EXPECT_NEAR(probe.evaluate(ps), 0.305, 1e-12);
+}
+
+// The water_ring probe on particle sets of known shape (model/probes.hpp: WaterRingProbe).
+TEST(WaterRing, RingMeasuresOfKnownShapes) {
+  const double l0 = 0.001, R = 0.06, a = 0.045;
+  auto ring = [&](double e) {  // water between the casing and a circle of radius a centred at (e, 0)
+    ParticleSet ps;
+    for (double y = -R + 0.5 * l0; y < R; y += l0)
+      for (double x = -R + 0.5 * l0; x < R; x += l0)
+        if (x * x + y * y < R * R && (x - e) * (x - e) + y * y >= a * a) ps.add({x, y, 0.0}, ParticleKind::Fluid);
+    return ps;
+  };
+  WaterRingProbe q;
+  q.name = "ring";
+  q.casing_radius = R;
+  q.spacing = l0;
+  q.reserve();
+  std::vector<double> out;
+  const std::vector<BodyLoad> loads;
+  const std::vector<BodyState> states;
+  q.evaluate(ring(0.0), 0.0, loads, states, out);
+  ASSERT_EQ(out.size(), 3u);
+  EXPECT_GT(out[0], 0.99);                 // ring_fraction
+  EXPECT_NEAR(out[1], a, 0.3 * l0);        // ring_inner_radius
+  EXPECT_LT(out[2], 0.2 * l0);             // ring_offset
+  out.clear();
+  q.evaluate(ring(0.003), 0.01, loads, states, out);
+  EXPECT_NEAR(out[2], 0.003, 0.1 * 0.003);  // the fitted circle's offset
+  EXPECT_NEAR(out[1], a, 0.5 * l0);
+  EXPECT_LT(out[0], 0.97);                  // water inside the uniform ring's band
+  // Water in a heap at the bottom is no ring.
+  ParticleSet heap;
+  for (double y = -R + 0.5 * l0; y < -0.02; y += l0)
+    for (double x = -R + 0.5 * l0; x < R; x += l0)
+      if (x * x + y * y < R * R) heap.add({x, y, 0.0}, ParticleKind::Fluid);
+  out.clear();
+  q.evaluate(heap, 0.02, loads, states, out);
+  EXPECT_LT(out[0], 0.6);
+  EXPECT_GT(out[2], 0.01);
+  const auto summary = q.summary();
+  EXPECT_NEAR(summary.formed_time, 0.0, 1e-12);  // ring_fraction >= 0.9 at the first sample
+  EXPECT_EQ(summary.samples, 3u);
+  ASSERT_EQ(summary.inner_radius_by_angle.size(), 36u);
+}
+
+TEST(WaterRing, GasCellsAreTheFreeCellLessItsWater) {
+  const double l0 = 0.0005;
+  PumpParams p;
+  WaterRingProbe q;
+  q.name = "ring";
+  q.casing_radius = p.casing_radius;
+  q.spacing = l0;
+  q.has_impeller = true;
+  q.pump = p;
+  const double annulus = std::numbers::pi * (p.impeller_radius * p.impeller_radius - p.hub_radius * p.hub_radius);
+  q.cell_free = (annulus - (impeller_area(p) - std::numbers::pi * p.hub_radius * p.hub_radius)) / p.blades;
+  q.reserve();
+  BodyState st;  // the impeller turned by 10 degrees about its axis at (e, 0)
+  const double turn = 10.0 * std::numbers::pi / 180.0;
+  st.reference_center = st.center = {p.eccentricity, 0.0, 0.0};
+  st.rotation = {std::cos(turn), -std::sin(turn), 0.0, std::sin(turn), std::cos(turn), 0.0, 0.0, 0.0, 1.0};
+  st.angle = turn;
+  // Water fills cell 0 (between blades 0 and 1, in the impeller's frame), nothing else.
+  const double pitch = 2.0 * std::numbers::pi / p.blades;
+  ParticleSet ps;
+  for (double y = -0.06; y < 0.06; y += l0)
+    for (double x = -0.06; x < 0.06; x += l0) {
+      const double u = x - p.eccentricity, v = y;  // the impeller's frame, turned back
+      const double qx = std::cos(turn) * u + std::sin(turn) * v, qy = -std::sin(turn) * u + std::cos(turn) * v;
+      const double r = std::hypot(qx, qy), th = std::atan2(qy, qx);
+      if (r > p.hub_radius && r < p.impeller_radius && th > 0.0 && th < pitch && !impeller_contains(p, qx, qy))
+        ps.add({x, y, 0.0}, ParticleKind::Fluid);
+    }
+  std::vector<double> out;
+  q.evaluate(ps, 0.0, {BodyLoad{}}, {st}, out);
+  ASSERT_EQ(out.size(), 5u);
+  EXPECT_NEAR(out[3], 0.0, 0.01 * q.cell_free);  // cell_volume_min: the full cell
+  EXPECT_DOUBLE_EQ(out[4], q.cell_free);           // cell_volume_max: an empty one
 }

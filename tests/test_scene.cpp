@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <variant>
 
 #include "model/scene.hpp"
@@ -11,6 +12,7 @@
 #include "test_util.hpp"
 
 using namespace ringflow;
+constexpr double kPi = std::numbers::pi;
 
 namespace {
 const char* kMinimal = R"(
@@ -148,7 +150,118 @@ TEST(Scene, FluidRegionsMustSitInsideTheWalls) {
 TEST(Scene, PlannedFeaturesAreErrorsNotSilentlyIgnored) {
   EXPECT_EQ(parse(replace(kMinimal, "method = \"mps\"", "method = \"sph\"")).simulation.method, Method::Sph);
   expect_error(std::string(kMinimal) + "\n[mps]\nkernel = \"gaussian\"\n", "mps.kernel", "is not one of");
-  expect_error(std::string(kMinimal) + "\n[pump]\nblades = 8\n", "pump", "planned");
+  expect_error(std::string(kMinimal) + "\n[pump]\nblades = 0\n", "pump.blades", "at least 1");
+}
+
+// [pump] (docs/pump.md): the design keys, the water, the speeds, expanded into the casing wall, the
+// impeller body, a fluid region and the probes; resolved back into [pump] alone.
+TEST(Scene, PumpSectionExpandsIntoCasingImpellerWaterAndProbes) {
+  const std::string pump = R"(
+[simulation]
+method = "mps"
+dimension = 2
+spacing = 0.0015
+end_time = 0.1
+[pump]
+rpm = 2400.0
+)";
+  const Scene s = parse(pump);
+  ASSERT_TRUE(s.pump.has_value());
+  const PumpSpec& p = *s.pump;
+  EXPECT_EQ(p.design.blades, 12);
+  EXPECT_DOUBLE_EQ(*p.fill, 0.7);
+  ASSERT_EQ(s.walls.size(), 1u);
+  ASSERT_TRUE(s.walls[0].mesh.has_value());
+  EXPECT_EQ(s.walls[0].mesh->path, p.mesh_dir / "casing.stl");
+  EXPECT_EQ(s.walls[0].role, Role::Container);
+  ASSERT_EQ(s.bodies.size(), 1u);
+  EXPECT_EQ(s.bodies[0].name, "impeller");
+  EXPECT_EQ(s.bodies[0].geometry.mesh->path, p.mesh_dir / "impeller.stl");
+  EXPECT_EQ(s.bodies[0].motion.type, MotionType::Rotation);
+  EXPECT_DOUBLE_EQ(s.bodies[0].motion.center[0], p.design.eccentricity);
+  EXPECT_NEAR(s.bodies[0].motion.omega, 2400.0 * 2.0 * kPi / 60.0, 1e-12);
+  EXPECT_DOUBLE_EQ(s.bodies[0].motion.ramp_time, 0.05);
+  ASSERT_EQ(s.fluid_regions.size(), 1u);
+  EXPECT_DOUBLE_EQ(s.fluid_regions[0].max[1], p.level);
+  EXPECT_GT(p.level, 0.0);  // 70 % of the free area reaches above the axis
+  ASSERT_EQ(s.probes.size(), 2u);
+  EXPECT_EQ(s.probes[0].type, ProbeType::BodyLoad);
+  EXPECT_EQ(s.probes[1].type, ProbeType::WaterRing);
+  EXPECT_EQ(s.probes[1].name, "ring");
+  ASSERT_TRUE(s.probes[1].impeller.has_value());
+  // The resolved scene names the pump, not its parts, and reads back to the same scene.
+  const std::string resolved = resolved_scene_toml(s);
+  EXPECT_NE(resolved.find("[pump]"), std::string::npos) << resolved;
+  EXPECT_EQ(resolved.find("[[wall]]"), std::string::npos) << resolved;
+  EXPECT_EQ(resolved.find("[[body]]"), std::string::npos) << resolved;
+  EXPECT_EQ(resolved.find("[[fluid_region]]"), std::string::npos) << resolved;
+  const Scene again = parse(resolved);
+  EXPECT_EQ(again.walls.size(), 1u);
+  EXPECT_EQ(again.bodies.size(), 1u);
+  EXPECT_EQ(again.probes.size(), 2u);
+  EXPECT_DOUBLE_EQ(again.pump->level, p.level);
+  EXPECT_EQ(again.pump->mesh_dir, p.mesh_dir);
+  // Every key by --set; a spinning casing is a body with its own load probe.
+  const Scene spun = parse(pump, {"pump.casing_rpm=2400.0", "pump.eccentricity=0.0", "pump.blades=8"});
+  ASSERT_EQ(spun.bodies.size(), 2u);
+  EXPECT_EQ(spun.bodies[0].name, "casing");
+  EXPECT_EQ(spun.bodies[0].geometry.role, Role::Container);
+  EXPECT_TRUE(spun.walls.empty());
+  EXPECT_EQ(spun.probes.size(), 3u);
+  EXPECT_NE(spun.pump->mesh_dir, p.mesh_dir);  // another design, another mesh folder
+  EXPECT_EQ(spun.pump->design.blades, 8);
+  // A user probe may name the pump's bodies.
+  const Scene probed = parse(pump + "[[probe]]\ntype = \"pressure\"\nname = \"wall\"\nposition = [0.0, -0.058]\n");
+  EXPECT_EQ(probed.probes.size(), 3u);
+}
+
+TEST(Scene, PumpDesignsTheSpacingCannotResolveAreRefused) {
+  const std::string pump = "[simulation]\nmethod = \"mps\"\ndimension = 2\nspacing = 0.0015\nend_time = 0.1\n[pump]\n";
+  expect_error(pump, "pump.blade_thickness", "the blades need at least 3", {"simulation.spacing=0.002"});
+  expect_error(pump, "pump.eccentricity", "tip gap", {"pump.eccentricity=0.0095"});
+  expect_error(pump, "pump.casing_radius", "must fit inside the casing", {"pump.eccentricity=0.013"});
+  expect_error(pump, "pump.fill_level", "not both", {"pump.fill=0.5", "pump.fill_level=0.0"});
+  expect_error(pump, "pump.fill", "must be in (0, 1)", {"pump.fill=1.2"});
+  expect_error(pump, "pump.fill_level", "inside the casing", {"pump.fill_level=0.07"});
+  expect_error(pump, "pump.rpm", "must be positive", {"pump.rpm=0.0"});
+  expect_error(pump, "pump.blade_count", "unknown key", {"pump.blade_count=8"});
+  expect_error(pump + "[[body]]\nname = \"impeller\"\nshape = \"cylinder\"\ncenter = [0.0, 0.0]\nradius = 0.01\n"
+                      "motion = { type = \"rotation\", center = [0.0, 0.0], rpm = 10.0 }\n",
+               "pump.blades", "a [[body]] is named \"impeller\" too");
+}
+
+// The fill level holds the fill's share of the free lattice points (inside the casing, outside
+// the impeller as impeller_contains sees it), to within one lattice row.
+TEST(Pump, FillLevelHoldsTheFillOfTheFreeLattice) {
+  const PumpParams p;
+  const double l0 = 0.001;
+  for (const double fill : {0.2, 0.5, 0.7}) {
+    const double level = pump_fill_level(p, fill, l0, 2);
+    std::size_t free = 0, below = 0, row = 0;
+    for (double y = -0.06 + 0.5 * l0; y < 0.06; y += l0)
+      for (double x = -0.06 + 0.5 * l0; x < 0.06; x += l0) {
+        if (x * x + y * y >= 0.06 * 0.06 || impeller_contains(p, x - p.eccentricity, y)) continue;
+        ++free;
+        below += y < level;
+        row += std::abs(y - level) < l0;
+      }
+    EXPECT_NEAR(static_cast<double>(below) / static_cast<double>(free), fill, 0.5 * static_cast<double>(row) / static_cast<double>(free))
+        << fill;
+    EXPECT_NEAR(level / l0, std::round(level / l0), 1e-9);  // on a row boundary of the lattice
+  }
+  // The impeller's area by quadrature against the lattice count of impeller_contains and, for
+  // radial blades, against hub + N t (R - r_h) (the blades' side faces are radial planes, so a
+  // blade is a little wider than t at its tip: within 1 %).
+  std::size_t inside = 0;
+  const double h = 0.0002;
+  for (double y = -0.05; y < 0.05; y += h)
+    for (double x = -0.05; x < 0.05; x += h) inside += impeller_contains(p, x, y);
+  EXPECT_NEAR(impeller_area(p), static_cast<double>(inside) * h * h, 0.005 * impeller_area(p));
+  const double simple = kPi * p.hub_radius * p.hub_radius + p.blades * p.blade_thickness * (p.impeller_radius - p.hub_radius);
+  EXPECT_NEAR(impeller_area(p), simple, 0.01 * simple);
+  PumpParams curved = p;
+  curved.blade_angle = 30.0;
+  EXPECT_GT(impeller_area(curved), impeller_area(p));  // a curved blade is longer
 }
 
 TEST(Scene, BodiesAndMotions) {

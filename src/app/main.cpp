@@ -89,6 +89,9 @@ int command_run(const std::vector<std::string>& args) {
   options.modules.meshes = ringflow::geometry::scene_mesh_builder();
   options.modules.dynamics = ringflow::make_rigid_world;
   options.modules.guard = [](const ringflow::Scene& s) { return ringflow::geometry::make_penetration_guard(s); };
+  options.modules.pump_meshes = [](const ringflow::Scene& s) {
+    ringflow::geometry::ensure_pump_meshes(s.pump->design, s.pump->mesh_dir);
+  };
   return ringflow::run_case(options);
 }
 

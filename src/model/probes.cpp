@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <functional>
 #include <limits>
 
@@ -143,6 +144,8 @@ std::vector<std::string> ProbeSet::columns() const {
     for (const auto& name : p.columns()) c.push_back(name);
   for (const auto& p : resting_columns) c.push_back(p.column);
   for (const auto& p : water_heights) c.push_back(p.column);
+  for (const auto& p : water_rings)
+    for (const auto& name : p.columns()) c.push_back(name);
   return c;
 }
 
@@ -150,6 +153,7 @@ std::vector<std::uint8_t> ProbeSet::keeps_history() const {
   std::vector<std::uint8_t> keep(2 * surge_fronts.size() + pressures.size(), 1);  // a front: two columns
   for (const auto& p : body_loads) keep.resize(keep.size() + p.columns().size(), 0);
   keep.resize(keep.size() + resting_columns.size() + water_heights.size(), 0);
+  for (const auto& p : water_rings) keep.resize(keep.size() + p.columns().size(), 0);
   return keep;
 }
 
@@ -163,6 +167,7 @@ void ProbeSet::evaluate(const ParticleSet& ps, Real time, const std::vector<Body
   for (const auto& p : body_loads) p.evaluate(loads[p.index], states[p.index], out);
   for (auto& p : resting_columns) out.push_back(p.evaluate(ps, time));
   for (const auto& p : water_heights) out.push_back(p.evaluate(ps));
+  for (auto& p : water_rings) p.evaluate(ps, time, loads, states, out);
 }
 
 ProbeSet make_probes(const Scene& scene, const Vec3& fluid_min, const Vec3& fluid_max) {
@@ -215,6 +220,29 @@ ProbeSet make_probes(const Scene& scene, const Vec3& fluid_min, const Vec3& flui
       q.spacing = l0;
       q.dimension = scene.simulation.dimension;
       set.water_heights.push_back(q);
+    } else if (p.type == ProbeType::WaterRing) {
+      WaterRingProbe q;
+      q.name = p.name;
+      q.center = p.position;
+      q.bins = p.bins;
+      q.dimension = scene.simulation.dimension;
+      q.spacing = l0;
+      q.casing_radius = p.casing_radius;
+      q.cavity_length = q.dimension == 3 ? p.cavity_length : 1.0;
+      q.formed_fraction = p.formed_fraction;
+      if (p.impeller) {
+        q.has_impeller = true;
+        q.pump = *p.impeller;
+        while (scene.bodies[q.body_index].name != p.body) ++q.body_index;  // the parser checked that it exists
+        const PumpParams& d = q.pump;
+        const Real annulus = std::numbers::pi * (d.impeller_radius * d.impeller_radius - d.hub_radius * d.hub_radius);
+        const Real blades = impeller_area(d) - std::numbers::pi * d.hub_radius * d.hub_radius;
+        q.cell_free = (annulus - blades) / d.blades * (q.dimension == 3 ? d.length : 1.0);
+      }
+      // Averages over the last quarter of the run by default (the last revolutions at full speed).
+      q.average_from = p.average_from.value_or(0.75 * scene.simulation.end_time);
+      q.reserve();
+      set.water_rings.push_back(q);
     } else if (p.type == ProbeType::Pressure) {
       PressureProbe q;
       q.name = p.name;
@@ -240,8 +268,7 @@ ProbeSpec parse_probe(Reader& r, const Scene& s, const std::filesystem::path& fi
   const int d = s.simulation.dimension;
   ProbeSpec p;
   const std::string type = r.string("type");
-  if (type == "water_level" || type == "water_ring")
-    r.fail("type", "\"" + type + "\" probes are planned and not available yet");
+  if (type == "water_level") r.fail("type", "\"water_level\" probes are planned and not available yet (water_height gives the level)");
   p.type = choose<ProbeType>(r, "type");
   const std::string type_name = str(name_of(p.type));
   const int k = per_type[type_name]++;
@@ -285,6 +312,44 @@ ProbeSpec parse_probe(Reader& r, const Scene& s, const std::filesystem::path& fi
     p.position = r.vec("position", d);
     p.radius = r.optional_real("radius");
     if (p.radius) require(*p.radius > 0.0, r, "radius", "must be positive");
+  } else if (p.type == ProbeType::WaterRing) {
+    p.position = r.vec("center", d, Vec3{0.0, 0.0, 0.0});
+    if (d == 3 && r.has("axis")) {
+      const Vec3 a = r.vec("axis", 3);
+      require(a[0] == 0.0 && a[1] == 0.0 && a[2] != 0.0, r, "axis", "must be along z (the pump's axis)");
+    }
+    p.bins = r.integer("bins", p.bins);
+    require(p.bins >= 4 && p.bins <= 3600, r, "bins", "must be in [4, 3600]");
+    p.casing_radius = r.real("casing_radius");
+    require(p.casing_radius > 0.0, r, "casing_radius", "must be positive [m]");
+    if (d == 3) {
+      p.cavity_length = r.real("cavity_length");
+      require(p.cavity_length > 0.0, r, "cavity_length", "must be positive [m]");
+    }
+    p.formed_fraction = r.real("formed_fraction", p.formed_fraction);
+    require(p.formed_fraction > 0.0 && p.formed_fraction <= 1.0, r, "formed_fraction", "must be in (0, 1]");
+    p.average_from = r.optional_real("average_from");
+    if (p.average_from)
+      require(*p.average_from >= 0.0 && *p.average_from < s.simulation.end_time, r, "average_from", "must be in [0, end_time)");
+    p.body = r.string("body", "");
+    if (!p.body.empty()) {
+      const auto it = std::find_if(s.bodies.begin(), s.bodies.end(), [&](const BodySpec& b) { return b.name == p.body; });
+      if (it == s.bodies.end()) r.fail("body", "no [[body]] is named \"" + p.body + "\"");
+      if (it->motion.type != MotionType::Rotation && it->motion.type != MotionType::FreeRotation)
+        r.fail("body", "the impeller \"" + p.body + "\" must rotate (motion type rotation or free_rotation)");
+      // The impeller's design: blades, radii, thickness and angle, as in [pump].
+      PumpParams q;
+      q.blades = r.integer("blades");
+      q.impeller_radius = r.real("impeller_radius");
+      q.hub_radius = r.real("hub_radius");
+      q.blade_thickness = r.real("blade_thickness");
+      q.blade_angle = r.real("blade_angle", 0.0);
+      if (d == 3) q.length = r.real("impeller_length");
+      q.casing_radius = std::max(p.casing_radius, q.impeller_radius * 2.0);  // only the impeller's keys are checked here
+      q.eccentricity = 0.0;
+      if (const auto problem = check_pump(q)) r.fail(problem->key, problem->reason);
+      p.impeller = q;
+    }
   } else {
     p.position = r.vec("position", d);
     p.radius = r.optional_real("radius");
@@ -316,6 +381,22 @@ toml::table write_probe(const ProbeSpec& p, int d) {
   } else if (p.type == ProbeType::WaterHeight) {
     t.insert("position", vector_array(p.position, d));
     if (p.radius) t.insert("radius", *p.radius);
+  } else if (p.type == ProbeType::WaterRing) {
+    t.insert("center", vector_array(p.position, d));
+    t.insert("bins", p.bins);
+    t.insert("casing_radius", p.casing_radius);
+    if (d == 3) t.insert("cavity_length", p.cavity_length);
+    t.insert("formed_fraction", p.formed_fraction);
+    if (p.average_from) t.insert("average_from", *p.average_from);
+    if (p.impeller) {
+      t.insert("body", p.body);
+      t.insert("blades", p.impeller->blades);
+      t.insert("impeller_radius", p.impeller->impeller_radius);
+      t.insert("hub_radius", p.impeller->hub_radius);
+      t.insert("blade_thickness", p.impeller->blade_thickness);
+      t.insert("blade_angle", p.impeller->blade_angle);
+      if (d == 3) t.insert("impeller_length", p.impeller->length);
+    }
   } else {
     t.insert("position", vector_array(p.position, d));
     if (p.radius) t.insert("radius", *p.radius);

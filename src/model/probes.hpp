@@ -13,16 +13,18 @@
 #include "core/types.hpp"
 #include "kernels/registry.hpp"
 #include "model/choices.hpp"
+#include "model/pump.hpp"
 
 namespace ringflow {
 
-enum class ProbeType { SurgeFront, Pressure, BodyLoad, RestingColumn, WaterHeight };
+enum class ProbeType { SurgeFront, Pressure, BodyLoad, RestingColumn, WaterHeight, WaterRing };
 template <>
 struct ChoiceNames<ProbeType> {
   static constexpr std::array names{std::pair{ProbeType::SurgeFront, "surge_front"}, std::pair{ProbeType::Pressure, "pressure"},
                                     std::pair{ProbeType::BodyLoad, "body_load"},
                                     std::pair{ProbeType::RestingColumn, "resting_column"},
-                                    std::pair{ProbeType::WaterHeight, "water_height"}};
+                                    std::pair{ProbeType::WaterHeight, "water_height"},
+                                    std::pair{ProbeType::WaterRing, "water_ring"}};
 };
 
 struct ProbeSpec {
@@ -45,6 +47,13 @@ struct ProbeSpec {
   Real sample_interval = 0.02;    // between the pressure samples of every particle [s]
   Real depth_fraction = 0.8;      // the statistics take the particles below this fraction of H
   Real interior_depth = 3.0;      // a surface flag deeper than this below the top is a misfire [l0]
+  // water_ring (position: a point of the casing axis; body: the impeller, optional)
+  int bins = 36;                  // angular bins about the casing axis
+  Real casing_radius = 0.0;       // [m]
+  Real cavity_length = 0.0;       // 3D: the casing cavity's axial length [m]
+  std::optional<PumpParams> impeller;  // the impeller's design (blades, radii, thickness, angle), with `body`
+  Real formed_fraction = 0.9;     // the ring counts as formed once ring_fraction reaches this
+  std::optional<Real> average_from;  // the summary's averages from this time on [s]
 };
 
 // Leading edge of the fluid on the floor, two ways, both over the fluid particles within 3 l0 of
@@ -140,12 +149,59 @@ struct RestingColumnProbe {
   long misfires_ = 0, most_misfires_ = 0;
 };
 
+// The water ring of a liquid-ring pump, about the casing axis (z through `center`), from the fluid
+// particles at every step (docs/pump.md: the measures and their definitions):
+//   ring_fraction      the share of the water at r >= r_u - l0/2, r_u the inner radius of a uniform
+//                      ring of the same water against the casing (blades ignored; the margin l0/2
+//                      is the particles' distance from a surface);
+//   ring_inner_radius  the mean over the angular bins of each bin's inner radius, the radius that
+//                      holds its water as a full ring sector against the casing;
+//   ring_offset        the offset from the casing axis of the circle fitted to those radii;
+//   cell_volume_min/max (with an impeller) the gas volume of the cells between blades, smallest
+//                      and largest: the free cell volume less the water in it [m^3; 2D m^2].
+// From `average_from` on it averages per angular bin the inner radius, the blade tips'
+// immersion (tip radius - inner radius there) and the gas-cell volume by cell angle, and the
+// impeller's torque and power (summary.json).
+struct WaterRingProbe {
+  std::string name;
+  Vec3 center{};
+  int bins = 36, dimension = 2;
+  Real casing_radius = 0.0, cavity_length = 1.0, spacing = 0.0, formed_fraction = 0.9, average_from = 0.0;
+  bool has_impeller = false;
+  std::size_t body_index = 0;
+  PumpParams pump;
+  Real cell_free = 0.0;  // free volume of one cell [m^3; 2D m^2]
+  std::vector<std::string> columns() const;
+  void evaluate(const ParticleSet& ps, Real t, const std::vector<BodyLoad>& loads, const std::vector<BodyState>& states,
+                std::vector<double>& out);
+  void reserve();
+  struct Summary {
+    Real formed_time = -1.0;  // first time ring_fraction >= formed_fraction; -1: never
+    Real ring_fraction = 0.0, inner_radius = 0.0, uniform_radius = 0.0, offset = 0.0, offset_angle = 0.0;
+    Real cell_min = 0.0, cell_max = 0.0, cell_min_angle = 0.0, cell_max_angle = 0.0;  // from the by-angle mean
+    Real torque = 0.0, power = 0.0, water = 0.0;  // water: the fluid's volume [m^3; 2D m^2]
+    std::size_t samples = 0;
+    std::vector<Real> bin_angle, inner_radius_by_angle, tip_immersion_by_angle, cell_volume_by_angle;
+  };
+  Summary summary() const;
+
+ private:
+  std::vector<Real> bin_water_, cell_water_;
+  std::vector<Real> sum_radius_, sum_immersion_, sum_cell_;
+  std::vector<long> n_immersion_, n_cell_;
+  Real sum_fraction_ = 0.0, sum_inner_ = 0.0, sum_offset_x_ = 0.0, sum_offset_y_ = 0.0, sum_torque_ = 0.0,
+       sum_power_ = 0.0, last_uniform_ = 0.0, last_water_ = 0.0;
+  std::size_t samples_ = 0;
+  Real formed_time_ = -1.0;
+};
+
 struct ProbeSet {
   std::vector<SurgeFrontProbe> surge_fronts;
   std::vector<PressureProbe> pressures;
   std::vector<BodyLoadProbe> body_loads;
   std::vector<RestingColumnProbe> resting_columns;
   std::vector<WaterHeightProbe> water_heights;
+  std::vector<WaterRingProbe> water_rings;
   // The columns in order, and which of them keep a history (the surge fronts and pressures: their
   // validation reads it).
   std::vector<std::string> columns() const;

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <numbers>
+#include <cstdio>
 #include <set>
 #include <sstream>
 #include <toml++/toml.h>
@@ -77,7 +79,136 @@ void parse_sections(Reader& top, Scene& s, const std::filesystem::path& file_pat
     read_mps(r, s.mps, d);
   });
   section("sph", [&](Reader& r) { read_sph(r, s.sph, d); });
-  if (top.has("pump")) top.fail("pump", "the parametric pump is planned and not available yet");
+}
+
+// [pump]: the design keys (defaults: PumpParams), the water, the speeds; checked against the
+// spacing (blades >= 3 l0, tip gap >= 2 l0: docs/pump.md) and expanded into the casing (a
+// container wall, or a body when it spins), the impeller body, the water and the probes.
+void read_pump(Reader& r, Scene& s) {
+  const int d = s.simulation.dimension;
+  const Real l0 = s.simulation.spacing;
+  PumpSpec spec;
+  PumpParams& p = spec.design;
+  p.blades = r.integer("blades", p.blades);
+  p.eccentricity = r.real("eccentricity", p.eccentricity);
+  p.impeller_radius = r.real("impeller_radius", p.impeller_radius);
+  p.hub_radius = r.real("hub_radius", p.hub_radius);
+  p.casing_radius = r.real("casing_radius", p.casing_radius);
+  p.length = r.real("length", p.length);
+  p.blade_thickness = r.real("blade_thickness", p.blade_thickness);
+  p.blade_angle = r.real("blade_angle", p.blade_angle);
+  p.clearance = r.real("clearance", p.clearance);
+  if (const auto problem = check_pump(p)) r.fail(problem->key, problem->reason);
+  char why[160];
+  std::snprintf(why, sizeof why, "%.4g m is %.2f spacings; the blades need at least 3 (l0 = %.4g m)", p.blade_thickness,
+                p.blade_thickness / l0, l0);
+  require(p.blade_thickness >= 3.0 * l0 * (1.0 - 1e-9), r, "blade_thickness", why);
+  std::snprintf(why, sizeof why, "the tip gap (casing_radius - impeller_radius - eccentricity) is %.4g m, %.2f spacings; it needs at least 2 (l0 = %.4g m)",
+                p.tip_gap(), p.tip_gap() / l0, l0);
+  require(p.tip_gap() >= 2.0 * l0 * (1.0 - 1e-9), r, "eccentricity", why);
+  spec.fill = r.optional_real("fill");
+  spec.fill_level = r.optional_real("fill_level");
+  if (spec.fill && spec.fill_level) r.fail("fill_level", "give fill or fill_level, not both");
+  if (!spec.fill && !spec.fill_level) spec.fill = 0.7;
+  if (spec.fill) {
+    require(*spec.fill > 0.0 && *spec.fill < 1.0, r, "fill", "must be in (0, 1): the water's share of the free casing volume");
+    spec.level = pump_fill_level(p, *spec.fill, l0, d);
+  } else {
+    require(std::abs(*spec.fill_level) < p.casing_radius, r, "fill_level", "must lie inside the casing (|y| < casing_radius)");
+    spec.level = std::round(*spec.fill_level / l0) * l0;  // on a lattice row boundary
+  }
+  require(spec.level > -p.casing_radius + l0, r, spec.fill ? "fill" : "fill_level", "leaves no water at this spacing");
+  spec.rpm = r.real("rpm", spec.rpm);
+  require(spec.rpm > 0.0, r, "rpm", "must be positive [rev/min]");
+  spec.ramp_time = r.real("ramp_time", spec.ramp_time);
+  require(spec.ramp_time >= 0.0, r, "ramp_time", "must be >= 0 [s]");
+  spec.casing_rpm = r.real("casing_rpm", spec.casing_rpm);
+  for (const auto& b : s.bodies)
+    if (b.name == "impeller" || b.name == "casing")
+      r.fail("blades", "[pump] adds the bodies \"impeller\" and \"casing\"; a [[body]] is named \"" + b.name + "\" too");
+  spec.mesh_dir = pump_mesh_dir(p);
+
+  const Real rad_per_rpm = 2.0 * std::numbers::pi / 60.0;
+  auto mesh = [&](const char* file, Role role) {
+    WallSpec w;
+    w.shape = ShapeKind::Mesh;
+    MeshShape m;
+    m.file = (spec.mesh_dir / file).string();
+    m.path = spec.mesh_dir / file;
+    m.role = role;
+    w.mesh = m;  // 2D: the default slice, z = 0 (mid-length)
+    w.role = role;
+    return w;
+  };
+  auto rotation = [&](const Vec3& centre, Real rpm) {
+    MotionSpec m;
+    m.type = MotionType::Rotation;
+    m.center = centre;
+    m.axis = {0.0, 0.0, 1.0};
+    m.omega = rpm * rad_per_rpm;
+    m.ramp_time = spec.ramp_time;
+    return m;
+  };
+  spec.first_wall = s.walls.size();
+  spec.first_body = s.bodies.size();
+  if (spec.casing_rpm == 0.0) {
+    s.walls.push_back(mesh("casing.stl", Role::Container));
+  } else {
+    BodySpec casing;
+    casing.name = "casing";
+    casing.geometry = mesh("casing.stl", Role::Container);
+    casing.motion = rotation({0.0, 0.0, 0.0}, spec.casing_rpm);
+    s.bodies.push_back(casing);
+  }
+  BodySpec impeller;
+  impeller.name = "impeller";
+  impeller.geometry = mesh("impeller.stl", Role::Solid);
+  impeller.motion = rotation({p.eccentricity, 0.0, 0.0}, spec.rpm);
+  s.bodies.push_back(impeller);
+  spec.walls = s.walls.size() - spec.first_wall;
+  spec.bodies = s.bodies.size() - spec.first_body;
+  // The still water: the casing below the level, on the global lattice (the box's corner on it);
+  // the builder removes what lies outside the casing or inside the impeller.
+  spec.first_region = s.fluid_regions.size();
+  FluidRegion water;
+  water.shape = ShapeKind::Box;
+  const Real n = std::ceil(p.casing_radius / l0) * l0;
+  const Real half = std::ceil((0.5 * p.length + p.clearance) / l0) * l0;
+  water.min = {-n, -n, d == 3 ? -half : 0.0};
+  water.max = {n, spec.level, d == 3 ? half : 0.0};
+  s.fluid_regions.push_back(water);
+  spec.regions = 1;
+  s.pump = spec;
+}
+
+// The probes [pump] adds: body_load "impeller" (and "casing" when it spins), water_ring "ring".
+void add_pump_probes(Scene& s, std::map<std::string, int>& per_type, std::set<std::string>& names) {
+  PumpSpec& spec = *s.pump;
+  const PumpParams& p = spec.design;
+  spec.first_probe = s.probes.size();
+  auto add = [&](ProbeSpec q) {
+    const std::string type = str(name_of(q.type));
+    ++per_type[type];
+    if (!names.insert(type + ":" + q.name).second)
+      throw InputError(s.file_label(), "probe", "[pump] adds the " + type + " probe \"" + q.name + "\"; another probe has that name");
+    s.probes.push_back(q);
+  };
+  for (const auto& b : s.bodies)
+    if (b.name == "impeller" || (b.name == "casing" && spec.casing_rpm != 0.0)) {
+      ProbeSpec q;
+      q.type = ProbeType::BodyLoad;
+      q.body = q.name = b.name;
+      add(q);
+    }
+  ProbeSpec ring;
+  ring.type = ProbeType::WaterRing;
+  ring.name = "ring";
+  ring.casing_radius = p.casing_radius;
+  ring.cavity_length = p.length + 2.0 * p.clearance;
+  ring.body = "impeller";
+  ring.impeller = p;
+  add(ring);
+  spec.probes = s.probes.size() - spec.first_probe;
 }
 
 // Calls parse(reader, i) for each table of the array of tables `name` (none when absent).
@@ -150,7 +281,8 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
   const int d = s.simulation.dimension;
   each_table(top, root, "fluid_region", file,
              [&](Reader& r) { s.fluid_regions.push_back(parse_fluid_region(r, d, file_path, s.simulation.spacing)); });
-  if (s.fluid_regions.empty()) top.fail("fluid_region", "at least one [[fluid_region]] is required");
+  if (s.fluid_regions.empty() && !top.has("pump"))
+    top.fail("fluid_region", "at least one [[fluid_region]] is required (or a [pump], which brings its water)");
   each_table(top, root, "wall", file, [&](Reader& r) {
     WallSpec w;
     parse_solid_shape(r, d, file_path, w, false);
@@ -158,9 +290,15 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
   });
   std::set<std::string> body_names;
   each_table(top, root, "body", file, [&](Reader& r) { s.bodies.push_back(parse_body(r, d, file_path, body_names)); });
+  if (const toml::table* pump = top.subtable("pump")) {
+    Reader r(*pump, "pump", file);
+    read_pump(r, s);
+    r.finish();
+  }
   check_regions(s, file);
   std::map<std::string, int> per_type;
   std::set<std::string> probe_names;
+  if (s.pump) add_pump_probes(s, per_type, probe_names);
   each_table(top, root, "probe", file, [&](Reader& r) { s.probes.push_back(parse_probe(r, s, file_path, per_type, probe_names)); });
   top.finish();
   return s;
@@ -181,30 +319,50 @@ std::string resolved_scene_toml(const Scene& s) {
   root.insert("fluid", write_section(fluid_keys(), s.fluid, d));
   root.insert("mps", write_section(mps_keys(), s.mps, d));
   root.insert("sph", write_section(sph_keys(), s.sph, d));
+  // [pump] is written as the section it came from; what it added to the lists is left out.
+  auto generated = [&](std::size_t i, std::size_t first, std::size_t count) {
+    return s.pump && i >= first && i < first + count;
+  };
   toml::array regions;
-  for (const auto& fr : s.fluid_regions) regions.push_back(write_fluid_region(fr, d));
-  root.insert("fluid_region", regions);
-  if (!s.walls.empty()) {
-    toml::array walls;
-    for (const auto& w : s.walls) walls.push_back(write_solid_shape(w, d));
-    root.insert("wall", walls);
+  for (std::size_t i = 0; i < s.fluid_regions.size(); ++i)
+    if (!(s.pump && generated(i, s.pump->first_region, s.pump->regions))) regions.push_back(write_fluid_region(s.fluid_regions[i], d));
+  if (!regions.empty()) root.insert("fluid_region", regions);
+  toml::array walls;
+  for (std::size_t i = 0; i < s.walls.size(); ++i)
+    if (!(s.pump && generated(i, s.pump->first_wall, s.pump->walls))) walls.push_back(write_solid_shape(s.walls[i], d));
+  if (!walls.empty()) root.insert("wall", walls);
+  toml::array bodies;
+  for (std::size_t i = 0; i < s.bodies.size(); ++i) {
+    if (s.pump && generated(i, s.pump->first_body, s.pump->bodies)) continue;
+    const BodySpec& b = s.bodies[i];
+    toml::table t = write_solid_shape(b.geometry, d);
+    t.insert("name", b.name);
+    t.insert("motion", write_motion(b.motion, d));
+    bodies.push_back(t);
   }
-  if (!s.bodies.empty()) {
-    toml::array bodies;
-    for (const auto& b : s.bodies) {
-      toml::table t = write_solid_shape(b.geometry, d);
-      t.insert("name", b.name);
-      t.insert("motion", write_motion(b.motion, d));
-      bodies.push_back(t);
-    }
-    root.insert("body", bodies);
-  }
-  if (!s.probes.empty()) {
-    toml::array probes;
-    for (const auto& p : s.probes) {
-      probes.push_back(write_probe(p, d));
-    }
-    root.insert("probe", probes);
+  if (!bodies.empty()) root.insert("body", bodies);
+  toml::array probes;
+  for (std::size_t i = 0; i < s.probes.size(); ++i)
+    if (!(s.pump && generated(i, s.pump->first_probe, s.pump->probes))) probes.push_back(write_probe(s.probes[i], d));
+  if (!probes.empty()) root.insert("probe", probes);
+  if (s.pump) {
+    const PumpSpec& sp = *s.pump;
+    const PumpParams& p = sp.design;
+    toml::table t{{"blades", p.blades},
+                  {"eccentricity", p.eccentricity},
+                  {"impeller_radius", p.impeller_radius},
+                  {"hub_radius", p.hub_radius},
+                  {"casing_radius", p.casing_radius},
+                  {"length", p.length},
+                  {"blade_thickness", p.blade_thickness},
+                  {"blade_angle", p.blade_angle},
+                  {"clearance", p.clearance},
+                  {"rpm", sp.rpm},
+                  {"ramp_time", sp.ramp_time},
+                  {"casing_rpm", sp.casing_rpm}};
+    if (sp.fill) t.insert("fill", *sp.fill);
+    else t.insert("fill_level", *sp.fill_level);
+    root.insert("pump", t);
   }
   std::ostringstream os;
   os << root << "\n";

@@ -15,6 +15,7 @@
 #include "mps/source_terms.hpp"
 #include "model/motions.hpp"
 #include "model/probes.hpp"
+#include "model/pump.hpp"
 #include "model/shapes.hpp"
 
 namespace ringflow {
@@ -118,6 +119,9 @@ struct Scene {
   std::vector<WallSpec> walls;
   std::vector<BodySpec> bodies;
   std::vector<ProbeSpec> probes;
+  // [pump]: the parametric pump; its casing, impeller, water and probes are in the lists above
+  // (the ranges PumpSpec records), its meshes in pump->mesh_dir once the geometry module wrote them.
+  std::optional<PumpSpec> pump;
 
   // Keys that were accepted but have no effect with the choices made (e.g. a parameter of another
   // pressure source), as "FILE: KEY: reason"; the run prints them and lists them in summary.json.

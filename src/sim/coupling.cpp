@@ -40,7 +40,7 @@ void BodyCoupling::attach(const BuiltScene& built, ParticleSet& particles, Metho
   after_.add("loads", "the fluid's force and torque on each body (the pair terms' reactions)",
              [this](Real dt) { collect_loads(dt); });
   if (guard_) {
-    Stage& g = after_.add("penetration_guard", "fluid particles inside a moving body put back on its surface",
+    Stage& g = after_.add("penetration_guard", "fluid particles deeper than l0/2 inside a moving body held at l0/2 below its surface",
                           [this](Real) { guard_step(); });
     g.details = guard_->describe();
   }

@@ -17,6 +17,9 @@ struct Modules {
   std::function<std::unique_ptr<BodyDynamics>(const Scene&)> dynamics;  // [[body]]
   // For the bodies that move (a body at rest gets no guard).
   std::function<std::unique_ptr<PenetrationGuard>(const Scene&)> guard;
+  // [pump]: writes the design's meshes into scene.pump->mesh_dir when they are missing
+  // (geometry::ensure_pump_meshes).
+  std::function<void(const Scene&)> pump_meshes;
 };
 
 }  // namespace ringflow

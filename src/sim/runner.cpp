@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <optional>
 #include <string>
@@ -31,6 +32,21 @@ void print_header(const Simulation& sim) {
 }
 
 void print_pipeline(const Simulation& sim) {
+  if (const auto& pump = sim.scene().pump) {
+    const PumpParams& p = pump->design;
+    const double w = pump->rpm * 2.0 * 3.14159265358979323846 / 60.0;
+    const double g = std::sqrt(sim.scene().fluid.gravity[0] * sim.scene().fluid.gravity[0] +
+                               sim.scene().fluid.gravity[1] * sim.scene().fluid.gravity[1] +
+                               sim.scene().fluid.gravity[2] * sim.scene().fluid.gravity[2]);
+    char fill[48] = "fill_level";
+    if (pump->fill) std::snprintf(fill, sizeof fill, "fill %g", *pump->fill);
+    std::printf("pump: %d blades of %g m, impeller radius %g m (hub %g m) at eccentricity %g m, casing radius %g m, tip gap %g m;\n"
+                "      %g rpm (ramp %g s, casing %g rpm): tip speed %.3g m/s, omega^2 R / g = %.0f at the casing; water up to y = %g m"
+                " (%s); meshes in %s\n",
+                p.blades, p.blade_thickness, p.impeller_radius, p.hub_radius, p.eccentricity, p.casing_radius, p.tip_gap(),
+                pump->rpm, pump->ramp_time, pump->casing_rpm, w * p.impeller_radius, g > 0.0 ? w * w * p.casing_radius / g : 0.0,
+                pump->level, fill, pump->mesh_dir.string().c_str());
+  }
   std::printf("pipeline:\n");
   int k = 1;
   for (const Stage* stage : sim.stages()) {
@@ -76,7 +92,11 @@ Json summary_json(const Simulation& sim, const FrameOutput& frames, double wall_
     summary.set("pressure_solver", pressure);
   }
   if (r.has_bodies) {
-    summary.set("penetration_corrections", static_cast<unsigned long>(r.penetration_corrections));
+    summary.set("penetration_corrections", static_cast<unsigned long>(r.penetration_corrections))
+        .set("penetration_corrections_most", static_cast<unsigned long>(r.most_corrections))
+        .set("penetration_corrections_most_step", r.most_corrections_step)
+        .set("penetration_corrections_per_step",
+             r.steps > 0 ? static_cast<double>(r.penetration_corrections) / static_cast<double>(r.steps) : 0.0);
     // More than 0.1 % of the fluid (at least 10 particles) put back in one step: the bodies move
     // too far per step for the fluid to follow (a smaller cfl or dt_max helps).
     const std::size_t threshold = std::max<std::size_t>(10, r.fluid / 1000);

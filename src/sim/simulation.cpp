@@ -13,8 +13,25 @@ namespace {
 using Clock = std::chrono::steady_clock;
 }  // namespace
 
+namespace {
+// A [pump] scene's meshes exist before anything reads them (the guard, the voxeliser).
+Scene with_pump_meshes(Scene scene, const Modules& modules) {
+  if (!scene.pump) return scene;
+  if (!modules.pump_meshes)
+    throw InputError(scene.file_label(), "pump", "the parametric pump needs the geometry module (the ringflow executable has it)");
+  try {
+    modules.pump_meshes(scene);
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw InputError(scene.file_label(), "pump", e.what());
+  }
+  return scene;
+}
+}  // namespace
+
 Simulation::Simulation(Scene scene, const Modules& modules)
-    : scene_(std::move(scene)), coupling_(scene_, modules) {
+    : scene_(with_pump_meshes(std::move(scene), modules)), coupling_(scene_, modules) {
   const std::string file = scene_.file_label();
   const auto& sim = scene_.simulation;
   built_ = build_scene(scene_, coupling_.states(), modules.meshes);

@@ -1,6 +1,7 @@
 #include "sim/validation.hpp"
 
 #include <cmath>
+#include <numbers>
 
 
 namespace ringflow {
@@ -71,6 +72,62 @@ std::optional<Json> validation_block(const Simulation& sim, const std::vector<Re
         .set("interior_surface_flags_max", st.most_misfires)
         .set("settle_time", probe.settle_time);
     validation.set("resting_column:" + probe.name, block);
+    any = true;
+  }
+  // Water rings: the ring's measures averaged from average_from on (model/probes.hpp, docs/pump.md).
+  for (const auto& probe : probes.water_rings) {
+    const auto st = probe.summary();
+    Json block = Json::object();
+    auto series = [](const std::vector<Real>& v) {
+      Json a = Json::array();
+      for (const Real x : v) a.push(std::isfinite(x) ? Json(x) : Json(nullptr));
+      return a;
+    };
+    block.set("formed_time", st.formed_time >= 0.0 ? Json(st.formed_time) : Json(nullptr))
+        .set("formed_fraction", probe.formed_fraction)
+        .set("average_from", probe.average_from)
+        .set("samples", static_cast<unsigned long>(st.samples))
+        .set("water_volume", st.water)
+        .set("ring_fraction", st.ring_fraction)
+        .set("uniform_inner_radius", st.uniform_radius)
+        .set("inner_radius", st.inner_radius)
+        .set("uniform_thickness", probe.casing_radius - st.uniform_radius)
+        .set("offset", st.offset)
+        .set("offset_angle_deg", st.offset_angle);
+    if (probe.has_impeller) {
+      // The power number with the tip diameter D and n in rev/s: P / (rho n^3 D^5) in 3D, P' / (rho n^3 D^4)
+      // in 2D (P' per metre of depth); the Reynolds number n D^2 / nu_eff with the method's viscosity.
+      const Real D = 2.0 * probe.pump.impeller_radius;
+      const Real n_rev = std::abs(sim.coupling().states()[probe.body_index].angular_velocity[2]) / (2.0 * std::numbers::pi);
+      const int d = scene.simulation.dimension;
+      Real nu = scene.fluid.kinematic_viscosity;
+      std::string nu_from = "the fluid's kinematic viscosity (MPS has no artificial viscosity)";
+      if (scene.simulation.method == Method::Sph) {
+        const Real h = scene.sph.smoothing_ratio * scene.simulation.spacing;
+        const Real c0 = scene.sph.sound_speed > 0.0 ? scene.sph.sound_speed : 10.0 * built.expected_max_speed;
+        nu += scene.sph.artificial_viscosity * h * c0 / (d == 3 ? 10.0 : 8.0);
+        nu_from = d == 3 ? "nu + alpha h c0 / 10 (SPH artificial viscosity)" : "nu + alpha h c0 / 8 (SPH artificial viscosity)";
+      }
+      const Real power_number = n_rev > 0.0 ? st.power / (scene.fluid.density * n_rev * n_rev * n_rev * std::pow(D, d == 3 ? 5 : 4)) : 0.0;
+      block.set("torque", st.torque)
+          .set("power", st.power)
+          .set("power_number", power_number)
+          .set("tip_diameter", D)
+          .set("rev_per_s", n_rev)
+          .set("effective_viscosity", nu)
+          .set("effective_viscosity_from", nu_from)
+          .set("reynolds", nu > 0.0 ? n_rev * D * D / nu : 0.0)
+          .set("cell_free_volume", probe.cell_free)
+          .set("cell_volume_min", st.cell_min)
+          .set("cell_volume_min_angle_deg", st.cell_min_angle)
+          .set("cell_volume_max", st.cell_max)
+          .set("cell_volume_max_angle_deg", st.cell_max_angle);
+    }
+    block.set("bin_angle_deg", series(st.bin_angle)).set("inner_radius_by_angle", series(st.inner_radius_by_angle));
+    if (probe.has_impeller)
+      block.set("tip_immersion_by_angle", series(st.tip_immersion_by_angle))
+          .set("cell_volume_by_angle", series(st.cell_volume_by_angle));
+    validation.set("water_ring:" + probe.name, block);
     any = true;
   }
   if (!any) return std::nullopt;
