@@ -171,6 +171,30 @@ TEST(GeometryScene, TheGeometryCasesBuild) {
   std::filesystem::remove_all(dir);
 }
 
+// The pump cases build; the STL case (meshes/ through [[wall]] and [[body]]) builds the particles
+// of the [pump] case it copies (docs/pump.md), and [pump] refuses a design the spacing cannot resolve.
+TEST(GeometryScene, ThePumpCasesBuildAndTheStlCaseMatchesThePumpSection) {
+  const auto dir = test::temp_dir("geo_scene_pump");
+  const std::string env = "RINGFLOW_CACHE_DIR='" + (dir / "cache").string() + "' ";
+  const std::string cases = std::string(RINGFLOW_SOURCE_DIR) + "/cases/";
+  auto particles = [&](const std::string& name, const std::string& extra = "") {
+    const auto r = test::run_command(env + kBinary + " run " + cases + name + " --print-pipeline" + extra, dir / "log.txt");
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    const auto at = r.output.find("particles: ");
+    return at == std::string::npos ? std::string() : r.output.substr(at, r.output.find("; threads", at) - at);
+  };
+  const std::string pump = particles("liquid_ring_pump_2d.toml");
+  EXPECT_EQ(pump, "particles: 2700 fluid, 782 wall, 1220 dummy; spacing 0.0015 m");
+  EXPECT_EQ(particles("liquid_ring_pump_2d_stl.toml"), pump);
+  EXPECT_NE(particles("liquid_ring_pump_2d_sph.toml").find("2700 fluid, 782 wall"), std::string::npos);
+  EXPECT_NE(particles("liquid_ring_pump_centred_2d.toml").find(" fluid, "), std::string::npos);
+  const auto r = test::run_command(env + kBinary + " run " + cases + "liquid_ring_pump_2d.toml --print-pipeline --set simulation.spacing=0.002",
+                                   dir / "log.txt");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("pump.blade_thickness: 0.0045 m is 2.25 spacings; the blades need at least 3"), std::string::npos) << r.output;
+  std::filesystem::remove_all(dir);
+}
+
 TEST(GeometryScene, CylinderAndAnnulusFluidRegions) {
   // 2D annulus in a tank: pi (R^2 - r^2) / l0^2 points, all within the radii.
   const double l0 = 0.005;

@@ -175,9 +175,30 @@ TEST(Physics, TimeStepFollowsCflAndDtMax) {
   const auto dt = s.column("dt"), v = s.column("max_speed");
   for (std::size_t k = 1; k < s.rows.size(); ++k) {
     EXPECT_LE(s.rows[k][dt], 2e-3 * (1 + 1e-9));
-    // dt of step k comes from the speed at the end of step k - 1.
+    // dt of step k comes from the speed at the end of step k - 1; in the last 10 steps a remainder
+    // of up to a tenth of a step may be spread over them (at most 1/0.9 of the stable step).
     const double u = s.rows[k - 1][v];
-    if (u > 0 && k + 1 < s.rows.size()) EXPECT_LE(s.rows[k][dt], 0.1 * 0.02 / u * (1 + 1e-9));
+    const double spread = k + 10 >= s.rows.size() ? 1.0 / 0.9 : 1.0;
+    if (u > 0) EXPECT_LE(s.rows[k][dt], spread * 0.1 * 0.02 / u * (1 + 1e-9)) << k;
+  }
+  EXPECT_NEAR(s.rows.back()[s.column("time")], 0.3, 1e-12);
+}
+
+// The run ends on end_time in whole steps: no sliver and no halved last step (docs/theory.md).
+TEST(Physics, TheLastStepsAreNeitherSliversNorHalves) {
+  for (const double end : {0.01005, 0.0105, 0.01}) {
+    CaseRun run("ending", hydrostatic_scene(), {"simulation.end_time=" + std::to_string(end), "simulation.dt_max=1e-3"});
+    ASSERT_EQ(run.code, 0);
+    const auto s = run.series();
+    const auto dt = s.column("dt");
+    double smallest = 1.0, largest = 0.0;
+    for (std::size_t k = 1; k < s.rows.size(); ++k) {
+      smallest = std::min(smallest, s.rows[k][dt]);
+      largest = std::max(largest, s.rows[k][dt]);
+    }
+    EXPECT_NEAR(s.rows.back()[s.column("time")], end, 1e-12) << end;
+    EXPECT_LE(largest, 1e-3 * (1 + 1e-12)) << end;  // dt_max holds
+    EXPECT_GT(smallest, 0.9e-3) << end;             // 0.01005: 11 steps of 0.914 ms, not 10 and a sliver
   }
 }
 

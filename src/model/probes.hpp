@@ -52,7 +52,7 @@ struct ProbeSpec {
   Real casing_radius = 0.0;       // [m]
   Real cavity_length = 0.0;       // 3D: the casing cavity's axial length [m]
   std::optional<PumpParams> impeller;  // the impeller's design (blades, radii, thickness, angle), with `body`
-  Real formed_fraction = 0.9;     // the ring counts as formed once ring_fraction reaches this
+  Real formed_fraction = 0.85;    // the ring counts as formed once ring_fraction reaches this (docs/pump.md)
   std::optional<Real> average_from;  // the summary's averages from this time on [s]
 };
 
@@ -166,7 +166,7 @@ struct WaterRingProbe {
   std::string name;
   Vec3 center{};
   int bins = 36, dimension = 2;
-  Real casing_radius = 0.0, cavity_length = 1.0, spacing = 0.0, formed_fraction = 0.9, average_from = 0.0;
+  Real casing_radius = 0.0, cavity_length = 1.0, spacing = 0.0, formed_fraction = 0.85, average_from = 0.0;
   bool has_impeller = false;
   std::size_t body_index = 0;
   PumpParams pump;

@@ -102,7 +102,7 @@ Json summary_json(const Simulation& sim, const FrameOutput& frames, double wall_
     const std::size_t threshold = std::max<std::size_t>(10, r.fluid / 1000);
     if (r.most_corrections > threshold) {
       const std::string warning = "penetration guard: " + std::to_string(r.most_corrections) +
-                                  " fluid particles put back out of moving bodies in step " +
+                                  " fluid particles held at a moving body's surface in step " +
                                   std::to_string(r.most_corrections_step) + " (threshold " + std::to_string(threshold) +
                                   "): a smaller time step is advised";
       warnings.push(warning);

@@ -131,11 +131,18 @@ bool Simulation::step() {
   // The CFL condition also holds for the fastest body surface (an impeller spins up fluid at rest).
   vmax = std::max(vmax, coupling_.max_surface_speed());
   Real dt = method_->stable_dt(vmax, sim.cfl, sim.dt_max);
-  // No sliver of a last step: the remainder is split over two steps once it is under two. MPS
-  // reads the step in its source (1/dt^2), and a step cut to a sliver makes the pressure jump.
+  // The run ends on t_end without a short last step: the time left is divided into whole steps
+  // no longer than the stable one, except that within the last 10 steps a remainder of up to a
+  // tenth of a step is spread over the others (each then at most 1/0.9 of the stable step, never
+  // past dt_max) rather than taken as a step of its own. MPS reads the step in its source (Eq.
+  // 11's gamma term goes as 1/dt^2): a last step cut to a sliver, or halved, set 40 % of the pump
+  // ring's pressure to 0 in the final frame (docs/pump.md).
   const Real left = t_end - time_;
-  if (left <= dt * (1.0 + 1e-9)) dt = left;
-  else if (left < 2.0 * dt) dt = 0.5 * left;
+  Real steps_left = std::max<Real>(1.0, std::ceil(left / dt - 1e-9));
+  if (steps_left >= 2.0 && steps_left <= 10.0 && left / dt - (steps_left - 1.0) <= 0.1 &&
+      left / (steps_left - 1.0) <= sim.dt_max * (1.0 + 1e-12))
+    steps_left -= 1.0;
+  dt = left / steps_left;
   dt_ = dt;
 
   last_good_.assign_state(ps);

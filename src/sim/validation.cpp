@@ -122,6 +122,13 @@ std::optional<Json> validation_block(const Simulation& sim, const std::vector<Re
           .set("cell_volume_min_angle_deg", st.cell_min_angle)
           .set("cell_volume_max", st.cell_max)
           .set("cell_volume_max_angle_deg", st.cell_max_angle);
+      // A centred impeller (2D): the inner radius of the ring turning with it as a solid body.
+      const Vec3& axis_at = scene.bodies[probe.body_index].motion.center;
+      if (d == 2 && std::hypot(axis_at[0] - probe.center[0], axis_at[1] - probe.center[1]) < 1e-9) {
+        PumpParams q = probe.pump;
+        q.casing_radius = probe.casing_radius;
+        block.set("solid_body_inner_radius", solid_body_inner_radius(q, st.water));
+      }
     }
     block.set("bin_angle_deg", series(st.bin_angle)).set("inner_radius_by_angle", series(st.inner_radius_by_angle));
     if (probe.has_impeller)
