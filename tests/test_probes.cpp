@@ -239,36 +239,41 @@ TEST(WaterRing, RingMeasuresOfKnownShapes) {
 }
 
 TEST(WaterRing, GasCellsAreTheFreeCellLessItsWater) {
-  const double l0 = 0.0005;
-  PumpParams p;
-  WaterRingProbe q;
-  q.name = "ring";
-  q.casing_radius = p.casing_radius;
-  q.spacing = l0;
-  q.has_impeller = true;
-  q.pump = p;
-  const double annulus = std::numbers::pi * (p.impeller_radius * p.impeller_radius - p.hub_radius * p.hub_radius);
-  q.cell_free = (annulus - (impeller_area(p) - std::numbers::pi * p.hub_radius * p.hub_radius)) / p.blades;
-  q.reserve();
-  BodyState st;  // the impeller turned by 10 degrees about its axis at (e, 0)
-  const double turn = 10.0 * std::numbers::pi / 180.0;
-  st.reference_center = st.center = {p.eccentricity, 0.0, 0.0};
-  st.rotation = {std::cos(turn), -std::sin(turn), 0.0, std::sin(turn), std::cos(turn), 0.0, 0.0, 0.0, 1.0};
-  st.angle = turn;
-  // Water fills cell 0 (between blades 0 and 1, in the impeller's frame), nothing else.
-  const double pitch = 2.0 * std::numbers::pi / p.blades;
-  ParticleSet ps;
-  for (double y = -0.06; y < 0.06; y += l0)
-    for (double x = -0.06; x < 0.06; x += l0) {
-      const double u = x - p.eccentricity, v = y;  // the impeller's frame, turned back
-      const double qx = std::cos(turn) * u + std::sin(turn) * v, qy = -std::sin(turn) * u + std::cos(turn) * v;
-      const double r = std::hypot(qx, qy), th = std::atan2(qy, qx);
-      if (r > p.hub_radius && r < p.impeller_radius && th > 0.0 && th < pitch && !impeller_contains(p, qx, qy))
-        ps.add({x, y, 0.0}, ParticleKind::Fluid);
-    }
-  std::vector<double> out;
-  q.evaluate(ps, 0.0, {BodyLoad{}}, {st}, out);
-  ASSERT_EQ(out.size(), 5u);
-  EXPECT_NEAR(out[3], 0.0, 0.01 * q.cell_free);  // cell_volume_min: the full cell
-  EXPECT_DOUBLE_EQ(out[4], q.cell_free);           // cell_volume_max: an empty one
+  for (const double angle : {0.0, 30.0}) {  // radial and forward-curved blades
+    const double l0 = 0.0005;
+    PumpParams p;
+    p.blade_angle = angle;
+    WaterRingProbe q;
+    q.name = "ring";
+    q.casing_radius = p.casing_radius;
+    q.spacing = l0;
+    q.has_impeller = true;
+    q.pump = p;
+    const double annulus = std::numbers::pi * (p.impeller_radius * p.impeller_radius - p.hub_radius * p.hub_radius);
+    q.cell_free = (annulus - (impeller_area(p) - std::numbers::pi * p.hub_radius * p.hub_radius)) / p.blades;
+    q.reserve();
+    BodyState st;  // the impeller turned by 10 degrees about its axis at (e, 0)
+    const double turn = 10.0 * std::numbers::pi / 180.0;
+    st.reference_center = st.center = {p.eccentricity, 0.0, 0.0};
+    st.rotation = {std::cos(turn), -std::sin(turn), 0.0, std::sin(turn), std::cos(turn), 0.0, 0.0, 0.0, 1.0};
+    st.angle = turn;
+    // Water fills cell 0 (between blades 0 and 1, in the impeller's frame), nothing else.
+    const double pitch = 2.0 * std::numbers::pi / p.blades;
+    ParticleSet ps;
+    for (double y = -0.06; y < 0.06; y += l0)
+      for (double x = -0.06; x < 0.06; x += l0) {
+        const double u = x - p.eccentricity, v = y;  // the impeller's frame, turned back
+        const double qx = std::cos(turn) * u + std::sin(turn) * v, qy = -std::sin(turn) * u + std::cos(turn) * v;
+        const double r = std::hypot(qx, qy);
+        double th = std::atan2(qy, qx) - blade_turn(p, r);
+        th -= 2.0 * std::numbers::pi * std::floor(th / (2.0 * std::numbers::pi));
+        if (r > p.hub_radius && r < p.impeller_radius && th < pitch && !impeller_contains(p, qx, qy))
+          ps.add({x, y, 0.0}, ParticleKind::Fluid);
+      }
+    std::vector<double> out;
+    q.evaluate(ps, 0.0, {BodyLoad{}}, {st}, out);
+    ASSERT_EQ(out.size(), 5u);
+    EXPECT_NEAR(out[3], 0.0, 0.01 * q.cell_free) << angle;  // cell_volume_min: the full cell
+    EXPECT_DOUBLE_EQ(out[4], q.cell_free) << angle;         // cell_volume_max: an empty one
+  }
 }

@@ -186,6 +186,8 @@ struct WaterRingProbe {
   Summary summary() const;
 
  private:
+  Real turn_at(Real r) const;  // blade_turn from a table (reserve), linear between 256 radii
+  std::vector<Real> turn_table_;
   std::vector<Real> bin_water_, cell_water_;
   std::vector<Real> sum_radius_, sum_immersion_, sum_cell_;
   std::vector<long> n_immersion_, n_cell_;

@@ -31,6 +31,18 @@ void WaterRingProbe::reserve() {
   n_immersion_.assign(b, 0);
   n_cell_.assign(b, 0);
   cell_water_.assign(has_impeller ? static_cast<std::size_t>(pump.blades) : 0u, 0.0);
+  turn_table_.clear();
+  if (has_impeller && pump.blade_angle != 0.0)  // blade_turn integrates; the table keeps it out of the step
+    for (int k = 0; k <= 256; ++k)
+      turn_table_.push_back(blade_turn(pump, pump.hub_radius + (pump.impeller_radius - pump.hub_radius) * k / 256.0));
+}
+
+Real WaterRingProbe::turn_at(Real r) const {
+  if (turn_table_.empty()) return 0.0;
+  const Real u = std::clamp((r - pump.hub_radius) / (pump.impeller_radius - pump.hub_radius), Real(0), Real(1)) * 256.0;
+  const auto k = std::min<std::size_t>(255, static_cast<std::size_t>(u));
+  const Real f = u - static_cast<Real>(k);
+  return (1.0 - f) * turn_table_[k] + f * turn_table_[k + 1];
 }
 
 void WaterRingProbe::evaluate(const ParticleSet& ps, Real t, const std::vector<BodyLoad>& loads,
@@ -60,7 +72,7 @@ void WaterRingProbe::evaluate(const ParticleSet& ps, Real t, const std::vector<B
       const Real qx = q[0] - body->reference_center[0], qy = q[1] - body->reference_center[1];
       const Real r = std::hypot(qx, qy);
       if (r <= pump.hub_radius || r >= pump.impeller_radius) continue;
-      const auto k = std::min<std::size_t>(static_cast<std::size_t>(wrap(std::atan2(qy, qx) - blade_turn(pump, r)) / pitch),
+      const auto k = std::min<std::size_t>(static_cast<std::size_t>(wrap(std::atan2(qy, qx) - turn_at(r)) / pitch),
                                            cell_water_.size() - 1);
       cell_water_[k] += cell;
     }
@@ -107,9 +119,9 @@ void WaterRingProbe::evaluate(const ParticleSet& ps, Real t, const std::vector<B
     out.insert(out.end(), {vmin, vmax});
     if (averaging) {
       // Blade tips and cells by their angle about the casing axis now.
-      const Real tip_turn = blade_turn(pump, pump.impeller_radius);
+      const Real tip_turn = turn_at(pump.impeller_radius);
       const Real mid_r = 0.5 * (pump.hub_radius + pump.impeller_radius);
-      const Real mid_turn = blade_turn(pump, mid_r);
+      const Real mid_turn = turn_at(mid_r);
       for (int k = 0; k < pump.blades; ++k) {
         const Real a_tip = k * pitch + tip_turn, a_mid = (k + 0.5) * pitch + mid_turn;
         const Vec3 tip = body->place({body->reference_center[0] + pump.impeller_radius * std::cos(a_tip),
