@@ -6,7 +6,8 @@ Usage: /usr/bin/python3 scripts/plot_pump.py OUT [--label NAME] [--times 0.015,0
 Writes PREFIX_frames.png (the cut coloured by pressure at the given times), PREFIX_measures.png
 (the ring measures of timeseries.csv over time), PREFIX_by_angle.png (the summary's inner radius,
 blade-tip immersion and gas-cell volume by angle) and, with --gif, an animation of every frame.
---centred adds PREFIX_profile.png: the fluid's pressure against rho omega^2 (r^2 - r_i^2) / 2.
+--centred adds PREFIX_profile.png: the fluid's pressure against rho omega^2 (r^2 - r_i^2) / 2
+(r_i from summary.json, or --ri R).
 Reads particles.h5, timeseries.csv and summary.json only (numpy, h5py, matplotlib).
 """
 import argparse
@@ -61,6 +62,7 @@ def main():
     ap.add_argument("--prefix", default="docs/figures/pump_2d")
     ap.add_argument("--gif")
     ap.add_argument("--centred", action="store_true")
+    ap.add_argument("--ri", type=float, help="the solid-body inner radius [m] (default: summary.json's)")
     a = ap.parse_args()
     h5 = h5py.File(os.path.join(a.out, "particles.h5"), "r")
     l0 = float(h5.attrs["spacing"])
@@ -125,7 +127,7 @@ def main():
 
     if a.centred:
         w = ring["rev_per_s"] * 2 * math.pi
-        r_i = ring.get("solid_body_inner_radius")
+        r_i = a.ri or ring.get("solid_body_inner_radius")
         R = ring["uniform_inner_radius"] + ring["uniform_thickness"]
         g = frames[-1][1]
         fl = g["kind"][:] == 0
