@@ -320,20 +320,20 @@ std::string resolved_scene_toml(const Scene& s) {
   root.insert("mps", write_section(mps_keys(), s.mps, d));
   root.insert("sph", write_section(sph_keys(), s.sph, d));
   // [pump] is written as the section it came from; what it added to the lists is left out.
-  auto generated = [&](std::size_t i, std::size_t first, std::size_t count) {
-    return s.pump && i >= first && i < first + count;
+  auto generated = [&](std::size_t i, std::size_t PumpSpec::*first, std::size_t PumpSpec::*count) {
+    return s.pump && i >= (*s.pump).*first && i < (*s.pump).*first + (*s.pump).*count;
   };
   toml::array regions;
   for (std::size_t i = 0; i < s.fluid_regions.size(); ++i)
-    if (!(s.pump && generated(i, s.pump->first_region, s.pump->regions))) regions.push_back(write_fluid_region(s.fluid_regions[i], d));
+    if (!generated(i, &PumpSpec::first_region, &PumpSpec::regions)) regions.push_back(write_fluid_region(s.fluid_regions[i], d));
   if (!regions.empty()) root.insert("fluid_region", regions);
   toml::array walls;
   for (std::size_t i = 0; i < s.walls.size(); ++i)
-    if (!(s.pump && generated(i, s.pump->first_wall, s.pump->walls))) walls.push_back(write_solid_shape(s.walls[i], d));
+    if (!generated(i, &PumpSpec::first_wall, &PumpSpec::walls)) walls.push_back(write_solid_shape(s.walls[i], d));
   if (!walls.empty()) root.insert("wall", walls);
   toml::array bodies;
   for (std::size_t i = 0; i < s.bodies.size(); ++i) {
-    if (s.pump && generated(i, s.pump->first_body, s.pump->bodies)) continue;
+    if (generated(i, &PumpSpec::first_body, &PumpSpec::bodies)) continue;
     const BodySpec& b = s.bodies[i];
     toml::table t = write_solid_shape(b.geometry, d);
     t.insert("name", b.name);
@@ -343,7 +343,7 @@ std::string resolved_scene_toml(const Scene& s) {
   if (!bodies.empty()) root.insert("body", bodies);
   toml::array probes;
   for (std::size_t i = 0; i < s.probes.size(); ++i)
-    if (!(s.pump && generated(i, s.pump->first_probe, s.pump->probes))) probes.push_back(write_probe(s.probes[i], d));
+    if (!generated(i, &PumpSpec::first_probe, &PumpSpec::probes)) probes.push_back(write_probe(s.probes[i], d));
   if (!probes.empty()) root.insert("probe", probes);
   if (s.pump) {
     const PumpSpec& sp = *s.pump;
