@@ -2,6 +2,7 @@
 """Pictures of a 2D pump run from its output folder (docs/pump.md).
 
 Usage: /usr/bin/python3 scripts/plot_pump.py OUT [--label NAME] [--times 0.015,0.4] [--gif FILE]
+(a 3D run is drawn by its layer of particles just above the mid-plane, 0 < z <= l0)
                                              [--prefix docs/figures/pump_2d] [--centred]
 Writes PREFIX_frames.png (the cut coloured by pressure at the given times), PREFIX_measures.png
 (the ring measures of timeseries.csv over time), PREFIX_by_angle.png (the summary's inner radius,
@@ -34,10 +35,15 @@ def nearest(frames, t):
 
 def draw(ax, g, l0, vmax, title):
     kind = g["kind"][:]
-    x = g["position"][:, 0] * 1e3
-    y = g["position"][:, 1] * 1e3
-    p = g["pressure"][:] * 1e-3
-    body = g["body"][:]
+    pos = g["position"][:]
+    z = pos[:, 2]
+    # 3D: the layer of particles just above the mid-plane, 0 < z <= l0 (2D: all).
+    keep = (z > 0.0) & (z <= l0 * (1 + 1e-9)) if np.any(z != 0.0) else np.ones(len(z), bool)
+    kind = kind[keep]
+    x = pos[keep, 0] * 1e3
+    y = pos[keep, 1] * 1e3
+    p = g["pressure"][:][keep] * 1e-3
+    body = g["body"][:][keep]
     # Marker area [pt^2] for a particle of diameter l0 on these axes (132 mm across).
     bbox = ax.get_window_extent().transformed(ax.figure.dpi_scale_trans.inverted())
     size = (l0 * 1e3 * bbox.width * 72.0 / 132.0) ** 2
