@@ -215,6 +215,59 @@ rpm = 2400.0
   EXPECT_EQ(probed.probes.size(), 3u);
 }
 
+// The rest of [pump]'s keys: a level instead of a fill, curved blades, and in 3D the axial length
+// and clearance (the water's box spans the cavity, the ring probe takes its length); and a user's
+// own water_ring probe with every key.
+TEST(Scene, PumpLevelCurvedBladesAxialKeysAndAUsersWaterRing) {
+  const std::string pump = "[simulation]\nmethod = \"mps\"\ndimension = 2\nspacing = 0.0015\nend_time = 0.1\n[pump]\n";
+  const Scene level = parse(pump, {"pump.fill_level=-0.0101", "pump.blade_angle=30.0", "pump.ramp_time=0.02"});
+  EXPECT_FALSE(level.pump->fill.has_value());
+  EXPECT_NEAR(level.pump->level, -0.0105, 1e-12);  // on the lattice's row boundary nearest -10.1 mm
+  EXPECT_DOUBLE_EQ(level.fluid_regions[0].max[1], level.pump->level);
+  EXPECT_DOUBLE_EQ(level.pump->design.blade_angle, 30.0);
+  EXPECT_DOUBLE_EQ(level.bodies[0].motion.ramp_time, 0.02);
+  EXPECT_NE(resolved_scene_toml(level).find("fill_level = -0.0101"), std::string::npos) << resolved_scene_toml(level);
+  const std::string pump3 = "[simulation]\nmethod = \"mps\"\ndimension = 3\nspacing = 0.0015\nend_time = 0.1\n"
+                            "[fluid]\ngravity = [0.0, -9.81, 0.0]\n[pump]\nlength = 0.03\nclearance = 0.002\n";
+  const Scene s3 = parse(pump3);
+  EXPECT_NEAR(s3.fluid_regions[0].min[2], -0.018, 1e-12);  // ceil((0.015 + 0.002) / l0) l0
+  EXPECT_NEAR(s3.fluid_regions[0].max[2], 0.018, 1e-12);
+  EXPECT_NEAR(s3.probes[1].cavity_length, 0.034, 1e-12);
+  EXPECT_NEAR(s3.probes[1].impeller->length, 0.03, 1e-12);
+  const std::string own = std::string(kMinimal) + R"(
+[[body]]
+name = "rotor"
+shape = "cylinder"
+center = [0.1, 0.2]
+radius = 0.03
+motion = { type = "rotation", center = [0.1, 0.2], rpm = 60.0 }
+[[probe]]
+type = "water_ring"
+name = "mine"
+center = [0.1, 0.2]
+casing_radius = 0.09
+bins = 24
+formed_fraction = 0.8
+average_from = 0.3
+body = "rotor"
+blades = 6
+impeller_radius = 0.03
+hub_radius = 0.01
+blade_thickness = 0.004
+)";
+  const Scene u = parse(own);
+  const ProbeSpec& q = u.probes.back();
+  EXPECT_EQ(q.type, ProbeType::WaterRing);
+  EXPECT_EQ(q.bins, 24);
+  EXPECT_DOUBLE_EQ(q.formed_fraction, 0.8);
+  EXPECT_DOUBLE_EQ(*q.average_from, 0.3);
+  EXPECT_EQ(q.impeller->blades, 6);
+  EXPECT_DOUBLE_EQ(q.position[0], 0.1);
+  expect_error(own, "probe[0].bins", "must be in [4, 3600]", {"probe[0].bins=2"});
+  expect_error(own, "probe[0].average_from", "must be in [0, end_time)", {"probe[0].average_from=0.6"});
+  expect_error(own, "probe[0].body", "no [[body]] is named", {"probe[0].body=\"stator\""});
+}
+
 TEST(Scene, PumpDesignsTheSpacingCannotResolveAreRefused) {
   const std::string pump = "[simulation]\nmethod = \"mps\"\ndimension = 2\nspacing = 0.0015\nend_time = 0.1\n[pump]\n";
   expect_error(pump, "pump.blade_thickness", "the blades need at least 3", {"simulation.spacing=0.002"});
