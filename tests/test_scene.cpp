@@ -280,7 +280,7 @@ TEST(Scene, PumpDesignsTheSpacingCannotResolveAreRefused) {
   expect_error(pump, "pump.blade_count", "unknown key", {"pump.blade_count=8"});
   expect_error(pump + "[[body]]\nname = \"impeller\"\nshape = \"cylinder\"\ncenter = [0.0, 0.0]\nradius = 0.01\n"
                       "motion = { type = \"rotation\", center = [0.0, 0.0], rpm = 10.0 }\n",
-               "pump.blades", "a [[body]] is named \"impeller\" too");
+               "pump", "a [[body]] is named \"impeller\" too");
 }
 
 // The fill level holds the fill's share of the free lattice points (inside the casing, outside

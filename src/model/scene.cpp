@@ -125,7 +125,7 @@ void read_pump(Reader& r, Scene& s) {
   spec.casing_rpm = r.real("casing_rpm", spec.casing_rpm);
   for (const auto& b : s.bodies)
     if (b.name == "impeller" || b.name == "casing")
-      r.fail("blades", "[pump] adds the bodies \"impeller\" and \"casing\"; a [[body]] is named \"" + b.name + "\" too");
+      throw InputError(s.file_label(), "pump", "[pump] adds the bodies \"impeller\" and \"casing\"; a [[body]] is named \"" + b.name + "\" too");
   spec.mesh_dir = pump_mesh_dir(p);
 
   const Real rad_per_rpm = 2.0 * std::numbers::pi / 60.0;
