@@ -1,5 +1,7 @@
 #include "sim/validation.hpp"
 
+#include "sim/solver_settings.hpp"
+
 #include <cmath>
 #include <numbers>
 
@@ -103,9 +105,9 @@ std::optional<Json> validation_block(const Simulation& sim, const std::vector<Re
       Real nu = scene.fluid.kinematic_viscosity;
       std::string nu_from = "the fluid's kinematic viscosity (MPS has no artificial viscosity)";
       if (scene.simulation.method == Method::Sph) {
-        const Real h = scene.sph.smoothing_ratio * scene.simulation.spacing;
-        const Real c0 = scene.sph.sound_speed > 0.0 ? scene.sph.sound_speed : 10.0 * built.expected_max_speed;
-        nu += scene.sph.artificial_viscosity * h * c0 / (d == 3 ? 10.0 : 8.0);
+        // h and c0 as the run used them (its default c0 included).
+        const sph::SphSettings sph = sph_settings(scene, built.expected_max_speed);
+        nu += sph.alpha * sph.h * sph.sound_speed / (d == 3 ? 10.0 : 8.0);
         nu_from = d == 3 ? "nu + alpha h c0 / 10 (SPH artificial viscosity)" : "nu + alpha h c0 / 8 (SPH artificial viscosity)";
       }
       const Real power_number = n_rev > 0.0 ? st.power / (scene.fluid.density * n_rev * n_rev * n_rev * std::pow(D, d == 3 ? 5 : 4)) : 0.0;
