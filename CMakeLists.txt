@@ -48,6 +48,7 @@ add_library(ringflow_core
   src/model/water_ring.cpp
   src/io/hdf5_writer.cpp
   src/io/text_output.cpp
+  src/io/json_reader.cpp
   src/io/reference_data.cpp
   src/sim/scene_builder.cpp
   src/sim/solver_settings.cpp
@@ -73,8 +74,23 @@ add_subdirectory(geometry)
 # Rigid bodies (Bullet): BodyDynamics for [[body]]. Only the executable and its tests link it.
 add_subdirectory(src/rigid)
 
+# `ringflow sweep` (src/sweep): points as child `ringflow run` processes. MPI, when Debian's Open
+# MPI is installed, only spreads the points over ranks: the solver never links it.
+add_library(ringflow_sweep src/sweep/sweep.cpp src/sweep/run_sweep.cpp)
+target_link_libraries(ringflow_sweep PUBLIC ringflow_core)
+target_compile_options(ringflow_sweep PRIVATE ${RINGFLOW_WARNINGS})
+target_compile_definitions(ringflow_sweep PRIVATE RINGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+find_package(MPI COMPONENTS CXX QUIET)
+
 add_executable(ringflow src/app/main.cpp)
-target_link_libraries(ringflow PRIVATE ringflow_core ringflow_geometry ringflow_rigid)
+target_link_libraries(ringflow PRIVATE ringflow_core ringflow_geometry ringflow_rigid ringflow_sweep)
+if(MPI_CXX_FOUND)
+  target_link_libraries(ringflow PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(ringflow PRIVATE RINGFLOW_WITH_MPI)
+  message(STATUS "ringflow sweep: MPI ${MPI_CXX_VERSION} (mpirun -n N ringflow sweep ...)")
+else()
+  message(STATUS "ringflow sweep: no MPI found (libopenmpi-dev); sweeps run locally only")
+endif()
 target_compile_options(ringflow PRIVATE ${RINGFLOW_WARNINGS})
 
 # The package: `cmake --install build --prefix P` installs the executable, the headers (under
@@ -89,6 +105,7 @@ set_target_properties(ringflow_rigid PROPERTIES EXPORT_NAME rigid)
 install(TARGETS ringflow_core ringflow_geometry ringflow_rigid EXPORT ringflowTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS ringflow RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES scripts/plot_sweep.py DESTINATION ${CMAKE_INSTALL_DATADIR}/ringflow)  # the sweep's plots
 install(DIRECTORY src/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ringflow
         FILES_MATCHING PATTERN "*.hpp" PATTERN "app" EXCLUDE)
 install(DIRECTORY geometry/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ringflow/geometry FILES_MATCHING PATTERN "*.hpp")

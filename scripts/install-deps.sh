@@ -8,6 +8,7 @@ PACKAGES=(
   libeigen3-dev libhdf5-dev libtomlplusplus-dev
   libassimp-dev libfcl-dev libbullet-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libopenmpi-dev openmpi-bin
   python3-numpy python3-h5py python3-matplotlib
   time
 )

@@ -13,8 +13,12 @@ add_executable(ringflow_tests
   test_probes.cpp
   test_particles.cpp
   test_sph.cpp
+  test_sweep.cpp
 )
-target_link_libraries(ringflow_tests PRIVATE ringflow_core GTest::gtest GTest::gtest_main)
+target_link_libraries(ringflow_tests PRIVATE ringflow_core ringflow_sweep GTest::gtest GTest::gtest_main)
+if(MPI_CXX_FOUND)
+  target_compile_definitions(ringflow_tests PRIVATE RINGFLOW_TEST_MPI)
+endif()
 target_compile_definitions(ringflow_tests PRIVATE
   RINGFLOW_BINARY="$<TARGET_FILE:ringflow>"
   RINGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -11,5 +11,7 @@ done
 if grep -nE '#include "(mps/(mps_solver|pressure_solver|operators|lattice)|sph/sph_solver|sim/|app/)' model/*.hpp model/*.cpp; then
   status=1
 fi
+# The sweep starts `ringflow run` processes: it reads scenes and summaries, it runs no solver.
+if grep -nE '#include "(mps|sph|neighbor|kernels|sim|app)/' sweep/*.hpp sweep/*.cpp; then status=1; fi
 [ $status -eq 0 ] && echo "layers: the core includes no model, io, sim or app header; the model includes no solver"
 exit $status

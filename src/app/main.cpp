@@ -28,6 +28,11 @@
 #include "model/scene.hpp"
 #include "rigid/rigid_world.hpp"
 #include "sim/runner.hpp"
+#include "sweep/sweep.hpp"
+
+#ifdef RINGFLOW_WITH_MPI
+#include <mpi.h>
+#endif
 
 namespace {
 
@@ -49,7 +54,11 @@ const char* kUsage =
     "  ringflow keys [simulation|fluid|mps|sph]\n"
     "      prints the key tables of the scene file's sections (Markdown, as in docs/scene-format.md)\n"
     "  ringflow --version | --help\n"
-    "planned (not available yet): sweep\n"
+    "  ringflow sweep CASE.toml --vary KEY=[V1, V2, ...] [--vary ...] [--set KEY=VALUE]... [--zip] [--jobs N]\n"
+    "                  [--cores N] [--retry-failed] [--no-plots] [--quiet] --out DIR\n"
+    "      runs CASE at every combination of the --vary lists (--zip: the lists paired), each point in its own\n"
+    "      folder under DIR, N points at once; run again, it skips the finished points; DIR/sweep.csv and plots.\n"
+    "      Under mpirun each rank takes its share of the points. Exit 4 when a point failed (docs/sweep.md)\n"
     "exit codes: 0 ok, 2 bad input, 3 numerical failure, 130 interrupted, 1 other errors\n";
 
 int usage_error(const std::string& message) {
@@ -369,6 +378,101 @@ int command_pump_geometry(const std::vector<std::string>& args) {
   return 0;
 }
 
+// Under mpirun (the launcher's rank variables are set) a sweep spreads its points over the ranks;
+// a plain start runs them all here, MPI untouched.
+bool launched_by_mpi() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK", "SLURM_STEP_NUM_TASKS"})
+    if (std::getenv(v)) return true;
+  return false;
+}
+
+int command_sweep(const std::vector<std::string>& args) {
+  namespace s = ringflow::sweep;
+  std::filesystem::path scene;
+  std::vector<std::string> fixed;
+  std::vector<s::VariedKey> varied;
+  s::SweepOptions o;
+  bool zip = false;
+  for (std::size_t k = 0; k < args.size(); ++k) {
+    const std::string& a = args[k];
+    auto value = [&](const char* flag) -> std::string {
+      if (k + 1 >= args.size()) throw ringflow::InputError("(command line)", flag, "expects a value");
+      return args[++k];
+    };
+    if (a == "--vary") varied.push_back(s::parse_vary(value("--vary")));
+    else if (a.rfind("--vary=", 0) == 0) varied.push_back(s::parse_vary(a.substr(7)));
+    else if (a == "--set") fixed.push_back(value("--set"));
+    else if (a.rfind("--set=", 0) == 0) fixed.push_back(a.substr(6));
+    else if (a == "--zip") zip = true;
+    else if (a == "--jobs") {
+      o.jobs = parse_int(a, value("--jobs"));
+      if (o.jobs < 1) throw ringflow::InputError("(command line)", a, "expects a positive integer");
+    } else if (a == "--cores") {
+      o.cores = parse_int(a, value("--cores"));
+      if (o.cores < 1) throw ringflow::InputError("(command line)", a, "expects a positive integer");
+    } else if (a == "--out") o.out_dir = value("--out");
+    else if (a == "--retry-failed") o.retry_failed = true;
+    else if (a == "--no-plots") o.plots = false;
+    else if (a == "--quiet") o.quiet = true;
+    else if (!a.empty() && a[0] == '-') throw ringflow::InputError("(command line)", a, "unknown option");
+    else if (scene.empty()) scene = a;
+    else throw ringflow::InputError("(command line)", a, "unexpected argument (one scene file only)");
+  }
+  if (scene.empty()) return usage_error("sweep: missing the scene file");
+  if (o.out_dir.empty()) throw ringflow::InputError("(command line)", "--out", "required option is missing");
+  if (!std::filesystem::exists(scene)) throw ringflow::InputError(scene.string(), "(file)", "cannot open the scene file");
+  o.plan = s::make_plan(scene, fixed, varied, zip);
+  // The fixed overrides must make a valid scene on their own terms: a typo in a --set key is the
+  // sweep's bad input (exit 2, nothing written), not one failure per point.
+  {
+    bool any_valid = false;
+    std::optional<ringflow::InputError> first_error;
+    for (const auto& point : o.plan.points) {
+      std::vector<std::string> overrides = fixed;
+      for (const auto& ov : point.overrides()) overrides.push_back(ov);
+      try {
+        (void)ringflow::load_scene(scene, overrides);
+        any_valid = true;
+        break;
+      } catch (const ringflow::InputError& e) {
+        if (!first_error) first_error = e;
+      }
+    }
+    if (!any_valid) throw *first_error;  // no point is a valid scene: the first one's reason
+  }
+  o.executable = std::filesystem::canonical("/proc/self/exe");
+  std::error_code ec;
+  std::filesystem::create_directories(o.out_dir, ec);
+  if (ec) throw std::runtime_error("cannot create the sweep folder " + o.out_dir.string() + ": " + ec.message());
+#ifdef RINGFLOW_WITH_MPI
+  if (launched_by_mpi()) {
+    MPI_Init(nullptr, nullptr);
+    MPI_Comm_rank(MPI_COMM_WORLD, &o.rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &o.size);
+    MPI_Comm node;
+    MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, o.rank, MPI_INFO_NULL, &node);
+    MPI_Comm_size(node, &o.ranks_on_node);
+    MPI_Comm_free(&node);
+    o.barrier = [] { MPI_Barrier(MPI_COMM_WORLD); };
+    o.reduce_max = [](int v) {
+      int out = v;
+      MPI_Allreduce(&v, &out, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+      return out;
+    };
+    if (o.rank != 0) o.plots = false;
+    int code = s::run_sweep(o);
+    MPI_Bcast(&code, 1, MPI_INT, 0, MPI_COMM_WORLD);  // rank 0's verdict covers every point
+    MPI_Finalize();
+    return code;
+  }
+#else
+  if (launched_by_mpi())
+    throw ringflow::InputError("(command line)", "mpirun", "this ringflow is built without MPI (every rank would run every "
+                               "point); install libopenmpi-dev and rebuild, or run the sweep without mpirun");
+#endif
+  return s::run_sweep(o);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -390,8 +494,7 @@ int main(int argc, char** argv) {
     if (command == "keys") return command_keys(args);
     if (command == "voxelise") return command_voxelise(args);
     if (command == "pump-geometry") return command_pump_geometry(args);
-    if (command == "sweep")
-      return usage_error("'" + command + "' is planned and not available yet");
+    if (command == "sweep") return command_sweep(args);
     return usage_error("unknown command '" + command + "'");
   } catch (const ringflow::InputError& e) {
     std::fprintf(stderr, "%s\n", e.what());
