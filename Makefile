@@ -8,7 +8,7 @@ CASE_NAME = $(basename $(notdir $(CASE)))
 OUT ?= out/$(CASE_NAME)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build run test bench study-mps study-sph study-bodies clean
+.PHONY: all deps configure build run test bench study-mps study-sph study-bodies study-pump clean
 
 all: build
 
@@ -40,6 +40,9 @@ study-sph: build
 
 study-bodies: build
 	@/usr/bin/python3 scripts/study_bodies.py
+
+study-pump: build
+	@/usr/bin/python3 scripts/study_pump.py
 
 clean:
 	rm -rf $(BUILD_DIR) $(BUILD_DIR).configure.log
