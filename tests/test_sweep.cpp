@@ -188,6 +188,12 @@ TEST(Sweep, EveryPointRunsInItsFolderFailuresAreRecordedAndAResumeRunsOnlyWhatIs
   EXPECT_NE(r.output.find("5 finished before, 1 to run"), std::string::npos) << r.output;
   EXPECT_EQ(mtime(kept), kept_time);
   EXPECT_EQ(read_csv(out / "sweep.csv").size(), 6u);
+  // --list tells each point's state and what a run would do, and runs nothing.
+  r = test::run_command(command + " --list", dir / "list.txt");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("ok           skip   " + rows[0].at("folder")), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("unstable     skip   " + rows[1].at("folder")), std::string::npos) << r.output;
+  EXPECT_EQ(mtime(kept), kept_time);
   // --retry-failed reruns the four failures (and they fail again).
   r = test::run_command(command + " --retry-failed", dir / "log3.txt");
   EXPECT_EQ(r.exit_code, 4) << r.output;

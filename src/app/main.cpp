@@ -55,9 +55,10 @@ const char* kUsage =
     "      prints the key tables of the scene file's sections (Markdown, as in docs/scene-format.md)\n"
     "  ringflow --version | --help\n"
     "  ringflow sweep CASE.toml --vary KEY=[V1, V2, ...] [--vary ...] [--set KEY=VALUE]... [--zip] [--jobs N]\n"
-    "                  [--cores N] [--retry-failed] [--no-plots] [--quiet] --out DIR\n"
+    "                  [--cores N] [--retry-failed] [--no-plots] [--list] [--quiet] --out DIR\n"
     "      runs CASE at every combination of the --vary lists (--zip: the lists paired), each point in its own\n"
-    "      folder under DIR, N points at once; run again, it skips the finished points; DIR/sweep.csv and plots.\n"
+    "      folder under DIR, N points at once; run again, it skips the finished points; DIR/sweep.csv and plots;\n"
+    "      --list: each point's state and whether a run would run it\n"
     "      Under mpirun each rank takes its share of the points. Exit 4 when a point failed (docs/sweep.md)\n"
     "exit codes: 0 ok, 2 bad input, 3 numerical failure, 130 interrupted, 1 other errors\n";
 
@@ -413,6 +414,7 @@ int command_sweep(const std::vector<std::string>& args) {
     } else if (a == "--out") o.out_dir = value("--out");
     else if (a == "--retry-failed") o.retry_failed = true;
     else if (a == "--no-plots") o.plots = false;
+    else if (a == "--list") o.list_only = true;
     else if (a == "--quiet") o.quiet = true;
     else if (!a.empty() && a[0] == '-') throw ringflow::InputError("(command line)", a, "unknown option");
     else if (scene.empty()) scene = a;
@@ -441,6 +443,7 @@ int command_sweep(const std::vector<std::string>& args) {
     if (!any_valid) throw *first_error;  // no point is a valid scene: the first one's reason
   }
   o.executable = std::filesystem::canonical("/proc/self/exe");
+  if (o.list_only) return s::run_sweep(o);  // reads the folder, writes nothing
   std::error_code ec;
   std::filesystem::create_directories(o.out_dir, ec);
   if (ec) throw std::runtime_error("cannot create the sweep folder " + o.out_dir.string() + ": " + ec.message());

@@ -138,6 +138,18 @@ int run_sweep(const SweepOptions& o) {
   }
   const int threads = std::max(1, rank_cores / jobs);
 
+  if (o.list_only) {
+    // The points and what a run of the sweep would do with each.
+    for (const SweepPoint& p : plan.points) {
+      PointRecord r;
+      const bool has = read_record(o.out_dir / p.folder, r);
+      const bool run = needs_run(p, plan, o.out_dir, digest, o.retry_failed);
+      std::printf("%4zu  %-12s %-6s %s%s%s\n", p.index, has ? r.status.c_str() : "not_run", run ? "run" : "skip",
+                  p.folder.c_str(), has && r.status != "ok" && !r.message.empty() ? "  " : "",
+                  has && r.status != "ok" ? r.message.c_str() : "");
+    }
+    return 0;
+  }
   // Which points still need a run: decided by every rank before any rank starts one.
   std::vector<std::size_t> pending;
   for (const SweepPoint& p : plan.points)

@@ -80,6 +80,7 @@ struct SweepOptions {
   bool retry_failed = false;
   bool quiet = false;
   bool plots = true;
+  bool list_only = false;            // print the points and their state, run nothing
   // MPI: this rank's share is every size-th pending point from rank; barrier() separates the scan
   // of finished points from the runs; reduce_max combines the ranks' exit codes (identity locally).
   int rank = 0, size = 1, ranks_on_node = 1;
