@@ -34,6 +34,9 @@ TEST(Cli, BadSceneExitsTwoWithFileKeyReasonAndWritesNothing) {
       {"", "--set fluid_region[0].min='[2.0, 0.0]' --set fluid_region[0].max='[2.2, 0.4]'", "fluid_region[0].max",
        "lies outside"},
       {"", "--set fluid_region[0].max='[0.0, 0.4]'", "fluid_region[0].max", "must exceed min"},
+      // A spacing in the wrong unit: refused at once with the estimate, before any allocation.
+      {"", "--set simulation.spacing=1e-6", "simulation.spacing", "would hold up to 8.8e+11 particles"},
+      {"", "--set simulation.spacing=2e-5", "simulation.spacing", "more than this machine's memory"},
   };
   for (const auto& c : cases) {
     const auto scene = f.dir / "case.toml";
@@ -50,6 +53,21 @@ TEST(Cli, BadSceneExitsTwoWithFileKeyReasonAndWritesNothing) {
   auto r = f.run("run " + quoted(f.dir / "nospacing.toml") + " --out " + quoted(f.dir / "out"));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("simulation.spacing: required key is missing"), std::string::npos) << r.output;
+  // Not a scene file at all: a directory, a device, something huge; refused without reading it.
+  r = f.run("run " + quoted(f.dir));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find(": (file): is a directory, not a scene file"), std::string::npos) << r.output;
+  r = f.run("run /dev/zero");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("/dev/zero: (file): is not a regular file"), std::string::npos) << r.output;
+  {
+    std::ofstream big(f.dir / "big.toml");
+    big << std::string(17u << 20, '#');
+  }
+  r = f.run("run " + quoted(f.dir / "big.toml"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("big.toml: (file): is larger than 16 MiB"), std::string::npos) << r.output;
+  std::filesystem::remove(f.dir / "big.toml");
   r = f.run("run " + quoted(f.dir / "absent.toml"));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("absent.toml: (file): cannot open the scene file"), std::string::npos) << r.output;
@@ -72,6 +90,17 @@ TEST(Cli, BadCommandLineExitsTwo) {
   EXPECT_NE(r.output.find("--threads"), std::string::npos);
   EXPECT_EQ(f.run("run " + quoted(scene) + " --frobnicate").exit_code, 2);
   EXPECT_EQ(f.run("--help").exit_code, 0);
+  // Every command answers --help (and -h) with the usage, exit 0; info does not open a file "--help".
+  for (const char* command : {"run --help", "run -h", "voxelise -h", "pump-geometry --help", "info --help",
+                              "sweep --help", "keys --help"}) {
+    r = f.run(command);
+    EXPECT_EQ(r.exit_code, 0) << command << ": " << r.output;
+    EXPECT_NE(r.output.find("usage:"), std::string::npos) << command;
+  }
+  // More threads than cores: a warning, and the run uses the cores there are.
+  r = f.run("run " + quoted(scene) + " --out " + quoted(f.dir / "threads") + " --threads 1000 --quiet");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("--threads 1000 is more than the"), std::string::npos) << r.output;
   // --print-pipeline validates and lists the stages without running or writing anything.
   r = f.run("run " + quoted(scene) + " --out " + quoted(f.dir / "dry") + " --print-pipeline --set fluid.kinematic_viscosity=0");
   EXPECT_EQ(r.exit_code, 0) << r.output;

@@ -305,6 +305,11 @@ int command_voxelise(const std::vector<std::string>& args) {
     throw ringflow::InputError("(command line)", "--fill", "only a container (--role container) can be filled");
   if (v.sliced && options.dimension != 2)
     throw ringflow::InputError("(command line)", "--slice-normal", "a slice needs --dimension 2");
+  if (v.threads > omp_get_num_procs()) {
+    std::fprintf(stderr, "voxelise: warning: --threads %d is more than the %d cores here; using %d\n", v.threads,
+                 omp_get_num_procs(), omp_get_num_procs());
+    v.threads = omp_get_num_procs();
+  }
   if (v.threads > 0) omp_set_num_threads(v.threads);
   v.placement.scale = g::units_factor(v.units) * v.scale;
   if (v.out_file.empty()) v.out_file = std::filesystem::path(v.mesh_file).stem().string() + "_voxels.h5";
@@ -490,6 +495,12 @@ int main(int argc, char** argv) {
     }
     if (command == "--version") {
       std::printf("ringflow %s\n", RINGFLOW_VERSION);
+      return 0;
+    }
+    // `ringflow COMMAND --help` (or -h anywhere among its arguments): the usage, exit 0.
+    if (std::find_if(args.begin(), args.end(), [](const std::string& a) { return a == "--help" || a == "-h"; }) !=
+        args.end()) {
+      std::printf("%s", kUsage);
       return 0;
     }
     if (command == "run") return command_run(args);

@@ -305,6 +305,17 @@ Scene parse_scene_text(const std::string& text, const std::filesystem::path& fil
 }
 
 Scene load_scene(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  // A scene is a text file of a few kB: a directory, a device (/dev/zero) or a huge file is not one.
+  constexpr std::uintmax_t kMaxSceneBytes = 16u << 20;
+  std::error_code ec;
+  const auto status = std::filesystem::status(file, ec);
+  if (!ec && std::filesystem::exists(status)) {
+    if (std::filesystem::is_directory(status)) throw InputError(file.string(), "(file)", "is a directory, not a scene file");
+    if (!std::filesystem::is_regular_file(status))
+      throw InputError(file.string(), "(file)", "is not a regular file (a device or a pipe), not a scene file");
+    if (std::filesystem::file_size(file, ec) > kMaxSceneBytes)
+      throw InputError(file.string(), "(file)", "is larger than 16 MiB, too large for a scene file");
+  }
   std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError(file.string(), "(file)", "cannot open the scene file");
   std::ostringstream text;

@@ -146,7 +146,17 @@ int run_case(const RunOptions& options) {
   for (const auto& note : scene.notes) std::fprintf(stderr, "%s\n", note.c_str());
   Simulation sim(std::move(scene), options.modules);
   const auto references = read_references(sim.probe_set());
-  if (options.threads > 0) omp_set_num_threads(options.threads);
+  if (options.threads > 0) {
+    // More threads than cores only makes the threads wait for each other (170x slower at 1000 on 2).
+    const int cores = omp_get_num_procs();
+    int threads = options.threads;
+    if (threads > cores) {
+      std::fprintf(stderr, "%s: warning: --threads %d is more than the %d cores here; using %d\n", file.c_str(), threads,
+                   cores, cores);
+      threads = cores;
+    }
+    omp_set_num_threads(threads);
+  }
 
   if (!options.quiet || options.print_pipeline) {
     print_header(sim);

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <unistd.h>
 #include <numbers>
 #include <unordered_map>
 #include <variant>
@@ -19,6 +21,22 @@ int dummy_layers_for_radius(Real radius_in_spacings) {
 }
 
 namespace {
+// MemAvailable of /proc/meminfo, else the physical memory.
+double available_memory_bytes() {
+  if (std::FILE* f = std::fopen("/proc/meminfo", "r")) {
+    char line[256];
+    while (std::fgets(line, sizeof line, f)) {
+      unsigned long long kb = 0;
+      if (std::sscanf(line, "MemAvailable: %llu kB", &kb) == 1) {
+        std::fclose(f);
+        return static_cast<double>(kb) * 1024.0;
+      }
+    }
+    std::fclose(f);
+  }
+  return static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGE_SIZE));
+}
+
 const MeshBuilder& require_mesh_builder(const MeshBuilder& b, const Scene& scene, const std::string& key) {
   if (!b.particles || !b.excluded)
     throw InputError(scene.file_label(), key + ".mesh", "mesh shapes need the geometry library (the ringflow executable has it)");
@@ -231,6 +249,7 @@ class SceneBuild {
   }
 
   BuiltScene run() {
+    check_particle_budget();
     for (std::size_t r = 0; r < scene_.fluid_regions.size(); ++r) add_fluid(scene_.fluid_regions[r], r);
     for (std::size_t k = 0; k < scene_.walls.size(); ++k) remove_fluid_in(scene_.walls[k], wall_key(k), nullptr);
     for (std::size_t b = 0; b < scene_.bodies.size(); ++b) remove_fluid_in(scene_.bodies[b].geometry, body_key(b), &poses_[b]);
@@ -245,6 +264,44 @@ class SceneBuild {
   }
 
  private:
+  // Refuses, before anything is allocated, a scene whose particles cannot fit in memory (a spacing
+  // typed in the wrong unit): an upper estimate of the particle count from the bounding boxes of
+  // the fluid regions and of the primitive walls and bodies with their layers, at the least a
+  // particle costs with its neighbour list and pressure row (about 0.6 kB in 2D, 2 kB in 3D),
+  // against the memory available. Mesh shapes are left to the voxeliser's own memory guard.
+  void check_particle_budget() const {
+    const Real margin = layers_ * l0_;
+    auto lattice_points = [&](const Vec3& mn, const Vec3& mx, Real pad) {
+      double count = 1.0;
+      for (int a = 0; a < d_; ++a) count *= std::max(1.0, std::ceil((mx[a] - mn[a] + 2.0 * pad) / l0_));
+      return count;
+    };
+    auto shape_points = [&](const WallSpec& w) {
+      if (w.shape == ShapeKind::Mesh) return 0.0;
+      Vec3 mn = w.min, mx = w.max;
+      if (w.shape == ShapeKind::Cylinder || w.shape == ShapeKind::Annulus)
+        round_bounds(w.center, w.axis, std::max(w.radius, w.outer_radius), w.length, d_, mn, mx);
+      return lattice_points(mn, mx, margin);
+    };
+    double estimate = 0.0;
+    for (const FluidRegion& fr : scene_.fluid_regions)
+      if (fr.shape != ShapeKind::Mesh) estimate += lattice_points(fr.min, fr.max, 0.0);
+    for (const WallSpec& w : scene_.walls) estimate += shape_points(w);
+    for (const BodySpec& b : scene_.bodies) estimate += shape_points(b.geometry);
+    const double bytes_per_particle = d_ == 2 ? 600.0 : 2000.0;
+    const double available = available_memory_bytes();
+    const double ids = 4.0e9;  // particle ids are 32-bit
+    if (estimate * bytes_per_particle > available || estimate > ids) {
+      char reason[320];
+      std::snprintf(reason, sizeof reason,
+                    "the scene would hold up to %.3g particles at spacing %g m (about %.3g GiB), more than %s "
+                    "(%.3g GiB available); use a larger spacing",
+                    estimate, l0_, estimate * bytes_per_particle / 1073741824.0,
+                    estimate > ids ? "32-bit particle ids allow" : "this machine's memory", available / 1073741824.0);
+      throw InputError(scene_.file_label(), "simulation.spacing", reason);
+    }
+  }
+
   static std::string wall_key(std::size_t k) { return "wall[" + std::to_string(k) + "]"; }
   static std::string body_key(std::size_t b) { return "body[" + std::to_string(b) + "]"; }
 
