@@ -27,10 +27,15 @@ def main(out_dir: str) -> int:
     for prefix, label in FRONTS:
         if prefix + "_rms" not in v:
             continue
+        if v[prefix + "_rms"] is None:  # the run ended before the front met the table
+            print(f"Martin & Moyce front error, {label}: no comparison (no table point within the simulated time)")
+            continue
         print(f"Martin & Moyce front error, {label}: RMS {100 * v[prefix + '_rms']:.1f} % "
               f"(max {100 * v[prefix + '_max']:.1f} %) over {v[prefix + '_points']} points; "
               f"+0.175 shift in T: RMS {100 * v[prefix + '_rms_shift_0.175']:.1f} % "
               f"(max {100 * v[prefix + '_max_shift_0.175']:.1f} %)")
+    if "partial" in v:
+        print(f"note: {v['partial']}")
     print(f"results: {out_dir}/ particles.h5 particles.xdmf (ParaView) timeseries.csv summary.json")
     return 0
 

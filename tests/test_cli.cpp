@@ -150,6 +150,18 @@ TEST(Cli, InstabilityExitsThreeKeepingTheLastGoodFrame) {
   // The final frame is the last good state: every fluid speed within the limit.
   const auto info = f.run("info " + quoted(out / "particles.h5"));
   EXPECT_EQ(info.exit_code, 0);
+  // The run stopped before the front met the table: no comparison (null), not an RMS of 0, and the
+  // block says it covers the simulated part only.
+  EXPECT_NE(summary.find("\"martin_moyce_rms\": null"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"martin_moyce_points\": 0"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"partial\": \"the run ended (unstable) at t = "), std::string::npos) << summary;
+  // A second run into the folder that fails the same way replaces the files; a run that cannot
+  // start (bad input) leaves the earlier complete results where they were.
+  const auto before = test::read_file(out / "summary.json");
+  const auto bad = f.run("run " + quoted(scene) + " --out " + quoted(out) + " --quiet --set simulation.spacing=-1");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_EQ(test::read_file(out / "summary.json"), before);
+  EXPECT_TRUE(std::filesystem::exists(out / "particles.h5"));
 }
 
 TEST(Cli, WallBreachExitsThreeWithTheInitialStateAsLastFrame) {

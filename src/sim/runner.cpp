@@ -170,8 +170,8 @@ int run_case(const RunOptions& options) {
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
   if (ec) throw std::runtime_error("cannot create the output folder " + out_dir.string() + ": " + ec.message());
-  for (const char* stale : {"particles.h5", "particles.xdmf", "timeseries.csv", "summary.json"})
-    std::filesystem::remove(out_dir / stale, ec);
+  // The results of an earlier run in this folder stay until this run's files replace them (each
+  // is written as NAME.partial and renamed at the end), so a crash loses neither.
 
   sim.prepare();
   FrameOutput frames(out_dir, {std::string(name_of(params.method)), params.dimension, params.spacing, resolved_scene_toml(sim.scene()), RINGFLOW_VERSION},

@@ -36,11 +36,13 @@ std::optional<Json> validation_block(const Simulation& sim, const std::vector<Re
       const auto raw = compare_surge_front(reference, recorder.times(), front, probe.column_width, g_norm, kMartinMoyceZMax, 0.0);
       const auto shifted = compare_surge_front(reference, recorder.times(), front, probe.column_width, g_norm,
                                                kMartinMoyceZMax, kMartinMoyceTimeShift);
-      validation.set(prefix + keys + "_rms", raw.rms)
-          .set(prefix + keys + "_max", raw.max)
+      // No point of the table within the simulated time: no comparison (null), never an RMS of 0.
+      auto value = [](const auto& c, Real v) { return c.points > 0 ? Json(v) : Json(nullptr); };
+      validation.set(prefix + keys + "_rms", value(raw, raw.rms))
+          .set(prefix + keys + "_max", value(raw, raw.max))
           .set(prefix + keys + "_points", static_cast<unsigned long>(raw.points))
-          .set(prefix + keys + "_rms_shift_0.175", shifted.rms)
-          .set(prefix + keys + "_max_shift_0.175", shifted.max);
+          .set(prefix + keys + "_rms_shift_0.175", value(shifted, shifted.rms))
+          .set(prefix + keys + "_max_shift_0.175", value(shifted, shifted.max));
     };
     compare(probe.column, "martin_moyce");
     compare(probe.column_third, "martin_moyce_third");
@@ -140,6 +142,11 @@ std::optional<Json> validation_block(const Simulation& sim, const std::vector<Re
     any = true;
   }
   if (!any) return std::nullopt;
+  // A run that ended early (unstable, interrupted) is compared over the time it simulated only.
+  const RunResult& result = sim.result();
+  if (result.status != "ok")
+    validation.set("partial", "the run ended (" + result.status + ") at t = " + std::to_string(result.time) + " of " +
+                                  std::to_string(scene.simulation.end_time) + " s: these figures cover that time only");
   return validation;
 }
 

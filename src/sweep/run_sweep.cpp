@@ -208,7 +208,8 @@ int run_sweep(const SweepOptions& o) {
     const auto folder = o.out_dir / p.folder;
     std::error_code ec;
     std::filesystem::create_directories(folder, ec);
-    std::filesystem::remove(folder / "sweep_point.toml", ec);
+    // A rerun point's earlier summary would speak for this run if it crashed before writing one.
+    for (const char* stale : {"sweep_point.toml", "summary.json"}) std::filesystem::remove(folder / stale, ec);
     std::vector<std::string> overrides = plan.fixed;
     for (const auto& ov : p.overrides()) overrides.push_back(ov);
     // The point's scene, checked and written resolved before its run; a bad one is recorded
