@@ -37,6 +37,8 @@ TEST(Cli, BadSceneExitsTwoWithFileKeyReasonAndWritesNothing) {
       // A spacing in the wrong unit: refused at once with the estimate, before any allocation.
       {"", "--set simulation.spacing=1e-6", "simulation.spacing", "would hold up to 8.8e+11 particles"},
       {"", "--set simulation.spacing=2e-5", "simulation.spacing", "more than this machine's memory"},
+      // A run that cannot finish: refused with its step count, not started.
+      {"", "--set simulation.end_time=1e9", "simulation.end_time", "it cannot finish"},
   };
   for (const auto& c : cases) {
     const auto scene = f.dir / "case.toml";

@@ -45,6 +45,23 @@ Simulation::Simulation(Scene scene, const Modules& modules)
     throw InputError(file, "simulation.speed_limit",
                      "the expected maximum speed is 0 (no gravity or no fluid height); set speed_limit explicitly");
   method_ = make_method(scene_, built_.expected_max_speed, ps);
+  // A run that cannot finish (rpm 1e9: a step of 1e-10 s) is refused before it starts: the step at
+  // the expected maximum speed bounds the step count from below.
+  const Real dt_expected = method_->stable_dt(built_.expected_max_speed, sim.cfl, sim.dt_max);
+  const double min_steps = dt_expected > 0.0 ? sim.end_time / dt_expected : 0.0;
+  if (min_steps > 1e9) {
+    char reason[256];
+    std::snprintf(reason, sizeof reason,
+                  "the run would take about %.3g steps of %.3g s (the expected maximum speed is %.3g m/s): it cannot "
+                  "finish; shorten end_time, slow the motion or coarsen the spacing",
+                  min_steps, dt_expected, built_.expected_max_speed);
+    throw InputError(file, "simulation.end_time", reason);
+  }
+  if (min_steps > 1e7) {
+    scene_.notes.push_back(file + ": simulation.end_time: warning: the run will take about " +
+                           std::to_string(static_cast<long long>(min_steps)) + " steps");
+    std::fprintf(stderr, "%s\n", scene_.notes.back().c_str());
+  }
   coupling_.attach(built_, ps, *method_, time_);
   particle_mass_ = scene_.fluid.density * std::pow(sim.spacing, sim.dimension);  // MPS and SPH alike
   result_.has_pressure_solver = method_->last_solve() != nullptr;
@@ -60,7 +77,9 @@ Simulation::Simulation(Scene scene, const Modules& modules)
   keep.resize(columns.size(), 0);
   // One sample a step: at least end_time / dt_max steps (CFL steps are shorter), the old run
   // loop's estimate of four times that.
-  const auto expected_steps = static_cast<std::size_t>(sim.end_time / sim.dt_max * 4) + 16;
+  // (capped: the record grows past it when a run needs more, never reserving gigabytes up front).
+  const auto expected_steps =
+      static_cast<std::size_t>(std::min(sim.end_time / sim.dt_max * 4.0, 1.0e6)) + 16;
   recorder_.define(std::move(columns), std::move(keep), expected_steps);
   values_.reserve(recorder_.columns().size());
   lost_flag_.reserve(ps.size());
