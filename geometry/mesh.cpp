@@ -8,6 +8,7 @@
 #include <iomanip>
 #include <sstream>
 #include <stdexcept>
+#include <optional>
 #include <unordered_map>
 
 #include "model/shapes.hpp"
@@ -48,17 +49,50 @@ struct VecEq {
 }  // namespace
 
 std::size_t weld_and_clean(TriangleMesh& mesh) {
-  std::unordered_map<Vec3, std::uint32_t, VecHash, VecEq> index;
-  index.reserve(mesh.vertices.size());
+  // Vertices within 1e-9 of the bounding box's diagonal are one vertex: a closed mesh whose
+  // shared vertices were stored with round-off differences (a pole written once per triangle,
+  // 1e-17 m apart) stays closed. A grid of that cell size finds them: a match lies in the vertex's
+  // cell or a neighbouring one.
+  Vec3 lo{0.0, 0.0, 0.0}, hi{0.0, 0.0, 0.0};
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i)
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = i == 0 ? mesh.vertices[i][a] : std::min(lo[a], mesh.vertices[i][a]);
+      hi[a] = i == 0 ? mesh.vertices[i][a] : std::max(hi[a], mesh.vertices[i][a]);
+    }
+  const Real diagonal = norm(hi - lo);
+  const Real tolerance = diagonal > 0.0 ? 1e-9 * diagonal : 0.0;
+  std::unordered_map<Vec3, std::uint32_t, VecHash, VecEq> cells;  // cell (integral coordinates) -> first vertex
+  cells.reserve(mesh.vertices.size());
   std::vector<Vec3> welded;
   std::vector<std::uint32_t> remap(mesh.vertices.size());
+  auto cell_of = [&](const Vec3& v) {
+    Vec3 c;
+    for (int a = 0; a < 3; ++a) c[a] = tolerance > 0.0 ? std::floor((v[a] - lo[a]) / tolerance) : v[a];
+    return c;
+  };
   for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
     Vec3 v = mesh.vertices[i];
     for (auto& c : v)
       if (c == 0.0) c = 0.0;
-    auto [it, inserted] = index.emplace(v, static_cast<std::uint32_t>(welded.size()));
-    if (inserted) welded.push_back(v);
-    remap[i] = it->second;
+    const Vec3 cell = cell_of(v);
+    std::optional<std::uint32_t> match;
+    const int reach = tolerance > 0.0 ? 1 : 0;
+    for (int dx = -reach; dx <= reach && !match; ++dx)
+      for (int dy = -reach; dy <= reach && !match; ++dy)
+        for (int dz = -reach; dz <= reach && !match; ++dz) {
+          const auto it = cells.find(Vec3{cell[0] + dx, cell[1] + dy, cell[2] + dz});
+          if (it == cells.end()) continue;
+          const Vec3& w = welded[it->second];
+          if (std::abs(w[0] - v[0]) <= tolerance && std::abs(w[1] - v[1]) <= tolerance &&
+              std::abs(w[2] - v[2]) <= tolerance)
+            match = it->second;
+        }
+    if (!match) {
+      match = static_cast<std::uint32_t>(welded.size());
+      welded.push_back(v);
+      cells.emplace(cell, *match);  // a second vertex in a cell (farther than the tolerance) is found by its own cell
+    }
+    remap[i] = *match;
   }
   std::size_t dropped = 0;
   std::vector<Triangle> kept;
@@ -188,6 +222,10 @@ void require_closed(const MeshReport& report, const std::string& file, const std
        << (*report.problem_at)[1] << ", " << (*report.problem_at)[2] << ") m";
     throw InputError(file, key, os.str());
   }
+  // Closed, but with faces back to back: no inside, no particle.
+  const Real extent = std::max({report.max[0] - report.min[0], report.max[1] - report.min[1], report.max[2] - report.min[2]});
+  if (!(std::abs(report.volume) > 1e-9 * extent * extent * extent))
+    throw InputError(file, key, "the mesh is closed but encloses no volume (its faces lie back to back)");
 }
 
 namespace {

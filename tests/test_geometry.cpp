@@ -436,3 +436,39 @@ TEST(GeometryVoxelise, MemoryGuardRefusesWithTheEstimate) {
   EXPECT_GE(particles, static_cast<double>(v.size()));
   EXPECT_LT(particles, 3.0 * static_cast<double>(v.size()));
 }
+
+TEST(GeometryImport, VerticesApartByRoundOffWeldAndABackToBackMeshIsRefused) {
+  const auto dir = std::filesystem::temp_directory_path() / "ringflow_test_weld";
+  std::filesystem::create_directories(dir);
+  // An octahedron whose top vertex is stored once per adjacent face, the copies 1e-17 m apart (as
+  // sin(pi) R leaves them at a sphere's pole; near 0 even single precision keeps them apart):
+  // welded by a tolerance relative to the box, it is closed (compared exactly, it had 4 holes).
+  {
+    std::ofstream obj(dir / "octa.obj");
+    obj << "v 0.05 0 0\nv -0.05 0 0\nv 0 0.05 0\nv 0 -0.05 0\nv 0 0 -0.05\n"
+        << "v 0 0 0.05\nv 1e-17 0 0.05\nv 0 -1e-17 0.05\nv -1e-17 1e-17 0.05\n"
+        << "f 1 3 6\nf 3 2 7\nf 2 4 8\nf 4 1 9\nf 3 1 5\nf 2 3 5\nf 4 2 5\nf 1 4 5\n";
+  }
+  const auto octa = import_mesh(dir / "octa.obj", Placement{});
+  const auto report = analyse(octa.mesh);
+  EXPECT_EQ(report.vertices, 6u);
+  EXPECT_TRUE(report.closed);
+  EXPECT_NEAR(report.volume, 4.0 / 3.0 * 0.05 * 0.05 * 0.05, 1e-10);  // |x| + |y| + |z| <= a: 4 a^3 / 3
+  EXPECT_NO_THROW(require_closed(report, "octa.obj", "mesh"));
+  // Two faces back to back: closed and consistently oriented, but no volume, so no particle.
+  {
+    std::ofstream obj(dir / "flat.obj");
+    obj << "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nf 1 2 3\nf 1 3 2\n";
+  }
+  const auto flat = import_mesh(dir / "flat.obj", Placement{});
+  const auto flat_report = analyse(flat.mesh);
+  EXPECT_TRUE(flat_report.closed);
+  try {
+    require_closed(flat_report, "flat.obj", "mesh");
+    ADD_FAILURE() << "a zero-volume mesh was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("flat.obj: mesh: the mesh is closed but encloses no volume"), std::string::npos)
+        << e.what();
+  }
+  std::filesystem::remove_all(dir);
+}
