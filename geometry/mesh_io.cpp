@@ -55,6 +55,8 @@ ImportResult import_mesh(const std::filesystem::path& file, const Placement& pla
   std::error_code ec;
   if (!std::filesystem::exists(file, ec)) throw InputError(file.string(), key, "mesh file not found");
   if (std::filesystem::is_directory(file, ec)) throw InputError(file.string(), key, "is a directory, not a mesh file");
+  if (!std::filesystem::is_regular_file(file, ec))
+    throw InputError(file.string(), key, "is not a regular file (a device or a pipe), not a mesh file");
   const std::uintmax_t size = std::filesystem::file_size(file, ec);
   if (ec) throw InputError(file.string(), key, "cannot read the mesh file (" + ec.message() + ")");
   {

@@ -69,6 +69,20 @@ TEST(GeometryCli, BrokenMeshesExitTwoNamingFileAndProblem) {
     EXPECT_NE(r.output.find(file.string() + ": " + c.message), std::string::npos) << r.output;
     EXPECT_FALSE(std::filesystem::exists(f.dir / "v.h5")) << c.file;
   }
+  // Not a mesh file at all: a directory, a device.
+  auto bad = f.run("voxelise " + q(kMeshes) + " --spacing 0.005 --out " + q(f.dir / "v.h5"));
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.output.find(": mesh: is a directory, not a mesh file"), std::string::npos) << bad.output;
+  bad = f.run("voxelise /dev/zero --spacing 0.005 --out " + q(f.dir / "v.h5"));
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.output.find("/dev/zero: mesh: is not a regular file"), std::string::npos) << bad.output;
+  EXPECT_FALSE(std::filesystem::exists(f.dir / "v.h5"));
+  // --out naming a folder writes into it, under the mesh's name.
+  std::filesystem::create_directories(f.dir / "into");
+  bad = f.run("voxelise " + q(kMeshes / "sphere.stl") + " --spacing 0.01 --no-cache --out " + q(f.dir / "into"));
+  EXPECT_EQ(bad.exit_code, 0) << bad.output;
+  EXPECT_TRUE(std::filesystem::exists(f.dir / "into" / "sphere_voxels.h5"));
+  EXPECT_FALSE(std::filesystem::exists(f.dir / "into.h5"));
   // Degenerate triangles in a usable mesh: dropped with a counted warning, the rest voxelised.
   auto r = f.run("voxelise " + q(kMeshes / "sphere_degenerate.stl") + " --spacing 0.005 --no-cache --out " + q(f.dir / "v.h5"));
   EXPECT_EQ(r.exit_code, 0) << r.output;

@@ -312,7 +312,9 @@ int command_voxelise(const std::vector<std::string>& args) {
   }
   if (v.threads > 0) omp_set_num_threads(v.threads);
   v.placement.scale = g::units_factor(v.units) * v.scale;
-  if (v.out_file.empty()) v.out_file = std::filesystem::path(v.mesh_file).stem().string() + "_voxels.h5";
+  const std::string default_name = std::filesystem::path(v.mesh_file).stem().string() + "_voxels.h5";
+  if (v.out_file.empty()) v.out_file = default_name;
+  else if (std::filesystem::is_directory(v.out_file)) v.out_file = (std::filesystem::path(v.out_file) / default_name).string();
 
   auto imported = g::import_mesh(v.mesh_file, v.placement, "mesh");
   if (options.dimension == 2) g::lay_slice(imported.mesh, v.slice_normal, v.slice_offset);
