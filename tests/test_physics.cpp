@@ -166,6 +166,12 @@ TEST(Physics, SolverLimitsAreReported) {
   CaseRun loose("loose", test::coarse_dam_break(0.02, 0.05, "solver_tolerance = 1e-3\n"));
   CaseRun tight("tight", test::coarse_dam_break(0.02, 0.05, "solver_tolerance = 1e-10\n"));
   EXPECT_LT(loose.summary_number("mean_iterations"), tight.summary_number("mean_iterations"));
+  // The pressure system holds the fluid below the surface and the walls near it, not the tank's
+  // far walls or any dummy: fewer unknowns than fluid + wall particles, more than half the fluid.
+  const double fluid = loose.summary_number("fluid"), wall = loose.summary_number("wall");
+  const double unknowns = loose.summary_number("mean_unknowns");
+  EXPECT_GT(unknowns, 0.5 * fluid);
+  EXPECT_LT(unknowns, fluid + 0.5 * wall) << "fluid " << fluid << ", wall " << wall;
 }
 
 TEST(Physics, TimeStepFollowsCflAndDtMax) {

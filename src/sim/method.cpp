@@ -17,6 +17,7 @@ class MpsMethod final : public MethodSolver {
   void step(Real dt) override {
     const mps::StepReport report = solver_.step(dt);
     solve_ = report.solve;
+    unknowns_ = report.unknowns;
   }
   Real stable_dt(Real u_max, Real cfl, Real dt_max) const override { return solver_.stable_dt(u_max, cfl, dt_max); }
   void particles_changed() override { solver_.particles_changed(); }
@@ -24,6 +25,7 @@ class MpsMethod final : public MethodSolver {
   void set_body_states(const std::vector<BodyState>& states) override { solver_.set_body_states(states); }
   const BodyReactions& body_reactions() const override { return solver_.body_reactions(); }
   const mps::SolveStats* last_solve() const override { return &solve_; }
+  std::size_t last_unknowns() const override { return unknowns_; }
   bool measures_dissipation() const override { return solver_.settings().viscosity > 0.0; }
   Real viscous_dissipation() const override { return solver_.viscous_dissipation(); }
   Real pressure_power() const override { return solver_.pressure_power(); }
@@ -32,6 +34,7 @@ class MpsMethod final : public MethodSolver {
  private:
   mps::MpsSolver solver_;
   mps::SolveStats solve_;
+  std::size_t unknowns_ = 0;
 };
 
 class SphMethod final : public MethodSolver {

@@ -26,6 +26,8 @@ class MethodSolver {
   virtual const BodyReactions& body_reactions() const = 0;
   // The pressure solve of the last step (MPS), or null.
   virtual const mps::SolveStats* last_solve() const { return nullptr; }
+  // Rows of the last step's pressure system (MPS): the particles that carry an unknown pressure.
+  virtual std::size_t last_unknowns() const { return 0; }
   // MPS with viscosity: the power diagnostics of the last step (sim/coupling.hpp).
   virtual bool measures_dissipation() const { return false; }
   virtual Real viscous_dissipation() const { return 0.0; }

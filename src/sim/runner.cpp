@@ -87,6 +87,9 @@ Json summary_json(const Simulation& sim, const FrameOutput& frames, double wall_
     pressure.set("mean_iterations", r.steps > 0 ? static_cast<double>(r.total_iterations) / static_cast<double>(r.steps) : 0.0)
         .set("max_iterations", r.max_iterations)
         .set("unconverged_solves", r.unconverged)
+        // Fluid and wall particles with a pressure unknown, per step: walls and dummies far from
+        // the fluid, and surface particles, are not in the system.
+        .set("mean_unknowns", r.steps > 0 ? r.total_unknowns / static_cast<double>(r.steps) : 0.0)
         .set("preconditioner", std::string(name_of(scene.mps.preconditioner)))
         .set("tolerance", scene.mps.solver_tolerance);
     summary.set("pressure_solver", pressure);

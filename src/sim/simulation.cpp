@@ -182,6 +182,7 @@ bool Simulation::step() {
     last_iterations_ = solve->iterations;
     last_residual_ = solve->residual;
     result_.total_iterations += solve->iterations;
+    result_.total_unknowns += static_cast<double>(method_->last_unknowns());
     result_.max_iterations = std::max(result_.max_iterations, solve->iterations);
     result_.unconverged += !solve->converged;
   }

@@ -52,6 +52,7 @@ struct RunResult {
   // MPS pressure solves
   bool has_pressure_solver = false;
   long total_iterations = 0, unconverged = 0;
+  double total_unknowns = 0.0;  // pressure unknowns summed over the steps (MPS)
   int max_iterations = 0;
   // bodies
   bool has_bodies = false;
