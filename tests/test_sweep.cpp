@@ -4,7 +4,9 @@
 
 #include <csignal>
 #include <fstream>
+#include <chrono>
 #include <map>
+#include <thread>
 
 #include "core/types.hpp"
 #include "io/json_reader.hpp"
@@ -220,8 +222,24 @@ TEST(Sweep, AnInterruptedSweepKeepsItsFinishedPointsAndAResumeRerunsOnlyTheStopp
   // The first point is short, the second long enough to be stopped (SIGINT after 3 s).
   const std::string command = kBinary + " sweep " + quoted(scene) +
                               " --vary 'simulation.end_time=[0.05, 30.0]' --jobs 1 --no-plots --out " + quoted(out);
-  auto r = test::run_command("timeout --preserve-status -s INT 3 " + command, dir / "log1.txt");
-  EXPECT_EQ(r.exit_code, 130) << r.output;
+  // Started in the background, stopped by SIGINT once the short point has finished; while it runs, a
+  // second sweep into the folder is refused.
+  const std::string pid_file = (dir / "pid").string(), rc_file = (dir / "rc1").string();
+  ASSERT_EQ(std::system(("(" + command + " > " + quoted(dir / "log1.txt") + " 2>&1 & echo $! > " + pid_file +
+                         "; wait $!; echo $? > " + rc_file + ") &").c_str()), 0);
+  const auto first_record = out / "simulation.end_time=0.05" / "sweep_point.toml";
+  for (int k = 0; k < 1200 && !std::filesystem::exists(first_record); ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ASSERT_TRUE(std::filesystem::exists(first_record)) << test::read_file(dir / "log1.txt");
+  auto r = test::run_command(command, dir / "log_second.txt");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--out: another sweep is running in"), std::string::npos) << r.output;
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the long point under way
+  ASSERT_EQ(std::system(("kill -INT $(cat " + pid_file + ")").c_str()), 0);
+  for (int k = 0; k < 600 && !std::filesystem::exists(rc_file); ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  r.output = test::read_file(dir / "log1.txt");
+  EXPECT_EQ(test::read_file(rc_file), "130\n") << r.output;
   auto rows = read_csv(out / "sweep.csv");
   ASSERT_EQ(rows.size(), 2u);
   EXPECT_EQ(rows[0].at("status"), "ok");
@@ -234,7 +252,7 @@ TEST(Sweep, AnInterruptedSweepKeepsItsFinishedPointsAndAResumeRerunsOnlyTheStopp
   // The resume skips the finished point and reruns the interrupted one (stopped again here).
   const auto kept = out / rows[0].at("folder") / "summary.json";
   const auto kept_time = mtime(kept);
-  r = test::run_command("timeout --preserve-status -s INT 3 " + command, dir / "log2.txt");
+  r = test::run_command("timeout --preserve-status -s INT 5 " + command, dir / "log2.txt");
   EXPECT_EQ(r.exit_code, 130) << r.output;
   EXPECT_NE(r.output.find("1 finished before, 1 to run"), std::string::npos) << r.output;
   EXPECT_EQ(mtime(kept), kept_time);

@@ -1,6 +1,7 @@
 // run_sweep: the points of a plan as `ringflow run` child processes, `jobs` at a time.
 #include <fcntl.h>
 #include <spawn.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -149,6 +150,21 @@ int run_sweep(const SweepOptions& o) {
                   has && r.status != "ok" ? r.message.c_str() : "");
     }
     return 0;
+  }
+  // One sweep at a time in a folder: a second one (another terminal, a resubmitted job while the
+  // first still runs) would run the same points twice. The lock dies with its process, so a
+  // sweep killed with the machine leaves nothing to clean up. Rank 0 holds it for all ranks.
+  int lock_fd = -1;
+  if (o.rank == 0) {
+    const auto lock_file = o.out_dir / ".sweep.lock";
+    lock_fd = ::open(lock_file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);  // not inherited by the points
+    if (lock_fd >= 0 && ::flock(lock_fd, LOCK_EX | LOCK_NB) != 0) {
+      ::close(lock_fd);
+      lock_fd = -1;
+      std::fprintf(stderr, "(command line): --out: another sweep is running in %s; wait for it or use another folder\n",
+                   o.out_dir.c_str());
+      return o.reduce_max(2);
+    }
   }
   // Which points still need a run: decided by every rank before any rank starts one.
   std::vector<std::size_t> pending;
@@ -334,6 +350,7 @@ int run_sweep(const SweepOptions& o) {
                 clock_text(std::chrono::duration<double>(Clock::now() - sweep_start).count()).c_str());
     if (code == 0 && bad > 0) code = 4;  // failures recorded by an earlier run of the sweep
   }
+  if (lock_fd >= 0) ::close(lock_fd);
   return code;
 }
 
