@@ -131,6 +131,17 @@ TEST(Cli, RunThenInfo) {
   EXPECT_NE(r.output.find("200"), std::string::npos) << r.output;  // fluid count
   r = f.run("info " + quoted(out / "summary.json"));
   EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("summary.json: (file): "), std::string::npos) << r.output;
+  // A truncated particle file (the first kB of a good one) and a folder: exit 2, named.
+  {
+    const std::string bytes = test::read_file(out / "particles.h5");
+    std::ofstream(f.dir / "cut.h5", std::ios::binary) << bytes.substr(0, 1024);
+  }
+  r = f.run("info " + quoted(f.dir / "cut.h5"));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("cut.h5: (file): "), std::string::npos) << r.output;
+  r = f.run("info " + quoted(out));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
 }
 
 TEST(Cli, InstabilityExitsThreeKeepingTheLastGoodFrame) {
