@@ -53,7 +53,11 @@ def run_sweeps():
 
 
 def read(name):
-    with open(os.path.join(OUT, name, "sweep.csv"), newline="") as f:
+    path = os.path.join(OUT, name, "sweep.csv")
+    if not os.path.exists(path):
+        print(f"study-pump: {path} is missing: that study has not finished; its section stays empty")
+        return []
+    with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
     for r in rows:
         for k, v in list(r.items()):
@@ -81,23 +85,32 @@ MEASURES = [("ring_fraction", "ring fraction", 1.0), ("ring_offset", "ring offse
             ("torque", "torque [N m/m]", 1.0), ("power", "power [W/m]", 1.0)]
 
 
-def table(rows, key, key_label, key_scale=1.0):
+def table(rows, key, key_label, key_scale=1.0, blades=None):
+    """One row per point. The swept gas per revolution is the cell range times the blade count (each
+    cell grows from its smallest to its largest once a turn): the pump's displacement per metre."""
     head = (f"| {key_label} | status | ring fraction | inner radius [mm] | offset [mm] | smallest / largest cell [mm²] "
-            "| cell range [mm²] | torque [N m/m] | power [W/m] | power number | steps | wall [s] |")
+            "| cell range [mm²] | swept per rev [mm²] | torque [N m/m] | power [W/m] | power number | steps | wall [s] |")
     lines = [head, "|" + "|".join(["---"] * (head.count("|") - 1)) + "|"]
     for r in rows:
+        n = r[key] if blades is None else blades
+        swept = r["cell_volume_range"] * n if isinstance(r["cell_volume_range"], float) else None
         lines.append(f"| {fmt(r[key], key_scale, 4)} | {r['status']} | {fmt(r['ring_fraction'])} | "
                      f"{fmt(r['ring_inner_radius'], 1e3, 4)} | {fmt(r['ring_offset'], 1e3)} | "
                      f"{fmt(r['cell_volume_min'], 1e6)} / {fmt(r['cell_volume_max'], 1e6)} | "
-                     f"{fmt(r['cell_volume_range'], 1e6)} | {fmt(r['torque'])} | {fmt(r['power'], 1, 4)} | "
-                     f"{fmt(r['power_number'])} | {fmt(r['steps'], 1, 6)} | {fmt(r['wall_time_s'], 1, 4)} |")
+                     f"{fmt(r['cell_volume_range'], 1e6)} | {fmt(swept, 1e6, 4)} | {fmt(r['torque'])} | "
+                     f"{fmt(r['power'], 1, 4)} | {fmt(r['power_number'])} | {fmt(r['steps'], 1, 6)} | "
+                     f"{fmt(r['wall_time_s'], 1, 4)} |")
     return lines
 
 
-def figure(rows, key, xlabel, file, xscale=1.0, title=""):
+def figure(rows, key, xlabel, file, xscale=1.0, title="", blades=None):
     ok = [r for r in rows if r["status"] == "ok"]
-    fig, axes = plt.subplots(1, len(MEASURES), figsize=(15, 3.0))
-    for ax, (col, label, scale) in zip(axes, MEASURES):
+    for r in ok:  # the swept gas per revolution, as in the tables
+        n = r[key] if blades is None else blades
+        r["swept"] = r["cell_volume_range"] * n if isinstance(r["cell_volume_range"], float) else None
+    measures = MEASURES[:3] + [("swept", "swept per revolution [mm²]", 1e6)] + MEASURES[3:]
+    fig, axes = plt.subplots(1, len(measures), figsize=(18, 3.0))
+    for ax, (col, label, scale) in zip(axes, measures):
         xs = [r[key] * xscale for r in ok if isinstance(r[col], float)]
         ys = [r[col] * scale for r in ok if isinstance(r[col], float)]
         ax.plot(xs, ys, "o-")
@@ -150,8 +163,9 @@ def report():
     spacing = sorted([r for r in speed if r["pump.rpm"] == 2400.0] + fine, key=lambda r: -r["simulation.spacing"])
     figure(blades, "pump.blades", "blades", "pump_study_blades.png", title="2D cut, 2400 rpm: blade count")
     figure(ecc, "pump.eccentricity", "eccentricity [mm]", "pump_study_eccentricity.png", 1e3,
-           "2D cut, 2400 rpm: eccentricity (tip gap 12 mm - e)")
-    figure(spacing, "simulation.spacing", "l0 [mm]", "pump_study_spacing.png", 1e3, "2D cut, 2400 rpm: spacing")
+           "2D cut, 2400 rpm: eccentricity (tip gap 12 mm - e)", blades=12)
+    figure(spacing, "simulation.spacing", "l0 [mm]", "pump_study_spacing.png", 1e3, "2D cut, 2400 rpm: spacing",
+           blades=12)
     fits = speed_figure(speed, "pump_study_speed.png")
 
     def wall(rows):
@@ -165,7 +179,7 @@ def report():
     out += table(blades, "pump.blades", "blades")
     out += ["", f"Points' wall time in all: {wall(blades) / 60:.0f} min (one thread per point).", "",
             "### Eccentricity", "", "![eccentricity](figures/pump_study_eccentricity.png)", ""]
-    out += table(ecc, "pump.eccentricity", "eccentricity [mm]", 1e3)
+    out += table(ecc, "pump.eccentricity", "eccentricity [mm]", 1e3, blades=12)
     out += ["", f"Points' wall time in all: {wall(ecc) / 60:.0f} min.", "", "### Speed", "",
             "![speed](figures/pump_study_speed.png)", ""]
     head = "| l0 [mm] | rpm | status | torque [N m/m] | power [W/m] | power number | Reynolds | ring fraction | steps | wall [s] |"
@@ -180,7 +194,7 @@ def report():
                    f"{pts[0][0]:g}–{pts[-1][0]:g} rpm).")
     out += ["", f"Points' wall time in all: {wall(speed) / 60:.0f} min.", "", "### Spacing", "",
             "![spacing](figures/pump_study_spacing.png)", ""]
-    out += table(spacing, "simulation.spacing", "l0 [mm]", 1e3)
+    out += table(spacing, "simulation.spacing", "l0 [mm]", 1e3, blades=12)
     out += ["", "Change of each measure from one spacing to the next (1.5 → 1.25 mm, 1.25 → 1.0 mm):", ""]
     head = "| measure | 1.5 → 1.25 mm | 1.25 → 1.0 mm |"
     out += [head, "|---|---|---|"]

@@ -212,6 +212,9 @@ int run_sweep(const SweepOptions& o) {
       finished_seconds += seconds;
       if (r.status != "ok") ++failed;
     }
+    // The table follows the sweep (rank 0 reads every rank's records): a look at it mid-sweep, or
+    // after the machine died, shows every point finished so far.
+    if (o.rank == 0) write_sweep_csv(plan, o.out_dir);
     if (!o.quiet || r.status != "ok") {
       std::printf("%s: %s: %s (exit %d, %.1f s)%s%s\n", who.c_str(), p.folder.c_str(), r.status.c_str(), exit_code, seconds,
                   r.status == "ok" ? "" : ": ", r.status == "ok" ? "" : message.c_str());
