@@ -12,7 +12,7 @@ B=build/ringflow
 C=cases/dam_break_2d.toml
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 OMP_WAIT_POLICY=passive
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
 cores=$(nproc)
 args=(--vary 'mps.kernel=["standard", "log", "hyperbolic", "cubic"]' --set simulation.end_time=0.5 --no-plots --quiet)
 declare -A times

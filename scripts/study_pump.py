@@ -202,8 +202,8 @@ def report():
         for col, label, scale in [("ring_fraction", "ring fraction", 1.0), ("ring_inner_radius", "inner radius", 1.0),
                                   ("ring_offset", "offset", 1.0), ("cell_volume_min", "smallest cell", 1.0),
                                   ("cell_volume_max", "largest cell", 1.0), ("cell_volume_range", "cell range", 1.0),
-                                  ("torque", "torque", 1.0), ("power_number", "power number", 1.0)]:
-            v = [r[col] for r in spacing]
+                                  ("torque", "torque magnitude", 1.0), ("power_number", "power number", 1.0)]:
+            v = [abs(r[col]) if isinstance(r[col], float) else r[col] for r in spacing]
             if all(isinstance(x, float) and x != 0 for x in v):
                 out.append(f"| {label} | {100 * (v[1] - v[0]) / abs(v[0]):+.1f} % | {100 * (v[2] - v[1]) / abs(v[1]):+.1f} % |")
     out += ["", f"Points' wall time in all: {wall(fine) / 60:.0f} min for 1.0 mm (the others are in the speed sweep).",
