@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -125,7 +126,6 @@ void make_plots(const SweepOptions& o) {
 int run_sweep(const SweepOptions& o) {
   const SweepPlan& plan = o.plan;
   const std::string digest = scene_digest(plan.scene);
-  const std::string label = plan.scene.string();
 
   // Threads: the node's cores shared by its ranks, then by the jobs; never more threads than cores.
   const int node_cores = o.cores > 0 ? o.cores : std::max(1u, std::thread::hardware_concurrency());
@@ -154,18 +154,20 @@ int run_sweep(const SweepOptions& o) {
   // One sweep at a time in a folder: a second one (another terminal, a resubmitted job while the
   // first still runs) would run the same points twice. The lock dies with its process, so a
   // sweep killed with the machine leaves nothing to clean up. Rank 0 holds it for all ranks.
-  int lock_fd = -1;
+  int lock_fd = -1, locked_out = 0;
   if (o.rank == 0) {
     const auto lock_file = o.out_dir / ".sweep.lock";
     lock_fd = ::open(lock_file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);  // not inherited by the points
-    if (lock_fd >= 0 && ::flock(lock_fd, LOCK_EX | LOCK_NB) != 0) {
-      ::close(lock_fd);
+    if (lock_fd < 0 || ::flock(lock_fd, LOCK_EX | LOCK_NB) != 0) {
+      const bool busy = lock_fd >= 0;
+      if (lock_fd >= 0) ::close(lock_fd);
       lock_fd = -1;
-      std::fprintf(stderr, "(command line): --out: another sweep is running in %s; wait for it or use another folder\n",
-                   o.out_dir.c_str());
-      return o.reduce_max(2);
+      std::fprintf(stderr, "(command line): --out: %s %s; %s\n", busy ? "another sweep is running in" : "cannot lock",
+                   o.out_dir.c_str(), busy ? "wait for it or use another folder" : std::strerror(errno));
+      locked_out = 1;
     }
   }
+  if (o.reduce_max(locked_out) != 0) return 2;  // every rank stops, not only rank 0
   // Which points still need a run: decided by every rank before any rank starts one.
   std::vector<std::size_t> pending;
   for (const SweepPoint& p : plan.points)
