@@ -12,6 +12,35 @@ from paraview.simple import (  # noqa: F401 (pvpython's module)
     XDMFReader, UpdatePipeline, GetActiveViewOrCreate)
 
 
+def select(source, array, low, high):
+    """The particles of source whose point array lies in [low, high] (kind, body)."""
+    t = Threshold(Input=source)
+    t.Scalars = ["POINTS", array]
+    t.LowerThreshold, t.UpperThreshold = low, high
+    return t
+
+
+def show_particles(source, view, radius, color=None):
+    """source as spheres of the given radius; grey (color) or left to be coloured by an array."""
+    display = Show(source, view)
+    display.SetRepresentationType("Point Gaussian")
+    display.GaussianRadius = radius
+    if color is not None:
+        ColorBy(display, None)
+        display.AmbientColor = display.DiffuseColor = color
+    return display
+
+
+def spacing_of(run_dir):
+    """l0 from particles.h5 (root attribute), for the particles' drawn radius; 1.5 mm without h5py."""
+    try:
+        import h5py
+        with h5py.File(run_dir + "/particles.h5", "r") as f:
+            return float(f.attrs["spacing"])
+    except Exception:  # noqa: BLE001 (pvpython may lack h5py: the default pump's spacing)
+        return 0.0015
+
+
 def main():
     if len(sys.argv) < 4:
         sys.exit(__doc__)
@@ -33,13 +62,10 @@ def main():
     view.Background = [1.0, 1.0, 1.0]
     view.OrientationAxesVisibility = 1
 
-    # The water: kind 0.
-    water = Threshold(Input=reader)
-    water.Scalars = ["POINTS", "kind"]
-    water.LowerThreshold, water.UpperThreshold = 0, 0
-    water_display = Show(water, view)
-    water_display.SetRepresentationType("Point Gaussian")
-    water_display.GaussianRadius = 0.0006
+    radius = 0.4 * spacing_of(run_dir)
+
+    # The water: kind 0, coloured by pressure.
+    water_display = show_particles(select(reader, "kind", 0, 0), view, radius)
     ColorBy(water_display, ("POINTS", "pressure"))
     lut = GetColorTransferFunction("pressure")
     lut.ApplyPreset("Jet", True)
@@ -54,36 +80,16 @@ def main():
     bar.LabelColor = [0, 0, 0]
     water_display.SetScalarBarVisibility(view, True)
 
-    # The impeller: wall particles of body 0.
-    impeller = Threshold(Input=reader)
-    impeller.Scalars = ["POINTS", "body"]
-    impeller.LowerThreshold, impeller.UpperThreshold = 0, 1000
-    inner = Threshold(Input=impeller)
-    inner.Scalars = ["POINTS", "kind"]
-    inner.LowerThreshold, inner.UpperThreshold = 1, 1
-    impeller_display = Show(inner, view)
-    impeller_display.SetRepresentationType("Point Gaussian")
-    impeller_display.GaussianRadius = 0.0006
-    ColorBy(impeller_display, None)
-    impeller_display.AmbientColor = impeller_display.DiffuseColor = [0.35, 0.35, 0.35]
+    # The impeller: the wall particles (kind 1) of the bodies.
+    show_particles(select(select(reader, "body", 0, 1000), "kind", 1, 1), view, radius, [0.35, 0.35, 0.35])
 
     # The casing (wall particles of no body) without its end plate on the viewer's side.
-    casing = Threshold(Input=reader)
-    casing.Scalars = ["POINTS", "body"]
-    casing.LowerThreshold, casing.UpperThreshold = -1, -1
-    casing_wall = Threshold(Input=casing)
-    casing_wall.Scalars = ["POINTS", "kind"]
-    casing_wall.LowerThreshold, casing_wall.UpperThreshold = 1, 1
-    cut = Clip(Input=casing_wall)
+    cut = Clip(Input=select(select(reader, "body", -1, -1), "kind", 1, 1))
     cut.ClipType = "Plane"
     cut.ClipType.Origin = [0.0, 0.0, 0.0]
     cut.ClipType.Normal = [0.0, 0.0, 1.0]
     cut.Invert = 1  # keep z < 0: the far end plate and half of the cylinder
-    casing_display = Show(cut, view)
-    casing_display.SetRepresentationType("Points")
-    casing_display.PointSize = 1
-    ColorBy(casing_display, None)
-    casing_display.AmbientColor = casing_display.DiffuseColor = [0.75, 0.75, 0.8]
+    casing_display = show_particles(cut, view, 0.5 * radius, [0.75, 0.75, 0.8])
     casing_display.Opacity = 0.35
 
     label = Text(Text=f"t = {t * 1e3:.0f} ms   ({run_dir.rstrip('/').split('/')[-1]})")

@@ -137,8 +137,8 @@ TEST(Sweep, EveryPointRunsInItsFolderFailuresAreRecordedAndAResumeRunsOnlyWhatIs
   const auto scene = dir / "dam.toml";
   test::write_file(scene, test::coarse_dam_break(0.02, 0.1));
   const auto out = dir / "sweep";
-  // Four points: two spacings, each stable and with a speed limit it must break (exit 3), and a
-  // fifth value no scene accepts (exit 2, recorded without a run).
+  // Six points: two spacings, each stable and with a speed limit it must break (exit 3), and a
+  // third spacing no scene accepts (exit 2 for both of its points, recorded without a run).
   const std::string command = kBinary + " sweep " + quoted(scene) +
                               " --vary 'simulation.spacing=[0.02, 0.016, -1]' --vary 'simulation.speed_limit=[0.0, 0.01]'"
                               " --set simulation.end_time=0.15 --jobs 2 --out " + quoted(out);
@@ -219,7 +219,7 @@ TEST(Sweep, AnInterruptedSweepKeepsItsFinishedPointsAndAResumeRerunsOnlyTheStopp
   const auto scene = dir / "dam.toml";
   test::write_file(scene, test::coarse_dam_break(0.01, 1.0));
   const auto out = dir / "sweep";
-  // The first point is short, the second long enough to be stopped (SIGINT after 3 s).
+  // The first point is short, the second long enough to be stopped by SIGINT while it runs.
   const std::string command = kBinary + " sweep " + quoted(scene) +
                               " --vary 'simulation.end_time=[0.05, 30.0]' --jobs 1 --no-plots --out " + quoted(out);
   // Started in the background, stopped by SIGINT once the short point has finished; while it runs, a
