@@ -437,10 +437,8 @@ int command_sweep(const std::vector<std::string>& args) {
     bool any_valid = false;
     std::optional<ringflow::InputError> first_error;
     for (const auto& point : o.plan.points) {
-      std::vector<std::string> overrides = fixed;
-      for (const auto& ov : point.overrides()) overrides.push_back(ov);
       try {
-        (void)ringflow::load_scene(scene, overrides);
+        (void)ringflow::load_scene(scene, o.plan.overrides_of(point));
         any_valid = true;
         break;
       } catch (const ringflow::InputError& e) {

@@ -206,8 +206,7 @@ int run_sweep(const SweepOptions& o) {
     r.message = message;
     r.wall_time_s = seconds;
     r.scene_digest = digest;
-    r.overrides = plan.fixed;
-    for (const auto& ov : p.overrides()) r.overrides.push_back(ov);
+    r.overrides = plan.overrides_of(p);
     write_record(o.out_dir / p.folder, r);
     if (r.status != "interrupted") {
       ++done;
@@ -231,8 +230,7 @@ int run_sweep(const SweepOptions& o) {
     std::filesystem::create_directories(folder, ec);
     // A rerun point's earlier summary would speak for this run if it crashed before writing one.
     for (const char* stale : {"sweep_point.toml", "summary.json"}) std::filesystem::remove(folder / stale, ec);
-    std::vector<std::string> overrides = plan.fixed;
-    for (const auto& ov : p.overrides()) overrides.push_back(ov);
+    const std::vector<std::string> overrides = plan.overrides_of(p);
     // The point's scene, checked and written resolved before its run; a bad one is recorded
     // as exit 2 without starting a process.
     try {

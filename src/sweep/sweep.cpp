@@ -128,6 +128,12 @@ std::vector<std::string> SweepPoint::overrides() const {
   return out;
 }
 
+std::vector<std::string> SweepPlan::overrides_of(const SweepPoint& point) const {
+  std::vector<std::string> out = fixed;
+  for (const auto& o : point.overrides()) out.push_back(o);
+  return out;
+}
+
 SweepPlan make_plan(const std::filesystem::path& scene, std::vector<std::string> fixed, std::vector<VariedKey> varied,
                     bool zip) {
   if (varied.empty()) throw InputError(kLabel, "--vary", "a sweep needs at least one --vary KEY=[...]");
@@ -255,9 +261,7 @@ bool needs_run(const SweepPoint& point, const SweepPlan& plan, const std::filesy
                const std::string& digest, bool retry_failed) {
   PointRecord r;
   if (!read_record(out_dir / point.folder, r)) return true;
-  std::vector<std::string> expected = plan.fixed;
-  for (const auto& o : point.overrides()) expected.push_back(o);
-  if (r.overrides != expected || r.scene_digest != digest) return true;
+  if (r.overrides != plan.overrides_of(point) || r.scene_digest != digest) return true;
   if (r.status == "ok") return false;
   if (r.status == "interrupted") return true;
   return retry_failed;  // bad_input, unstable, error: recorded failures stay unless asked

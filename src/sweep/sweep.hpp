@@ -37,6 +37,8 @@ struct SweepPlan {
   std::vector<VariedKey> varied;
   bool zip = false;
   std::vector<SweepPoint> points;
+  // What a point runs with: the fixed --set list, then the point's values.
+  std::vector<std::string> overrides_of(const SweepPoint& point) const;
 };
 
 // The full grid of the varied keys (the last key varying fastest), or with zip the lists paired
