@@ -50,6 +50,7 @@ add_library(ringflow_core
   src/io/text_output.cpp
   src/io/json_reader.cpp
   src/io/reference_data.cpp
+  src/io/checkpoint_file.cpp
   src/sim/scene_builder.cpp
   src/sim/solver_settings.cpp
   src/sim/method.cpp

@@ -53,6 +53,7 @@ gtest_discover_tests(ringflow_rigid_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOU
 # Bodies coupled to the fluid: runs with the executable's modules (Bullet + FCL) installed.
 add_executable(ringflow_body_tests
   test_bodies.cpp
+  test_restart.cpp
 )
 target_link_libraries(ringflow_body_tests PRIVATE ringflow_core ringflow_rigid ringflow_geometry GTest::gtest GTest::gtest_main)
 target_compile_options(ringflow_body_tests PRIVATE ${RINGFLOW_WARNINGS})

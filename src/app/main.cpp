@@ -39,7 +39,10 @@ namespace {
 const char* kUsage =
     "usage:\n"
     "  ringflow run CASE.toml [--out DIR] [--set KEY=VALUE]... [--threads N] [--quiet] [--print-pipeline]\n"
+    "               [--restart DIR] [--checkpoint-interval SECONDS]\n"
     "      --print-pipeline: validate the scene, print its particle counts and stages, run nothing\n"
+    "      --restart DIR: continue the run in DIR from its checkpoint.h5 (same scene; end_time may change)\n"
+    "      --checkpoint-interval: wall-clock seconds between checkpoints (default 600; 0: at the end only)\n"
     "  ringflow voxelise MESH.(stl|obj) --spacing H [--units m|cm|mm|in] [--scale S] [--role solid|container]\n"
     "                  [--dimension 2|3] [--radius R] [--fill inside|none] [--out FILE.h5]\n"
     "                  [--translate X,Y,Z] [--rotate-axis X,Y,Z --rotate-angle DEG] [--cache-dir DIR] [--no-cache]\n"
@@ -89,7 +92,21 @@ int command_run(const std::vector<std::string>& args) {
       }
     } else if (a == "--quiet") options.quiet = true;
     else if (a == "--print-pipeline") options.print_pipeline = true;
-    else if (!a.empty() && a[0] == '-') throw ringflow::InputError("(command line)", a, "unknown option");
+    else if (a == "--restart") {
+      options.restart = value("--restart");
+      if (options.restart.empty()) throw ringflow::InputError("(command line)", "--restart", "expects a run's output folder");
+    } else if (a == "--checkpoint-interval") {
+      const std::string v = value("--checkpoint-interval");
+      try {
+        std::size_t used = 0;
+        options.checkpoint_interval = std::stod(v, &used);
+        if (used != v.size() || !(options.checkpoint_interval >= 0.0) || !std::isfinite(options.checkpoint_interval))
+          throw std::invalid_argument(v);
+      } catch (const std::exception&) {
+        throw ringflow::InputError("(command line)", "--checkpoint-interval",
+                                   "expects a number of seconds >= 0, got '" + v + "'");
+      }
+    } else if (!a.empty() && a[0] == '-') throw ringflow::InputError("(command line)", a, "unknown option");
     else if (options.scene.empty()) options.scene = a;
     else throw ringflow::InputError("(command line)", a, "unexpected argument (one scene file only)");
   }

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "core/state_archive.hpp"
 #include "core/types.hpp"
 
 namespace ringflow {
@@ -73,7 +74,33 @@ class BodyDynamics {
   virtual const std::vector<BodyState>& states() const = 0;
   // One line per body for the pipeline printout.
   virtual std::vector<std::string> describe() const = 0;
+  // A checkpoint: the states and whatever the next advance() reads (an integrated body's rate).
+  virtual void save_state(StateArchive& archive, const std::string& prefix) const = 0;
+  virtual void restore_state(const StateArchive& archive, const std::string& prefix) = 0;
 };
+
+// BodyState as 22 numbers (a checkpoint's entry) and back.
+inline std::vector<Real> flatten(const BodyState& s) {
+  std::vector<Real> out;
+  for (const Vec3* v : {&s.reference_center, &s.center}) out.insert(out.end(), v->begin(), v->end());
+  out.insert(out.end(), s.rotation.begin(), s.rotation.end());
+  for (const Vec3* v : {&s.velocity, &s.angular_velocity}) out.insert(out.end(), v->begin(), v->end());
+  out.push_back(s.angle);
+  return out;
+}
+inline BodyState unflatten_body_state(const Real* v) {
+  BodyState s;
+  for (int a = 0; a < 3; ++a) {
+    s.reference_center[a] = v[a];
+    s.center[a] = v[3 + a];
+    s.velocity[a] = v[15 + a];
+    s.angular_velocity[a] = v[18 + a];
+  }
+  for (int k = 0; k < 9; ++k) s.rotation[k] = v[6 + k];
+  s.angle = v[21];
+  return s;
+}
+constexpr std::size_t kBodyStateValues = 22;
 
 // Puts back fluid particles that ended a step inside a moving body: onto its surface (plus a
 // small offset), with the normal velocity of the body there. Returns the number corrected.

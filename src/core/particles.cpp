@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "core/state_archive.hpp"
+
 namespace ringflow {
 
 void ParticleSet::reserve(std::size_t count) {
@@ -81,6 +83,32 @@ std::size_t ParticleSet::remove_flagged(const std::vector<std::uint8_t>& flag) {
   id.resize(kept);
   body.resize(kept);
   return removed;
+}
+
+namespace {
+constexpr const char* kRealColumnNames[18] = {"x", "y", "z", "vx", "vy", "vz", "p", "n", "n_prev", "n_prev2",
+                                              "rho", "rho_prev", "vx_prev", "vy_prev", "vz_prev", "qx", "qy", "qz"};
+}  // namespace
+
+void ParticleSet::save(StateArchive& archive, const std::string& prefix) const {
+  const auto columns = real_columns();
+  for (std::size_t c = 0; c < columns.size(); ++c) archive.put(prefix + kRealColumnNames[c], *columns[c]);
+  archive.put(prefix + "kind", kind);
+  archive.put(prefix + "free_surface", free_surface);
+  archive.put(prefix + "id", id);
+  archive.put(prefix + "body", body);
+  archive.put(prefix + "next_id", static_cast<std::int64_t>(next_id_));
+}
+
+void ParticleSet::restore(const StateArchive& archive, const std::string& prefix) {
+  const std::size_t count = archive.array<std::uint32_t>(prefix + "id").size();
+  auto columns = real_columns();
+  for (std::size_t c = 0; c < columns.size(); ++c) *columns[c] = archive.array<Real>(prefix + kRealColumnNames[c], count);
+  kind = archive.array<std::uint8_t>(prefix + "kind", count);
+  free_surface = archive.array<std::uint8_t>(prefix + "free_surface", count);
+  id = archive.array<std::uint32_t>(prefix + "id", count);
+  body = archive.array<std::int32_t>(prefix + "body", count);
+  next_id_ = static_cast<std::uint32_t>(archive.integer(prefix + "next_id"));
 }
 
 }  // namespace ringflow

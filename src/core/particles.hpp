@@ -2,11 +2,14 @@
 // Structure-of-arrays particle storage, one code path for 2D and 3D (z = 0 in 2D).
 #include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "core/types.hpp"
 
 namespace ringflow {
+
+class StateArchive;
 
 class ParticleSet {
  public:
@@ -48,6 +51,10 @@ class ParticleSet {
 
   // Removes the particles whose flag is set, keeping the order of the others.
   std::size_t remove_flagged(const std::vector<std::uint8_t>& flag);
+
+  // Every column, in the current order, and the next id, under `prefix` (a checkpoint).
+  void save(StateArchive& archive, const std::string& prefix) const;
+  void restore(const StateArchive& archive, const std::string& prefix);
 
  private:
   std::vector<Real> scratch_real_;

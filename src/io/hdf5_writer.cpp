@@ -128,6 +128,40 @@ void ParticleWriter::open(const std::filesystem::path& dir, const std::string& s
   H5Gclose(g);
 }
 
+bool ParticleWriter::resume(const std::filesystem::path& dir, const std::filesystem::path& from_dir,
+                            const std::string& stem, const FileAttributes& attrs, std::size_t frames, long last_step) {
+  const auto partial = dir / (stem + ".h5.partial");
+  for (const auto& source : {from_dir / (stem + ".h5"), from_dir / (stem + ".h5.partial")}) {
+    ParticleFile old;
+    try {
+      old = read_particle_file(source, false);
+    } catch (const std::exception&) {
+      continue;  // missing, or cut by a kill while a frame was written
+    }
+    if (old.frames.size() < frames || (frames > 0 && old.frames[frames - 1].step != last_step)) continue;
+    std::error_code ec;
+    if (!std::filesystem::equivalent(source, partial, ec))
+      std::filesystem::copy_file(source, partial, std::filesystem::copy_options::overwrite_existing);
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    hid_t f = H5Fopen(partial.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    if (f < 0) throw std::runtime_error("cannot reopen " + partial.string());
+    file_ = f;
+    dir_ = dir;
+    stem_ = stem;
+    frames_.clear();
+    for (std::size_t k = 0; k < old.frames.size(); ++k) {
+      const std::string group = "/frames/" + old.frames[k].group;
+      if (k < frames) frames_.push_back({group, old.frames[k].time, old.frames[k].size()});
+      else check(H5Ldelete(f, group.c_str(), H5P_DEFAULT), "removing " + group);
+    }
+    if (H5Aexists(f, "scene") > 0) check(H5Adelete(f, "scene"), "replacing the scene attribute");
+    write_string_attr(f, "scene", attrs.scene);
+    H5Fflush(f, H5F_SCOPE_GLOBAL);
+    return true;
+  }
+  return false;
+}
+
 void ParticleWriter::write_frame(const ParticleSet& ps, Real time, long step) {
   if (file_ < 0) throw std::logic_error("ParticleWriter: not open");
   const std::size_t n = ps.size();

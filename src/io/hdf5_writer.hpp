@@ -28,6 +28,12 @@ class ParticleWriter {
 
   // Creates DIR/<stem>.h5.partial.
   void open(const std::filesystem::path& dir, const std::string& stem, const FileAttributes& attrs);
+  // Continues the particle file of an earlier run in `from_dir` (its final file, else its partial
+  // one: the first that reads back and whose frame `frames - 1` is of step `last_step`): copied to
+  // DIR/<stem>.h5.partial, the frames from `frames` on removed, the scene attribute replaced.
+  // False when neither file holds those frames (nothing is opened then).
+  bool resume(const std::filesystem::path& dir, const std::filesystem::path& from_dir, const std::string& stem,
+              const FileAttributes& attrs, std::size_t frames, long last_step);
   // Writes the particles sorted by id, so row k of every frame is the same particle while none
   // is removed.
   void write_frame(const ParticleSet& ps, Real time, long step);

@@ -19,12 +19,48 @@ void CsvWriter::open(const std::filesystem::path& final_path, const std::vector<
   columns_ = columns.size();
   for (std::size_t c = 0; c < columns.size(); ++c) std::fprintf(file_, "%s%s", c ? "," : "", columns[c].c_str());
   std::fputc('\n', file_);
+  rows_ = 0;
+}
+
+bool CsvWriter::resume(const std::filesystem::path& final_path, const std::filesystem::path& from_dir,
+                       const std::vector<std::string>& columns, std::size_t rows) {
+  std::string header;
+  for (std::size_t c = 0; c < columns.size(); ++c) header += (c ? "," : "") + columns[c];
+  const auto name = final_path.filename().string();
+  for (const auto& source : {from_dir / name, from_dir / (name + ".partial")}) {
+    std::ifstream in(source);
+    std::string line;
+    if (!in || !std::getline(in, line) || line != header) continue;
+    std::string kept = line + "\n";
+    std::size_t count = 0;
+    while (count < rows && std::getline(in, line) && !in.eof()) {  // a last line without '\n' was cut
+      kept += line + "\n";
+      ++count;
+    }
+    if (count < rows) continue;
+    in.close();
+    final_ = final_path;
+    partial_ = final_path;
+    partial_ += ".partial";
+    file_ = std::fopen(partial_.c_str(), "w");
+    if (!file_) throw std::runtime_error("cannot create " + partial_.string());
+    std::fwrite(kept.data(), 1, kept.size(), file_);
+    columns_ = columns.size();
+    rows_ = rows;
+    return true;
+  }
+  return false;
 }
 
 void CsvWriter::row(const std::vector<double>& values) {
   if (!file_) return;
   for (std::size_t c = 0; c < values.size(); ++c) std::fprintf(file_, "%s%.10g", c ? "," : "", values[c]);
   std::fputc('\n', file_);
+  ++rows_;
+}
+
+void CsvWriter::flush() {
+  if (file_) std::fflush(file_);
 }
 
 void CsvWriter::finish() {

@@ -15,13 +15,21 @@ class CsvWriter {
  public:
   ~CsvWriter();
   void open(const std::filesystem::path& final_path, const std::vector<std::string>& columns);
+  // Continues a file that an earlier run in `from_dir` wrote (its final or its partial file,
+  // the first holding the same header and at least `rows` rows): the header and the first
+  // `rows` rows are copied into final_path's partial file and new rows follow. False when
+  // neither file holds them (nothing is opened then).
+  bool resume(const std::filesystem::path& final_path, const std::filesystem::path& from_dir,
+              const std::vector<std::string>& columns, std::size_t rows);
   void row(const std::vector<double>& values);  // printed with %.10g
+  void flush();                                 // what was written is on disk (a checkpoint follows)
   void finish();                                // flush, close, rename to the final name
+  std::size_t rows() const { return rows_; }
 
  private:
   std::FILE* file_ = nullptr;
   std::filesystem::path final_, partial_;
-  std::size_t columns_ = 0;
+  std::size_t columns_ = 0, rows_ = 0;
 };
 
 // A small ordered JSON value, enough for summary.json.

@@ -1,5 +1,7 @@
 #include "model/probes.hpp"
 
+#include "core/state_archive.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -408,5 +410,84 @@ toml::table write_probe(const ProbeSpec& p, int d) {
 }
 
 }  // namespace model_detail
+
+void RestingColumnProbe::save_state(StateArchive& archive, const std::string& prefix) const {
+  std::vector<std::int64_t> counts;
+  std::vector<Real> tracks;
+  for (const Track& t : tracks_) {
+    counts.push_back(t.n);
+    tracks.insert(tracks.end(), {t.mean, t.m2, t.y});
+  }
+  archive.put(prefix + "track_n", counts);
+  archive.put(prefix + "tracks", tracks);
+  archive.put(prefix + "sums", std::vector<Real>{half_count_[0], half_count_[1], half_total_[0], half_total_[1],
+                                                 energy_sum_, next_sample_});
+  archive.put(prefix + "counts", std::vector<std::int64_t>{static_cast<std::int64_t>(samples_), misfires_, most_misfires_});
+}
+
+void RestingColumnProbe::restore_state(const StateArchive& archive, const std::string& prefix) {
+  const auto& counts = archive.array<std::int64_t>(prefix + "track_n");
+  const auto& tracks = archive.array<Real>(prefix + "tracks", 3 * counts.size());
+  tracks_.resize(counts.size());
+  for (std::size_t k = 0; k < counts.size(); ++k) tracks_[k] = Track{counts[k], tracks[3 * k], tracks[3 * k + 1], tracks[3 * k + 2]};
+  const auto& sums = archive.array<Real>(prefix + "sums", 6);
+  half_count_[0] = sums[0];
+  half_count_[1] = sums[1];
+  half_total_[0] = sums[2];
+  half_total_[1] = sums[3];
+  energy_sum_ = sums[4];
+  next_sample_ = sums[5];
+  const auto& c = archive.array<std::int64_t>(prefix + "counts", 3);
+  samples_ = static_cast<std::size_t>(c[0]);
+  misfires_ = c[1];
+  most_misfires_ = c[2];
+}
+
+void WaterRingProbe::save_state(StateArchive& archive, const std::string& prefix) const {
+  archive.put(prefix + "sum_radius", sum_radius_);
+  archive.put(prefix + "sum_immersion", sum_immersion_);
+  archive.put(prefix + "sum_cell", sum_cell_);
+  std::vector<std::int64_t> n_immersion(n_immersion_.begin(), n_immersion_.end()), n_cell(n_cell_.begin(), n_cell_.end());
+  archive.put(prefix + "n_immersion", n_immersion);
+  archive.put(prefix + "n_cell", n_cell);
+  archive.put(prefix + "sums", std::vector<Real>{sum_fraction_, sum_inner_, sum_offset_x_, sum_offset_y_, sum_torque_,
+                                                 sum_power_, last_uniform_, last_water_, formed_time_});
+  archive.put(prefix + "samples", static_cast<std::int64_t>(samples_));
+}
+
+void WaterRingProbe::restore_state(const StateArchive& archive, const std::string& prefix) {
+  sum_radius_ = archive.array<Real>(prefix + "sum_radius", sum_radius_.size());
+  sum_immersion_ = archive.array<Real>(prefix + "sum_immersion", sum_immersion_.size());
+  sum_cell_ = archive.array<Real>(prefix + "sum_cell", sum_cell_.size());
+  const auto& n_immersion = archive.array<std::int64_t>(prefix + "n_immersion", n_immersion_.size());
+  const auto& n_cell = archive.array<std::int64_t>(prefix + "n_cell", n_cell_.size());
+  n_immersion_.assign(n_immersion.begin(), n_immersion.end());
+  n_cell_.assign(n_cell.begin(), n_cell.end());
+  const auto& sums = archive.array<Real>(prefix + "sums", 9);
+  sum_fraction_ = sums[0];
+  sum_inner_ = sums[1];
+  sum_offset_x_ = sums[2];
+  sum_offset_y_ = sums[3];
+  sum_torque_ = sums[4];
+  sum_power_ = sums[5];
+  last_uniform_ = sums[6];
+  last_water_ = sums[7];
+  formed_time_ = sums[8];
+  samples_ = static_cast<std::size_t>(archive.integer(prefix + "samples"));
+}
+
+void ProbeSet::save_state(StateArchive& archive) const {
+  for (std::size_t k = 0; k < resting_columns.size(); ++k)
+    resting_columns[k].save_state(archive, "probes/resting_column_" + std::to_string(k) + "/");
+  for (std::size_t k = 0; k < water_rings.size(); ++k)
+    water_rings[k].save_state(archive, "probes/water_ring_" + std::to_string(k) + "/");
+}
+
+void ProbeSet::restore_state(const StateArchive& archive) {
+  for (std::size_t k = 0; k < resting_columns.size(); ++k)
+    resting_columns[k].restore_state(archive, "probes/resting_column_" + std::to_string(k) + "/");
+  for (std::size_t k = 0; k < water_rings.size(); ++k)
+    water_rings[k].restore_state(archive, "probes/water_ring_" + std::to_string(k) + "/");
+}
 
 }  // namespace ringflow

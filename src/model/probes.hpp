@@ -135,6 +135,9 @@ struct RestingColumnProbe {
   double evaluate(const ParticleSet& ps, Real t);
   Statistics statistics() const;
   void reserve(std::size_t ids);
+  // Its accumulators (a checkpoint), under `prefix`.
+  void save_state(StateArchive& archive, const std::string& prefix) const;
+  void restore_state(const StateArchive& archive, const std::string& prefix);
 
  private:
   struct Track {
@@ -184,6 +187,9 @@ struct WaterRingProbe {
     std::vector<Real> bin_angle, inner_radius_by_angle, tip_immersion_by_angle, cell_volume_by_angle;
   };
   Summary summary() const;
+  // Its averages so far (a checkpoint), under `prefix`.
+  void save_state(StateArchive& archive, const std::string& prefix) const;
+  void restore_state(const StateArchive& archive, const std::string& prefix);
 
  private:
   Real turn_at(Real r) const;  // blade_turn from a table (reserve), linear between 256 radii
@@ -211,6 +217,9 @@ struct ProbeSet {
   // Appends one value per column; loads and states: one per body (empty without bodies).
   void evaluate(const ParticleSet& ps, Real time, const std::vector<BodyLoad>& loads,
                 const std::vector<BodyState>& states, std::vector<double>& out);
+  // The accumulators of the probes that average over the run (a checkpoint).
+  void save_state(StateArchive& archive) const;
+  void restore_state(const StateArchive& archive);
   std::vector<Real> scratch;
 };
 

@@ -175,6 +175,32 @@ void MpsSolver::build_neighbors(bool reorder) {
   query_.resize(n);
   for (std::size_t i = 0; i < n; ++i) query_[i] = !is_dummy(ps_.kind[i]);
   cells_.neighbor_list(ps_.x.data(), ps_.y.data(), ps_.z.data(), list_radius_, query_.data(), neighbors_, near_radius_);
+  lx_.assign(ps_.x.begin(), ps_.x.end());  // for a checkpoint (capacity kept: no allocation once sized)
+  ly_.assign(ps_.y.begin(), ps_.y.end());
+  lz_.assign(ps_.z.begin(), ps_.z.end());
+}
+
+void MpsSolver::save_state(StateArchive& archive, const std::string& prefix) const {
+  archive.put(prefix + "step_count", static_cast<std::int64_t>(step_count_));
+  archive.put(prefix + "last_dt", last_dt_);
+  archive.put(prefix + "list_x", lx_);
+  archive.put(prefix + "list_y", ly_);
+  archive.put(prefix + "list_z", lz_);
+}
+
+void MpsSolver::restore_state(const StateArchive& archive, const std::string& prefix) {
+  const std::size_t n = ps_.size();
+  step_count_ = archive.integer(prefix + "step_count");
+  last_dt_ = archive.real(prefix + "last_dt");
+  lx_ = archive.array<Real>(prefix + "list_x", n);
+  ly_ = archive.array<Real>(prefix + "list_y", n);
+  lz_ = archive.array<Real>(prefix + "list_z", n);
+  resize_work_arrays();
+  // The list and bins of the step that wrote the checkpoint, from the positions it saw then.
+  cells_.build(lx_.data(), ly_.data(), lz_.data(), n, list_radius_, s_.dimension);
+  query_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) query_[i] = !is_dummy(ps_.kind[i]);
+  cells_.neighbor_list(lx_.data(), ly_.data(), lz_.data(), list_radius_, query_.data(), neighbors_, near_radius_);
 }
 
 // The no-slip wall of Adami, Hu & Adams (2012; "A generalized wall boundary condition for smoothed

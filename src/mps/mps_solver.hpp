@@ -11,6 +11,7 @@
 #include "core/particles.hpp"
 #include "core/reactions.hpp"
 #include "core/stage.hpp"
+#include "core/state_archive.hpp"
 #include "kernels/registry.hpp"
 #include "mps/lattice.hpp"
 #include "mps/operators.hpp"
@@ -70,6 +71,13 @@ class MpsSolver {
   void particles_changed() { resize_work_arrays(); build_neighbors(false); }
 
   StepReport step(Real dt);
+
+  // A checkpoint: besides the particle columns, the next step reads the neighbour list and cell
+  // bins of this step (built at r*, not at the positions the step ended with), the step count
+  // that times the reordering and Eq. (11)'s last step length. restore_state() replaces
+  // prepare() after the particles were restored (the density history is in the columns).
+  void save_state(StateArchive& archive, const std::string& prefix) const;
+  void restore_state(const StateArchive& archive, const std::string& prefix);
 
   // dt from the CFL number, the viscous limit and dt_max.
   Real stable_dt(Real u_max, Real cfl, Real dt_max) const;
@@ -140,6 +148,7 @@ class MpsSolver {
   CellList cells_;
   NeighborList neighbors_;
   long step_count_ = 0;
+  std::vector<Real> lx_, ly_, lz_;  // the positions the neighbour list and cells were built at
 
   std::vector<std::uint8_t> query_;  // which particles get a neighbour list
   std::vector<Real> ax_, ay_, az_;  // per-particle work arrays (accelerations, gradients)

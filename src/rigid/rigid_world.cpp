@@ -254,6 +254,64 @@ void RigidWorld::advance(Real t, Real dt, const std::vector<BodyLoad>& loads) {
   w.time = t_next;
 }
 
+namespace {
+std::vector<Real> bullet_pose(const btRigidBody& body) {
+  const btTransform& t = body.getWorldTransform();
+  std::vector<Real> out;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) out.push_back(t.getBasis()[r][c]);
+  for (int a = 0; a < 3; ++a) out.push_back(t.getOrigin()[a]);
+  for (int a = 0; a < 3; ++a) out.push_back(body.getLinearVelocity()[a]);
+  for (int a = 0; a < 3; ++a) out.push_back(body.getAngularVelocity()[a]);
+  return out;
+}
+void set_bullet_pose(btRigidBody& body, const std::vector<Real>& v) {
+  btMatrix3x3 basis(v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8]);
+  const btTransform t(basis, btVector3(v[9], v[10], v[11]));
+  body.setWorldTransform(t);
+  body.setInterpolationWorldTransform(t);
+  body.setLinearVelocity(btVector3(v[12], v[13], v[14]));
+  body.setAngularVelocity(btVector3(v[15], v[16], v[17]));
+  body.setInterpolationLinearVelocity(btVector3(v[12], v[13], v[14]));
+  body.setInterpolationAngularVelocity(btVector3(v[15], v[16], v[17]));
+  body.clearForces();
+}
+}  // namespace
+
+void RigidWorld::save_state(StateArchive& archive, const std::string& prefix) const {
+  const Impl& w = *impl_;
+  archive.put(prefix + "time", w.time);
+  std::vector<Real> states;
+  for (const BodyState& s : w.states) {
+    const auto v = flatten(s);
+    states.insert(states.end(), v.begin(), v.end());
+  }
+  archive.put(prefix + "states", states);
+  for (std::size_t i = 0; i < w.bodies.size(); ++i) {
+    if (!w.bodies[i].free) continue;
+    const std::string key = prefix + "free_" + std::to_string(i) + "/";
+    archive.put(key + "angle", w.bodies[i].free_angle);
+    archive.put(key + "bullet", bullet_pose(*w.bodies[i].rigid_body));
+  }
+}
+
+void RigidWorld::restore_state(const StateArchive& archive, const std::string& prefix) {
+  Impl& w = *impl_;
+  w.time = archive.real(prefix + "time");
+  const auto& states = archive.array<Real>(prefix + "states", kBodyStateValues * w.bodies.size());
+  for (std::size_t i = 0; i < w.bodies.size(); ++i) {
+    w.states[i] = unflatten_body_state(states.data() + kBodyStateValues * i);
+    Impl::Body& body = w.bodies[i];
+    if (!body.free) {
+      body.motion_state->set_time(w.time);
+      continue;
+    }
+    const std::string key = prefix + "free_" + std::to_string(i) + "/";
+    body.free_angle = archive.real(key + "angle");
+    set_bullet_pose(*body.rigid_body, archive.array<Real>(key + "bullet", 18));
+  }
+}
+
 const std::vector<BodyState>& RigidWorld::states() const { return impl_->states; }
 
 Real RigidWorld::time() const { return impl_->time; }

@@ -39,6 +39,10 @@ class RigidWorld : public BodyDynamics {
   void advance(Real t, Real dt, const std::vector<BodyLoad>& loads) override;
   const std::vector<BodyState>& states() const override;
   std::vector<std::string> describe() const override;
+  // The time and states, and for a free body Bullet's pose and velocities and the accumulated
+  // angle: a restored world advances bitwise as the one that was saved.
+  void save_state(StateArchive& archive, const std::string& prefix) const override;
+  void restore_state(const StateArchive& archive, const std::string& prefix) override;
 
   // The time of states() [s]: 0 after construction, t + dt after advance(t, dt, ...).
   Real time() const;

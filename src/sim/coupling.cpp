@@ -115,4 +115,48 @@ void BodyCoupling::guard_step() {
   }
 }
 
+void BodyCoupling::save_state(StateArchive& archive) const {
+  if (!active()) return;
+  dynamics_->save_state(archive, "bodies/dynamics/");
+  std::vector<Real> states, loads, torque, work;
+  for (std::size_t b = 0; b < states_.size(); ++b) {
+    const auto s = flatten(states_[b]);
+    states.insert(states.end(), s.begin(), s.end());
+    for (const Vec3* v : {&loads_[b].force, &loads_[b].torque}) loads.insert(loads.end(), v->begin(), v->end());
+    torque.insert(torque.end(), torque_sum_[b].begin(), torque_sum_[b].end());
+    work.push_back(work_sum_[b]);
+  }
+  archive.put("bodies/states", states);
+  archive.put("bodies/loads", loads);
+  archive.put("bodies/torque_integral", torque);
+  archive.put("bodies/shaft_work", work);
+  archive.put("bodies/corrections", std::vector<std::int64_t>{static_cast<std::int64_t>(corrections_),
+                                                              static_cast<std::int64_t>(most_corrections_),
+                                                              most_corrections_step_, step_});
+}
+
+void BodyCoupling::restore_state(const StateArchive& archive) {
+  if (!active()) return;
+  dynamics_->restore_state(archive, "bodies/dynamics/");
+  const std::size_t count = states_.size();
+  const auto& states = archive.array<Real>("bodies/states", kBodyStateValues * count);
+  const auto& loads = archive.array<Real>("bodies/loads", 6 * count);
+  const auto& torque = archive.array<Real>("bodies/torque_integral", 3 * count);
+  const auto& work = archive.array<Real>("bodies/shaft_work", count);
+  for (std::size_t b = 0; b < count; ++b) {
+    states_[b] = unflatten_body_state(states.data() + kBodyStateValues * b);
+    for (int a = 0; a < 3; ++a) {
+      loads_[b].force[a] = loads[6 * b + a];
+      loads_[b].torque[a] = loads[6 * b + 3 + a];
+      torque_sum_[b][a] = torque[3 * b + a];
+    }
+    work_sum_[b] = work[b];
+  }
+  const auto& counters = archive.array<std::int64_t>("bodies/corrections", 4);
+  corrections_ = static_cast<std::size_t>(counters[0]);
+  most_corrections_ = static_cast<std::size_t>(counters[1]);
+  most_corrections_step_ = counters[2];
+  step_ = counters[3];
+}
+
 }  // namespace ringflow

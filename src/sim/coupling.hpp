@@ -44,6 +44,11 @@ class BodyCoupling {
   long most_corrections_step() const { return most_corrections_step_; }
   void set_step_index(long step) { step_ = step; }
 
+  // A checkpoint: the bodies' states and dynamics, the last step's loads (a free body's next
+  // advance reads them) and the integrals and counters of the run so far.
+  void save_state(StateArchive& archive) const;
+  void restore_state(const StateArchive& archive);
+
  private:
   void place_body_particles();
   void collect_loads(Real dt);

@@ -21,6 +21,20 @@ class MpsMethod final : public MethodSolver {
   }
   Real stable_dt(Real u_max, Real cfl, Real dt_max) const override { return solver_.stable_dt(u_max, cfl, dt_max); }
   void particles_changed() override { solver_.particles_changed(); }
+  void save_state(StateArchive& archive) const override {
+    solver_.save_state(archive, "mps/");
+    archive.put("mps/last_iterations", static_cast<std::int64_t>(solve_.iterations));
+    archive.put("mps/last_residual", solve_.residual);
+    archive.put("mps/last_converged", static_cast<std::int64_t>(solve_.converged));
+    archive.put("mps/last_unknowns", static_cast<std::int64_t>(unknowns_));
+  }
+  void restore_state(const StateArchive& archive) override {
+    solver_.restore_state(archive, "mps/");
+    solve_.iterations = static_cast<int>(archive.integer("mps/last_iterations"));
+    solve_.residual = archive.real("mps/last_residual");
+    solve_.converged = archive.integer("mps/last_converged") != 0;
+    unknowns_ = static_cast<std::size_t>(archive.integer("mps/last_unknowns"));
+  }
   const Pipeline& pipeline() const override { return solver_.pipeline(); }
   void set_body_states(const std::vector<BodyState>& states) override { solver_.set_body_states(states); }
   const BodyReactions& body_reactions() const override { return solver_.body_reactions(); }
@@ -44,6 +58,8 @@ class SphMethod final : public MethodSolver {
   void step(Real dt) override { solver_.step(dt); }
   Real stable_dt(Real u_max, Real cfl, Real dt_max) const override { return solver_.stable_dt(u_max, cfl, dt_max); }
   void particles_changed() override { solver_.particles_changed(); }
+  void save_state(StateArchive& archive) const override { solver_.save_state(archive, "sph/"); }
+  void restore_state(const StateArchive& archive) override { solver_.restore_state(archive, "sph/"); }
   const Pipeline& pipeline() const override { return solver_.pipeline(); }
   void set_body_states(const std::vector<BodyState>& states) override { solver_.set_body_states(states); }
   const BodyReactions& body_reactions() const override { return solver_.body_reactions(); }

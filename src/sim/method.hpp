@@ -8,6 +8,7 @@
 #include "core/particles.hpp"
 #include "core/reactions.hpp"
 #include "core/stage.hpp"
+#include "core/state_archive.hpp"
 #include "model/scene.hpp"
 #include "mps/pressure_solver.hpp"
 
@@ -20,6 +21,10 @@ class MethodSolver {
   virtual void step(Real dt) = 0;  // throws NumericalError
   virtual Real stable_dt(Real u_max, Real cfl, Real dt_max) const = 0;
   virtual void particles_changed() = 0;
+  // A checkpoint (sim/checkpoint.hpp): what the next step reads beyond the particle columns.
+  // restore_state() takes the place of prepare() once the particles are restored.
+  virtual void save_state(StateArchive& archive) const = 0;
+  virtual void restore_state(const StateArchive& archive) = 0;
   virtual const Pipeline& pipeline() const = 0;
   virtual void set_body_states(const std::vector<BodyState>& states) = 0;
   // The fluid's force on each body particle over the last step (core/reactions.hpp).

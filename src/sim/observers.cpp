@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "io/checkpoint_file.hpp"
+
 namespace ringflow {
 
 namespace {
@@ -12,8 +14,21 @@ volatile std::sig_atomic_t g_stop_signal = 0;
 extern "C" void on_stop_signal(int sig) { g_stop_signal = sig; }
 }  // namespace
 
-FrameOutput::FrameOutput(const std::filesystem::path& out_dir, const FileAttributes& attributes, Real interval)
+FrameOutput::FrameOutput(const std::filesystem::path& out_dir, const FileAttributes& attributes, Real interval,
+                         const RestartSource* restart)
     : interval_(interval), next_(interval) {
+  if (restart) {
+    const StateArchive& a = *restart->archive;
+    const auto frames = static_cast<std::size_t>(a.integer("output/frames"));
+    const long last_step = a.integer("output/frames_last_step");
+    resumed_ = writer_.resume(out_dir, restart->dir, "particles", attributes, frames, last_step);
+    if (resumed_) {
+      next_ = a.real("output/frames_next");
+      scheduled_frames_ = frames;
+      last_scheduled_step_ = last_frame_step_ = last_step;
+      return;
+    }
+  }
   writer_.open(out_dir, "particles", attributes);
 }
 
@@ -24,12 +39,22 @@ void FrameOutput::write(const Simulation& sim) {
   seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-void FrameOutput::start(const Simulation& sim) { write(sim); }
+void FrameOutput::start(const Simulation& sim) {
+  if (resumed_) return;  // the restored state's frame is the earlier run's last scheduled one
+  write(sim);
+  ++scheduled_frames_;
+  last_scheduled_step_ = sim.step_count();
+  // A restart whose earlier frames could not be read begins a new file here, on its schedule.
+  if (interval_ > 0.0)
+    while (next_ <= sim.time() + 1e-9 * interval_) next_ += interval_;
+}
 
 void FrameOutput::step(const Simulation& sim) {
   const Real t = sim.time();
   if (interval_ > 0.0 && t >= next_ - 1e-9 * interval_) {
     write(sim);
+    ++scheduled_frames_;
+    last_scheduled_step_ = sim.step_count();
     while (next_ <= t + 1e-9 * interval_) next_ += interval_;
   }
 }
@@ -39,12 +64,35 @@ void FrameOutput::finish(const Simulation& sim) {
   writer_.finish();
 }
 
-TimeSeriesOutput::TimeSeriesOutput(const std::filesystem::path& path, const Simulation& sim, Real interval)
-    : interval_(interval) {
+void FrameOutput::save_state(StateArchive& a) {
+  // Frames are flushed as they are written (ParticleWriter::write_frame).
+  a.put("output/frames", static_cast<std::int64_t>(scheduled_frames_));
+  a.put("output/frames_last_step", static_cast<std::int64_t>(last_scheduled_step_));
+  a.put("output/frames_next", next_);
+}
+
+namespace {
+std::vector<std::string> series_columns(const Simulation& sim) {
   std::vector<std::string> columns = {"step", "time", "dt", "fluid_particles", "max_speed", "kinetic_energy",
                                       "pressure_iterations", "pressure_residual"};
   for (const auto& c : sim.probes().columns()) columns.push_back(c);
+  return columns;
+}
+}  // namespace
+
+TimeSeriesOutput::TimeSeriesOutput(const std::filesystem::path& path, const Simulation& sim, Real interval,
+                                   const RestartSource* restart)
+    : interval_(interval) {
+  const std::vector<std::string> columns = series_columns(sim);
   row_.reserve(columns.size());
+  if (restart) {
+    const StateArchive& a = *restart->archive;
+    resumed_ = csv_.resume(path, restart->dir, columns, static_cast<std::size_t>(a.integer("output/series_rows")));
+    if (resumed_) {
+      next_ = a.real("output/series_next");
+      return;
+    }
+  }
   csv_.open(path, columns);
 }
 
@@ -62,8 +110,11 @@ void TimeSeriesOutput::write_row(const Simulation& sim) {
 }
 
 void TimeSeriesOutput::start(const Simulation& sim) {
+  if (resumed_) return;
   write_row(sim);
   next_ = interval_;
+  if (interval_ > 0.0)
+    while (next_ <= sim.time() + 1e-12) next_ += interval_;
 }
 
 void TimeSeriesOutput::step(const Simulation& sim) {
@@ -76,6 +127,34 @@ void TimeSeriesOutput::step(const Simulation& sim) {
 }
 
 void TimeSeriesOutput::finish(const Simulation&) { csv_.finish(); }
+
+void TimeSeriesOutput::save_state(StateArchive& a) {
+  csv_.flush();
+  a.put("output/series_rows", static_cast<std::int64_t>(csv_.rows()));
+  a.put("output/series_next", next_);
+}
+
+CheckpointOutput::CheckpointOutput(std::filesystem::path path, double interval, std::vector<CheckpointedOutput*> outputs)
+    : path_(std::move(path)), interval_(interval), outputs_(std::move(outputs)), last_(Clock::now()) {}
+
+void CheckpointOutput::start(const Simulation&) { last_ = Clock::now(); }
+
+void CheckpointOutput::step(const Simulation& sim) {
+  if (interval_ > 0.0 && std::chrono::duration<double>(Clock::now() - last_).count() >= interval_) write(sim);
+}
+
+void CheckpointOutput::finish(const Simulation& sim) { write(sim); }
+
+void CheckpointOutput::write(const Simulation& sim) {
+  const auto t0 = Clock::now();
+  StateArchive archive;
+  for (CheckpointedOutput* o : outputs_) o->save_state(archive);
+  sim.save_checkpoint(archive);
+  write_checkpoint(path_, archive);
+  ++written_;
+  last_ = Clock::now();
+  seconds_ += std::chrono::duration<double>(last_ - t0).count();
+}
 
 ProgressReport::ProgressReport(Real end_time) : tty_(isatty(STDOUT_FILENO) == 1), end_(end_time) {
   start_ = last_ = Clock::now();

@@ -13,37 +13,87 @@
 
 namespace ringflow {
 
-// particles.h5 + particles.xdmf: the first frame, one every output_interval, and the last.
-class FrameOutput final : public Observer {
+// An output file that a checkpoint records: what is written so far is flushed to disk and its
+// schedule saved, so that a restart continues the file where the checkpoint's state is.
+class CheckpointedOutput {
  public:
-  FrameOutput(const std::filesystem::path& out_dir, const FileAttributes& attributes, Real interval);
+  virtual ~CheckpointedOutput() = default;
+  virtual void save_state(StateArchive& archive) = 0;
+};
+
+// Where a restarted run finds its earlier outputs and the checkpoint's state.
+struct RestartSource {
+  std::filesystem::path dir;
+  const StateArchive* archive = nullptr;
+};
+
+// particles.h5 + particles.xdmf: the first frame, one every output_interval, and the last.
+// Restarted, it continues the earlier run's file after its last scheduled frame (a last frame
+// written at an interruption is not one: the restarted run's frames are an uninterrupted run's).
+class FrameOutput final : public Observer, public CheckpointedOutput {
+ public:
+  FrameOutput(const std::filesystem::path& out_dir, const FileAttributes& attributes, Real interval,
+              const RestartSource* restart = nullptr);
   void start(const Simulation& sim) override;
   void step(const Simulation& sim) override;
   void finish(const Simulation& sim) override;
+  void save_state(StateArchive& archive) override;
   std::size_t frames() const { return writer_.frames(); }
   double seconds() const { return seconds_; }  // spent writing
+  bool resumed() const { return resumed_; }
 
  private:
   void write(const Simulation& sim);
   ParticleWriter writer_;
   Real interval_, next_;
   long last_frame_step_ = -1;
+  std::size_t scheduled_frames_ = 0;  // the first frame and those of the schedule
+  long last_scheduled_step_ = -1;
+  bool resumed_ = false;
   double seconds_ = 0.0;
 };
 
 // timeseries.csv: the run's columns then the probe columns, every step or every `interval`.
-class TimeSeriesOutput final : public Observer {
+class TimeSeriesOutput final : public Observer, public CheckpointedOutput {
  public:
-  TimeSeriesOutput(const std::filesystem::path& path, const Simulation& sim, Real interval);
+  TimeSeriesOutput(const std::filesystem::path& path, const Simulation& sim, Real interval,
+                   const RestartSource* restart = nullptr);
   void start(const Simulation& sim) override;
   void step(const Simulation& sim) override;
   void finish(const Simulation& sim) override;
+  void save_state(StateArchive& archive) override;
+  bool resumed() const { return resumed_; }
 
  private:
   void write_row(const Simulation& sim);
   CsvWriter csv_;
   std::vector<double> row_;
   Real interval_, next_ = 0.0;
+  bool resumed_ = false;
+};
+
+// checkpoint.h5 (sim/checkpoint.hpp): every `interval` seconds of wall-clock time (0: never
+// during the run) and at the run's end, whatever ended it (completed, unstable: the last good
+// state, interrupted); the outputs are flushed first, so the checkpoint never claims more
+// than is on disk.
+class CheckpointOutput final : public Observer {
+ public:
+  CheckpointOutput(std::filesystem::path path, double interval, std::vector<CheckpointedOutput*> outputs);
+  void start(const Simulation& sim) override;
+  void step(const Simulation& sim) override;
+  void finish(const Simulation& sim) override;
+  std::size_t written() const { return written_; }
+  double seconds() const { return seconds_; }
+
+ private:
+  void write(const Simulation& sim);
+  using Clock = std::chrono::steady_clock;
+  std::filesystem::path path_;
+  double interval_;
+  std::vector<CheckpointedOutput*> outputs_;
+  Clock::time_point last_;
+  std::size_t written_ = 0;
+  double seconds_ = 0.0;
 };
 
 // A progress line on stdout: every 0.25 s on a terminal, every 5 s otherwise.

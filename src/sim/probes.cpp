@@ -77,4 +77,28 @@ const std::vector<Real>& ProbeRecorder::history(const std::string& column) const
   return history_[static_cast<std::size_t>(history_slot_[static_cast<std::size_t>(k)])];
 }
 
+void ProbeRecorder::save_state(StateArchive& archive) const {
+  std::string names;
+  for (const auto& c : columns_) names += c + "\n";
+  archive.put("record/columns", names);
+  archive.put("record/latest", latest_);
+  archive.put("record/times", times_);
+  for (std::size_t k = 0; k < history_.size(); ++k) archive.put("record/history_" + std::to_string(k), history_[k]);
+}
+
+void ProbeRecorder::restore_state(const StateArchive& archive) {
+  std::string names;
+  for (const auto& c : columns_) names += c + "\n";
+  if (archive.text("record/columns") != names)
+    throw CheckpointError("the checkpoint's probe columns differ from the scene's");
+  latest_ = archive.array<double>("record/latest", columns_.size());
+  // Assigned into the reserved buffers: the record keeps its capacity for the rest of the run.
+  const auto& times = archive.array<Real>("record/times");
+  times_.assign(times.begin(), times.end());
+  for (std::size_t k = 0; k < history_.size(); ++k) {
+    const auto& h = archive.array<Real>("record/history_" + std::to_string(k), times.size());
+    history_[k].assign(h.begin(), h.end());
+  }
+}
+
 }  // namespace ringflow

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "core/state_archive.hpp"
 #include "core/types.hpp"
 #include "model/probes.hpp"
 
@@ -36,6 +37,9 @@ class ProbeRecorder {
   const std::vector<Real>& times() const { return times_; }
   // The history of a column kept with keep_history; throws std::out_of_range otherwise.
   const std::vector<Real>& history(const std::string& column) const;
+  // The record so far (a checkpoint); restore_state() after define() with the same columns.
+  void save_state(StateArchive& archive) const;
+  void restore_state(const StateArchive& archive);
 
  private:
   int index_of(const std::string& column) const;

@@ -9,6 +9,7 @@
 #include <optional>
 #include <string>
 
+#include "io/checkpoint_file.hpp"
 #include "io/hdf5_writer.hpp"
 #include "model/scene.hpp"
 #include "io/text_output.hpp"
@@ -58,8 +59,8 @@ void print_pipeline(const Simulation& sim) {
 Json vec_json(const Vec3& v) { return Json::array().push(v[0]).push(v[1]).push(v[2]); }
 
 // summary.json (docs/output.md).
-Json summary_json(const Simulation& sim, const FrameOutput& frames, double wall_seconds,
-                  const std::optional<Json>& validation) {
+Json summary_json(const Simulation& sim, const FrameOutput& frames, const CheckpointOutput& checkpoints,
+                  double wall_seconds, const std::optional<Json>& validation, Real restart_time) {
   const Scene& scene = sim.scene();
   const RunResult& r = sim.result();
   const bool sph = scene.simulation.method == Method::Sph;
@@ -82,6 +83,9 @@ Json summary_json(const Simulation& sim, const FrameOutput& frames, double wall_
       .set("message", r.message)
       .set("frames", static_cast<unsigned long>(frames.frames()))
       .set("speed_limit", sim.speed_limit());
+  if (sim.restarted())
+    summary.set("restarted_from", Json::object().set("step", sim.restarted_from_step()).set("time", restart_time));
+  summary.set("checkpoints", static_cast<unsigned long>(checkpoints.written()));
   if (r.has_pressure_solver) {
     Json pressure = Json::object();
     pressure.set("mean_iterations", r.steps > 0 ? static_cast<double>(r.total_iterations) / static_cast<double>(r.steps) : 0.0)
@@ -134,7 +138,7 @@ Json summary_json(const Simulation& sim, const FrameOutput& frames, double wall_
   // Seconds per stage of the step, as the pipeline lists them.
   Json timing = Json::object();
   for (const auto& [key, seconds] : sim.stage_seconds()) timing.set(key, seconds);
-  timing.set("output_s", frames.seconds()).set("time_loop_s", r.loop_seconds);
+  timing.set("output_s", frames.seconds()).set("checkpoint_s", checkpoints.seconds()).set("time_loop_s", r.loop_seconds);
   summary.set("timing", timing);
   return summary;
 }
@@ -149,6 +153,16 @@ int run_case(const RunOptions& options) {
   for (const auto& note : scene.notes) std::fprintf(stderr, "%s\n", note.c_str());
   Simulation sim(std::move(scene), options.modules);
   const auto references = read_references(sim.probe_set());
+  std::optional<StateArchive> checkpoint;
+  if (!options.restart.empty()) {
+    const std::string label = (options.restart / "checkpoint.h5").string();
+    try {
+      checkpoint = read_checkpoint(options.restart / "checkpoint.h5");
+      sim.restore_checkpoint(*checkpoint);
+    } catch (const CheckpointError& e) {
+      throw InputError(label, "--restart", e.what());
+    }
+  }
   if (options.threads > 0) {
     // More threads than cores only makes the threads wait for each other (170x slower at 1000 on 2).
     const int cores = omp_get_num_procs();
@@ -169,26 +183,49 @@ int run_case(const RunOptions& options) {
 
   // --- Output.
   const auto& params = sim.scene().simulation;
-  const std::filesystem::path out_dir = options.out_dir.empty() ? std::filesystem::path("out") / params.name : options.out_dir;
+  const std::filesystem::path out_dir = !options.out_dir.empty() ? options.out_dir
+                                        : !options.restart.empty() ? options.restart
+                                                                   : std::filesystem::path("out") / params.name;
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
   if (ec) throw std::runtime_error("cannot create the output folder " + out_dir.string() + ": " + ec.message());
   // The results of an earlier run in this folder stay until this run's files replace them (each
   // is written as NAME.partial and renamed at the end), so a crash loses neither.
 
-  sim.prepare();
+  sim.prepare();  // a restored run is prepared already
+  const Real restart_time = sim.time();
+  std::optional<RestartSource> restart;
+  if (checkpoint) {
+    restart = RestartSource{options.restart, &*checkpoint};
+    const auto saved_threads = checkpoint->integer("run/threads");
+    if (saved_threads != omp_get_max_threads())
+      std::fprintf(stderr,
+                   "%s: --restart: warning: the checkpoint was written with %lld threads and this run has %d: the "
+                   "continuation is not bit for bit that of an uninterrupted run (sums run in another order)\n",
+                   file.c_str(), static_cast<long long>(saved_threads), omp_get_max_threads());
+    if (!options.quiet)
+      std::printf("restart: from %s at step %ld, t = %.6g s\n", (options.restart / "checkpoint.h5").string().c_str(),
+                  sim.step_count(), sim.time());
+  }
+  const RestartSource* from = restart ? &*restart : nullptr;
   FrameOutput frames(out_dir, {std::string(name_of(params.method)), params.dimension, params.spacing, resolved_scene_toml(sim.scene()), RINGFLOW_VERSION},
-                     params.output_interval);
-  TimeSeriesOutput series(out_dir / "timeseries.csv", sim, params.timeseries_interval);
+                     params.output_interval, from);
+  TimeSeriesOutput series(out_dir / "timeseries.csv", sim, params.timeseries_interval, from);
+  for (const auto& [resumed, name] : {std::pair{frames.resumed(), "particles.h5"}, std::pair{series.resumed(), "timeseries.csv"}})
+    if (from && !resumed)
+      std::fprintf(stderr, "%s: --restart: warning: %s of the earlier run in %s cannot be read back up to the checkpoint; "
+                           "the new %s begins at t = %.6g s\n", file.c_str(), name, options.restart.string().c_str(), name, sim.time());
   ProgressReport progress(params.end_time);
   StopOnSignal signals;
-  std::vector<Observer*> observers = {&frames, &series, &signals};
+  CheckpointOutput checkpoints(out_dir / "checkpoint.h5", options.checkpoint_interval, {&frames, &series});
+  // The checkpoint observer comes last: at the end it records the files the others completed.
+  std::vector<Observer*> observers = {&frames, &series, &signals, &checkpoints};
   if (!options.quiet) observers.insert(observers.begin() + 2, &progress);
   const RunResult& r = sim.run(observers);
 
   const double wall_seconds = std::chrono::duration<double>(Clock::now() - wall_start).count();
   const std::optional<Json> validation = validation_block(sim, references);
-  const Json summary = summary_json(sim, frames, wall_seconds, validation);
+  const Json summary = summary_json(sim, frames, checkpoints, wall_seconds, validation, restart_time);
   write_text_atomically(out_dir / "summary.json", summary.dump());
 
   if (!options.quiet || r.status != "ok") {
@@ -196,7 +233,7 @@ int run_case(const RunOptions& options) {
     std::printf("steps: %ld, simulated %.4f s, wall %.2f s, %.3g particle-steps/s, lost %zu\n", r.steps, r.time,
                 wall_seconds, r.loop_seconds > 0 ? r.particle_steps / r.loop_seconds : 0.0, r.lost);
     if (validation) std::printf("validation: %s", validation->dump().c_str());
-    std::printf("results: %s/{particles.h5, particles.xdmf, timeseries.csv, summary.json}\n", out_dir.string().c_str());
+    std::printf("results: %s/{particles.h5, particles.xdmf, timeseries.csv, summary.json, checkpoint.h5}\n", out_dir.string().c_str());
   }
   if (r.status == "unstable") {
     std::fprintf(stderr, "%s: unstable: %s\n", file.c_str(), r.message.c_str());

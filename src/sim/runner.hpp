@@ -16,6 +16,8 @@ struct RunOptions {
   int threads = 0;  // 0 = OpenMP default
   bool quiet = false;
   bool print_pipeline = false;  // print the particle counts and stages, then stop (nothing written)
+  std::filesystem::path restart;  // a run's output folder: continue from its checkpoint.h5
+  double checkpoint_interval = 600.0;  // wall-clock seconds between checkpoints; 0 = at the end only
   Modules modules;              // what the scene may need beyond the core (geometry, bodies)
 };
 

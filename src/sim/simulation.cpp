@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include <omp.h>
+
 #include "sim/health.hpp"
 
 namespace ringflow {
@@ -136,6 +138,81 @@ void Simulation::prepare() {
   prepared_ = true;
 }
 
+namespace {
+// The resolved scene's lines that must match a checkpoint's: all but the end time and the
+// checkpoint interval, which a restart may change (run on to a later time, checkpoint less often).
+std::vector<std::string> lines_that_must_match(const std::string& toml) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (start < toml.size()) {
+    std::size_t end = toml.find('\n', start);
+    if (end == std::string::npos) end = toml.size();
+    std::string line = toml.substr(start, end - start);
+    const auto key = line.substr(0, line.find_first_of(" ="));
+    if (key != "end_time" && key != "checkpoint_interval") out.push_back(std::move(line));
+    start = end + 1;
+  }
+  return out;
+}
+}  // namespace
+
+void Simulation::save_checkpoint(StateArchive& a) const {
+  a.put("scene/resolved", resolved_scene_toml(scene_));
+  a.put("run/time", time_);
+  a.put("run/dt", dt_);
+  a.put("run/steps", static_cast<std::int64_t>(steps_));
+  a.put("run/last_iterations", static_cast<std::int64_t>(last_iterations_));
+  a.put("run/last_residual", last_residual_);
+  a.put("run/counters", std::vector<std::int64_t>{static_cast<std::int64_t>(result_.lost),
+                                                  static_cast<std::int64_t>(result_.wall_penetrations),
+                                                  result_.total_iterations, result_.unconverged, result_.max_iterations});
+  const double loop_seconds =
+      result_.loop_seconds + (running_ ? std::chrono::duration<double>(Clock::now() - loop_start_).count() : 0.0);
+  a.put("run/sums", std::vector<double>{result_.particle_steps, result_.total_unknowns, loop_seconds});
+  a.put("run/threads", static_cast<std::int64_t>(omp_get_max_threads()));
+  built_.particles.save(a, "particles/");
+  method_->save_state(a);
+  coupling_.save_state(a);
+  probe_set_.save_state(a);
+  recorder_.save_state(a);
+}
+
+void Simulation::restore_checkpoint(const StateArchive& a) {
+  if (prepared_) throw std::logic_error("Simulation::restore_checkpoint: the run has already started");
+  const auto mine = lines_that_must_match(resolved_scene_toml(scene_));
+  const auto theirs = lines_that_must_match(a.text("scene/resolved"));
+  for (std::size_t k = 0; k < std::max(mine.size(), theirs.size()); ++k) {
+    const std::string now = k < mine.size() ? mine[k] : "(nothing)", then = k < theirs.size() ? theirs[k] : "(nothing)";
+    if (now != then)
+      throw CheckpointError("the scene differs from the checkpoint's: '" + now + "' here, '" + then +
+                            "' in the checkpoint (a restart may change only simulation.end_time and "
+                            "simulation.checkpoint_interval)");
+  }
+  time_ = a.real("run/time");
+  dt_ = a.real("run/dt");
+  steps_ = a.integer("run/steps");
+  last_iterations_ = static_cast<int>(a.integer("run/last_iterations"));
+  last_residual_ = a.real("run/last_residual");
+  const auto& counters = a.array<std::int64_t>("run/counters", 5);
+  result_.lost = static_cast<std::size_t>(counters[0]);
+  result_.wall_penetrations = static_cast<std::size_t>(counters[1]);
+  result_.total_iterations = counters[2];
+  result_.unconverged = counters[3];
+  result_.max_iterations = static_cast<int>(counters[4]);
+  const auto& sums = a.array<double>("run/sums", 3);
+  result_.particle_steps = sums[0];
+  result_.total_unknowns = sums[1];
+  result_.loop_seconds = sums[2];
+  ParticleSet& ps = built_.particles;
+  ps.restore(a, "particles/");
+  method_->restore_state(a);
+  coupling_.restore_state(a);
+  probe_set_.restore_state(a);
+  recorder_.restore_state(a);
+  restarted_from_ = steps_;
+  prepared_ = true;
+}
+
 void Simulation::request_stop(std::string message) const {
   if (stop_message_.empty()) stop_message_ = std::move(message);
 }
@@ -227,7 +304,8 @@ const RunResult& Simulation::run(const std::vector<Observer*>& observers) {
   prepare();
   for (Observer* o : observers) o->start(*this);
   const Real t_end = scene_.simulation.end_time;
-  const auto loop_start = Clock::now();
+  loop_start_ = Clock::now();
+  running_ = true;
   while (time_ < t_end * (1.0 - 1e-12)) {
     if (!step()) break;
     for (Observer* o : observers) o->step(*this);
@@ -237,7 +315,9 @@ const RunResult& Simulation::run(const std::vector<Observer*>& observers) {
       break;
     }
   }
-  result_.loop_seconds = std::chrono::duration<double>(Clock::now() - loop_start).count();
+  // Summed over the runs of a restarted case (the particle-steps are too).
+  result_.loop_seconds += std::chrono::duration<double>(Clock::now() - loop_start_).count();
+  running_ = false;
   result_.steps = steps_;
   result_.time = time_;
   result_.penetration_corrections = coupling_.penetration_corrections();

@@ -4,6 +4,7 @@
 // failure), with the probes recorded by name. Files, progress and signals are observers
 // (sim/observers.hpp); `ringflow run` (sim/runner.cpp) and C++ programs (examples/) drive it
 // the same way.
+#include <chrono>
 #include <memory>
 #include <string>
 #include <vector>
@@ -92,6 +93,15 @@ class Simulation {
 
   // Prepares the solver and records the probes at t = 0 (once; run() calls it).
   void prepare();
+  // A checkpoint of the state after the last step: the particles, the method's, the bodies' and
+  // the probes' state, the time-step state and the run's counters (sim/checkpoint.hpp writes and
+  // reads the file). restore_checkpoint() takes the place of prepare() on a Simulation built
+  // from the same scene (end_time may differ): the steps that follow are those the saved run
+  // would have taken, bit for bit at the same thread count. Throws CheckpointError.
+  void save_checkpoint(StateArchive& archive) const;
+  void restore_checkpoint(const StateArchive& archive);
+  bool restarted() const { return restarted_from_ >= 0; }
+  long restarted_from_step() const { return restarted_from_; }
   // One step; false when the run cannot go on (unstable: the state is the last good one, the
   // result says why). prepare() first.
   bool step();
@@ -123,6 +133,9 @@ class Simulation {
   int last_iterations_ = 0;
   Real last_residual_ = 0.0;
   bool prepared_ = false;
+  long restarted_from_ = -1;
+  bool running_ = false;
+  std::chrono::steady_clock::time_point loop_start_;
   mutable std::string stop_message_;
 };
 

@@ -116,6 +116,39 @@ void SphSolver::build_neighbors(bool reorder) {
   ++list_builds_;
 }
 
+void SphSolver::save_state(StateArchive& archive, const std::string& prefix) const {
+  archive.put(prefix + "step_count", static_cast<std::int64_t>(step_count_));
+  archive.put(prefix + "list_builds", static_cast<std::int64_t>(list_builds_));
+  archive.put(prefix + "list_valid", static_cast<std::int64_t>(list_valid_));
+  archive.put(prefix + "a_max", a_max_);
+  archive.put(prefix + "mu_max", mu_max_);
+  archive.put(prefix + "list_x", bx_);
+  archive.put(prefix + "list_y", by_);
+  archive.put(prefix + "list_z", bz_);
+}
+
+void SphSolver::restore_state(const StateArchive& archive, const std::string& prefix) {
+  const std::size_t n = ps_.size();
+  particles_changed();  // sizes the work arrays
+  step_count_ = archive.integer(prefix + "step_count");
+  list_builds_ = archive.integer(prefix + "list_builds");
+  a_max_ = archive.real(prefix + "a_max");
+  mu_max_ = archive.real(prefix + "mu_max");
+  bx_ = archive.array<Real>(prefix + "list_x", n);
+  by_ = archive.array<Real>(prefix + "list_y", n);
+  bz_ = archive.array<Real>(prefix + "list_z", n);
+  update_pressure();
+  list_valid_ = archive.integer(prefix + "list_valid") != 0;
+  if (!list_valid_) return;
+  // The list of the last build, from the positions it was built at.
+  const Real radius = s_.support + s_.skin;
+  cells_.build(bx_.data(), by_.data(), bz_.data(), n, radius, s_.dimension);
+  query_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) query_[i] = is_fluid(ps_.kind[i]);
+  cells_.neighbor_list(bx_.data(), by_.data(), bz_.data(), radius, query_.data(), full_list_);
+  build_pair_list();
+}
+
 void SphSolver::build_pair_list() {
   // Each pair once, and only pairs with a fluid end (boundary pairs do not move relative to each
   // other, so a wall far from the fluid costs nothing): a fluid pair in the row of its lower

@@ -13,6 +13,7 @@
 #include "core/particles.hpp"
 #include "core/reactions.hpp"
 #include "core/stage.hpp"
+#include "core/state_archive.hpp"
 #include "kernels/sph_kernels.hpp"
 #include "neighbor/cell_list.hpp"
 #include "sph/pair_terms.hpp"
@@ -53,6 +54,11 @@ class SphSolver {
   void prepare();
   void particles_changed();
   void step(Real dt);
+  // A checkpoint: besides the particle columns, the next step reads the Verlet list (from the
+  // positions of its last build), the step and build counts, and the time-step limits of the
+  // last interaction. restore_state() replaces prepare() after the particles were restored.
+  void save_state(StateArchive& archive, const std::string& prefix) const;
+  void restore_state(const StateArchive& archive, const std::string& prefix);
   // dt = cfl min(h / (c0 + max(u_max, mu_max)), sqrt(h / a_max)) [, 0.125 h^2 / nu], <= dt_max.
   Real stable_dt(Real u_max, Real cfl, Real dt_max) const;
 
