@@ -21,7 +21,7 @@ class MethodSolver {
   virtual void step(Real dt) = 0;  // throws NumericalError
   virtual Real stable_dt(Real u_max, Real cfl, Real dt_max) const = 0;
   virtual void particles_changed() = 0;
-  // A checkpoint (sim/checkpoint.hpp): what the next step reads beyond the particle columns.
+  // A checkpoint (io/checkpoint_file.hpp): what the next step reads beyond the particle columns.
   // restore_state() takes the place of prepare() once the particles are restored.
   virtual void save_state(StateArchive& archive) const = 0;
   virtual void restore_state(const StateArchive& archive) = 0;

@@ -143,7 +143,11 @@ void CheckpointOutput::step(const Simulation& sim) {
   if (interval_ > 0.0 && std::chrono::duration<double>(Clock::now() - last_).count() >= interval_) write(sim);
 }
 
-void CheckpointOutput::finish(const Simulation& sim) { write(sim); }
+void CheckpointOutput::finish(const Simulation& sim) {
+  // After a failed step only the particles are put back to the last good state (the method's
+  // lists, the bodies and the probes have taken the failed step): the checkpoint before it stays.
+  if (sim.result().status != "unstable") write(sim);
+}
 
 void CheckpointOutput::write(const Simulation& sim) {
   const auto t0 = Clock::now();

@@ -72,10 +72,10 @@ class TimeSeriesOutput final : public Observer, public CheckpointedOutput {
   bool resumed_ = false;
 };
 
-// checkpoint.h5 (sim/checkpoint.hpp): every `interval` seconds of wall-clock time (0: never
-// during the run) and at the run's end, whatever ended it (completed, unstable: the last good
-// state, interrupted); the outputs are flushed first, so the checkpoint never claims more
-// than is on disk.
+// checkpoint.h5 (io/checkpoint_file.hpp): every `interval` seconds of wall-clock time (0: never
+// during the run) and at the run's end when it completed or was interrupted (after a failed step
+// the last checkpoint before it stays); the outputs are flushed first, so the checkpoint never
+// claims more than is on disk.
 class CheckpointOutput final : public Observer {
  public:
   CheckpointOutput(std::filesystem::path path, double interval, std::vector<CheckpointedOutput*> outputs);

@@ -254,15 +254,6 @@ bool Simulation::step() {
   if (failure.empty()) coupling_.after().run(dt);
   time_ += dt;
   ++steps_;
-  result_.particle_steps += static_cast<double>(ps.size());
-  if (solve) {
-    last_iterations_ = solve->iterations;
-    last_residual_ = solve->residual;
-    result_.total_iterations += solve->iterations;
-    result_.total_unknowns += static_cast<double>(method_->last_unknowns());
-    result_.max_iterations = std::max(result_.max_iterations, solve->iterations);
-    result_.unconverged += !solve->converged;
-  }
 
   // --- Health: NaN, speed past the limit, a fluid particle through a wall.
   const int d = sim.dimension;
@@ -277,7 +268,6 @@ bool Simulation::step() {
     health.ok = false;
     health.message = "the pressure solve diverged (residual not finite)";
   }
-  result_.wall_penetrations += health.in_wall;
   if (health.not_finite)  // say where it was when last good
     for (std::size_t k = 0; k < last_good_.size(); ++k)
       if (last_good_.id[k] == health.id)
@@ -291,6 +281,18 @@ bool Simulation::step() {
     time_ -= dt;
     --steps_;
     return false;
+  }
+  // The counters take the step once it is good: a failed step leaves them (and the state, and a
+  // checkpoint of it) as they were after the last good one.
+  result_.particle_steps += static_cast<double>(ps.size());
+  result_.wall_penetrations += health.in_wall;
+  if (solve) {
+    last_iterations_ = solve->iterations;
+    last_residual_ = solve->residual;
+    result_.total_iterations += solve->iterations;
+    result_.total_unknowns += static_cast<double>(method_->last_unknowns());
+    result_.max_iterations = std::max(result_.max_iterations, solve->iterations);
+    result_.unconverged += !solve->converged;
   }
   if (health.lost > 0) {
     result_.lost += ps.remove_flagged(lost_flag_);

@@ -94,7 +94,7 @@ class Simulation {
   // Prepares the solver and records the probes at t = 0 (once; run() calls it).
   void prepare();
   // A checkpoint of the state after the last step: the particles, the method's, the bodies' and
-  // the probes' state, the time-step state and the run's counters (sim/checkpoint.hpp writes and
+  // the probes' state, the time-step state and the run's counters (io/checkpoint_file.hpp writes and
   // reads the file). restore_checkpoint() takes the place of prepare() on a Simulation built
   // from the same scene (end_time may differ): the steps that follow are those the saved run
   // would have taken, bit for bit at the same thread count. Throws CheckpointError.
