@@ -58,6 +58,7 @@ add_library(ringflow_core
   src/sim/probes.cpp
   src/sim/health.cpp
   src/sim/simulation.cpp
+  src/sim/core_share.cpp
   src/sim/observers.cpp
   src/sim/validation.cpp
   src/sim/runner.cpp

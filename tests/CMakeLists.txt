@@ -14,6 +14,7 @@ add_executable(ringflow_tests
   test_particles.cpp
   test_sph.cpp
   test_sweep.cpp
+  test_threads.cpp
 )
 target_link_libraries(ringflow_tests PRIVATE ringflow_core ringflow_sweep GTest::gtest GTest::gtest_main)
 if(MPI_CXX_FOUND)

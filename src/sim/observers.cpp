@@ -1,5 +1,6 @@
 #include "sim/observers.hpp"
 
+#include <omp.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -193,6 +194,42 @@ void ProgressReport::update(const Simulation& sim, bool force) {
   std::fflush(stdout);
   dirty_ = tty_;
 }
+
+AdaptiveThreads::AdaptiveThreads(int most, double period)
+    : most_(std::max(1, most)), current_(std::max(1, most)), fewest_(std::max(1, most)), period_(period) {
+  last_sample_ = last_account_ = std::chrono::steady_clock::now();
+}
+
+void AdaptiveThreads::start(const Simulation&) {
+  double ignored = 0.0;
+  share_.others_busy(ignored);  // the interval starts here
+  omp_set_num_threads(current_);
+  last_sample_ = last_account_ = std::chrono::steady_clock::now();
+}
+
+void AdaptiveThreads::account(std::chrono::steady_clock::time_point now) {
+  const double dt = std::chrono::duration<double>(now - last_account_).count();
+  thread_seconds_ += dt * current_;
+  seconds_ += dt;
+  last_account_ = now;
+}
+
+void AdaptiveThreads::step(const Simulation&) {
+  const auto now = std::chrono::steady_clock::now();
+  if (std::chrono::duration<double>(now - last_sample_).count() < period_) return;
+  last_sample_ = now;
+  double others = 0.0;
+  if (!share_.others_busy(others)) return;
+  const int wanted = threads_for_free_cores(static_cast<double>(share_.cores()) - others, most_);
+  if (wanted == current_) return;
+  account(now);
+  current_ = wanted;
+  fewest_ = std::min(fewest_, current_);
+  ++changes_;
+  omp_set_num_threads(current_);
+}
+
+void AdaptiveThreads::finish(const Simulation&) { account(std::chrono::steady_clock::now()); }
 
 StopOnSignal::StopOnSignal() {
   g_stop_signal = 0;

@@ -9,6 +9,7 @@
 
 #include "io/hdf5_writer.hpp"
 #include "io/text_output.hpp"
+#include "sim/core_share.hpp"
 #include "sim/simulation.hpp"
 
 namespace ringflow {
@@ -111,6 +112,32 @@ class ProgressReport final : public Observer {
   Real end_;
   bool dirty_ = false;
   Clock::time_point start_, last_;
+};
+
+// A run without --threads: every `period` seconds of wall time, the OpenMP team is sized to the
+// cores that other work leaves free (sim/core_share.hpp), between 1 and `most`. Between steps
+// only, so that each step runs with one team throughout. (A fixed --threads is kept as given: the
+// sums of a parallel reduction depend on the team, and a run is bit-reproducible only at a fixed
+// thread count.)
+class AdaptiveThreads final : public Observer {
+ public:
+  AdaptiveThreads(int most, double period = 0.5);
+  void start(const Simulation& sim) override;
+  void step(const Simulation& sim) override;
+  void finish(const Simulation& sim) override;
+  int most() const { return most_; }
+  long changes() const { return changes_; }
+  int fewest() const { return fewest_; }
+  double mean_threads() const { return seconds_ > 0.0 ? thread_seconds_ / seconds_ : static_cast<double>(current_); }
+
+ private:
+  void account(std::chrono::steady_clock::time_point now);
+  CoreShare share_;
+  int most_, current_, fewest_;
+  double period_;
+  long changes_ = 0;
+  double thread_seconds_ = 0.0, seconds_ = 0.0;
+  std::chrono::steady_clock::time_point last_sample_, last_account_;
 };
 
 // SIGINT / SIGTERM end the run after the current step (status "interrupted"); the handlers are

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <optional>
 #include <string>
 
@@ -23,13 +24,14 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-void print_header(const Simulation& sim) {
+void print_header(const Simulation& sim, bool adaptive) {
   const Scene& scene = sim.scene();
   const RunResult& r = sim.result();
   std::printf("ringflow %s: %s (%s, %dD)\n", RINGFLOW_VERSION, scene.file_label().c_str(),
               std::string(name_of(scene.simulation.method)).c_str(), scene.simulation.dimension);
-  std::printf("particles: %zu fluid, %zu wall, %zu dummy; spacing %g m; threads %d\n", r.fluid, r.wall, r.dummy,
-              scene.simulation.spacing, omp_get_max_threads());
+  std::printf("particles: %zu fluid, %zu wall, %zu dummy; spacing %g m; threads %d%s\n", r.fluid, r.wall, r.dummy,
+              scene.simulation.spacing, omp_get_max_threads(),
+              adaptive ? " (at most: fewer while other work holds cores; --threads N fixes it)" : "");
 }
 
 void print_pipeline(const Simulation& sim) {
@@ -60,7 +62,8 @@ Json vec_json(const Vec3& v) { return Json::array().push(v[0]).push(v[1]).push(v
 
 // summary.json (docs/output.md).
 Json summary_json(const Simulation& sim, const FrameOutput& frames, const CheckpointOutput& checkpoints,
-                  double wall_seconds, const std::optional<Json>& validation, Real restart_time) {
+                  const AdaptiveThreads* adaptive, int threads, double wall_seconds,
+                  const std::optional<Json>& validation, Real restart_time) {
   const Scene& scene = sim.scene();
   const RunResult& r = sim.result();
   const bool sph = scene.simulation.method == Method::Sph;
@@ -86,6 +89,15 @@ Json summary_json(const Simulation& sim, const FrameOutput& frames, const Checkp
   if (sim.restarted())
     summary.set("restarted_from", Json::object().set("step", sim.restarted_from_step()).set("time", restart_time));
   summary.set("checkpoints", static_cast<unsigned long>(checkpoints.written()));
+  if (adaptive)
+    summary.set("threads", Json::object()
+                               .set("mode", "auto")
+                               .set("most", adaptive->most())
+                               .set("mean", adaptive->mean_threads())
+                               .set("fewest", adaptive->fewest())
+                               .set("changes", adaptive->changes()));
+  else
+    summary.set("threads", Json::object().set("mode", "fixed").set("most", threads));
   if (r.has_pressure_solver) {
     Json pressure = Json::object();
     pressure.set("mean_iterations", r.steps > 0 ? static_cast<double>(r.total_iterations) / static_cast<double>(r.steps) : 0.0)
@@ -163,6 +175,14 @@ int run_case(const RunOptions& options) {
       throw InputError(label, "--restart", e.what());
     }
   }
+  // The process's OpenMP setting is the caller's again when the run ends (a test or a C++ program
+  // runs several cases).
+  struct RestoreThreads {
+    int threads = omp_get_max_threads();
+    ~RestoreThreads() { omp_set_num_threads(threads); }
+  } restore_threads;
+  // No --threads (and no OMP_NUM_THREADS): the team follows the cores that other work leaves free.
+  const bool adaptive = options.threads == 0 && std::getenv("OMP_NUM_THREADS") == nullptr;
   if (options.threads > 0) {
     // More threads than cores only makes the threads wait for each other (170x slower at 1000 on 2).
     const int cores = omp_get_num_procs();
@@ -176,7 +196,7 @@ int run_case(const RunOptions& options) {
   }
 
   if (!options.quiet || options.print_pipeline) {
-    print_header(sim);
+    print_header(sim, adaptive);
     print_pipeline(sim);
   }
   if (options.print_pipeline) return 0;  // a dry run: the scene is valid, nothing is written
@@ -218,14 +238,19 @@ int run_case(const RunOptions& options) {
   ProgressReport progress(params.end_time);
   StopOnSignal signals;
   CheckpointOutput checkpoints(out_dir / "checkpoint.h5", options.checkpoint_interval, {&frames, &series});
+  const int threads = omp_get_max_threads();
+  std::optional<AdaptiveThreads> adapt;
+  if (adaptive) adapt.emplace(threads);
   // The checkpoint observer comes last: at the end it records the files the others completed.
   std::vector<Observer*> observers = {&frames, &series, &signals, &checkpoints};
   if (!options.quiet) observers.insert(observers.begin() + 2, &progress);
+  if (adapt) observers.insert(observers.begin(), &*adapt);
   const RunResult& r = sim.run(observers);
 
   const double wall_seconds = std::chrono::duration<double>(Clock::now() - wall_start).count();
   const std::optional<Json> validation = validation_block(sim, references);
-  const Json summary = summary_json(sim, frames, checkpoints, wall_seconds, validation, restart_time);
+  const Json summary = summary_json(sim, frames, checkpoints, adapt ? &*adapt : nullptr, threads, wall_seconds, validation,
+                                    restart_time);
   write_text_atomically(out_dir / "summary.json", summary.dump());
 
   if (!options.quiet || r.status != "ok") {
