@@ -8,7 +8,8 @@ CASE_NAME = $(basename $(notdir $(CASE)))
 OUT ?= out/$(CASE_NAME)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build run test bench study-mps study-sph study-bodies study-pump clean
+.PHONY: all deps configure build run test bench study-mps study-sph study-bodies study-pump clean \
+        test-sanitize test-sanitize-quick fuzz stress bench-accuracy
 
 all: build
 
@@ -29,7 +30,51 @@ run: build
 test: build
 	@cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
 
+# Run time against error (docs/benchmarks.md): the 2D dam break at four spacings for three
+# methods, resumable, the page regenerated from the stored runs in bench/results/accuracy/.
+bench-accuracy: build
+	@/usr/bin/python3 scripts/bench_accuracy.py
+
+# The stress tests at full size (tests/test_stress.cpp; their quick set runs in make test).
+stress: build
+	@cd $(BUILD_DIR) && RINGFLOW_STRESS=full ./tests/ringflow_stress_tests
+
+# The test suite under AddressSanitizer and UndefinedBehaviorSanitizer (GCC), in build-sanitize/.
+SANITIZE_DIR ?= build-sanitize
+SANITIZE_FLAGS = -DCMAKE_BUILD_TYPE=RelWithDebInfo -DRINGFLOW_SANITIZE=address,undefined -DRINGFLOW_BUILD_BENCH=OFF
+# Leaks are reported too; the suppressions cover what the Debian libraries keep until exit.
+SANITIZE_ENV = ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+               LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp
+test-sanitize: deps
+	@cmake -S . -B $(SANITIZE_DIR) $(SANITIZE_FLAGS) > $(SANITIZE_DIR).configure.log 2>&1 || { cat $(SANITIZE_DIR).configure.log; exit 1; }
+	@cmake --build $(SANITIZE_DIR) -j $(JOBS)
+	@cd $(SANITIZE_DIR) && $(SANITIZE_ENV) ctest --output-on-failure -j $(JOBS)
+
+# CI's short sanitized subset: the core test binary's parsers, operators, solvers, output and
+# checkpoint tests (no geometry or rigid-body libraries to build).
+SANITIZE_QUICK = NeighborSearch*:MpsOperators*:Kernels*:Pcg*:Scene*:Output*:Particles*:Health*:Probes*:WaterRing*:Fuzz*:Sph*:Pump*
+test-sanitize-quick: deps
+	@cmake -S . -B $(SANITIZE_DIR) $(SANITIZE_FLAGS) > $(SANITIZE_DIR).configure.log 2>&1 || { cat $(SANITIZE_DIR).configure.log; exit 1; }
+	@cmake --build $(SANITIZE_DIR) -j $(JOBS) --target ringflow_tests
+	@cd $(SANITIZE_DIR) && $(SANITIZE_ENV) OMP_WAIT_POLICY=passive ./tests/ringflow_tests --gtest_filter='$(SANITIZE_QUICK)' --gtest_brief=1
+
+# libFuzzer (clang): the scene parser, the --set parser and the mesh loader, FUZZ_SECONDS each.
+FUZZ_DIR ?= build-fuzz
+FUZZ_SECONDS ?= 60
+fuzz:
+	@scripts/install-deps.sh --fuzz
+	@cmake -S . -B $(FUZZ_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+	  -DRINGFLOW_FUZZ=ON -DRINGFLOW_BUILD_TESTS=OFF -DRINGFLOW_BUILD_BENCH=OFF > $(FUZZ_DIR).configure.log 2>&1 \
+	  || { cat $(FUZZ_DIR).configure.log; exit 1; }
+	@cmake --build $(FUZZ_DIR) -j $(JOBS) --target fuzz_scene fuzz_override fuzz_mesh
+	@scripts/run_fuzzers.sh $(FUZZ_DIR) $(FUZZ_SECONDS)
+
+# The micro benchmarks (bench/micro_bench.cpp) into bench/results/micro.json (with the machine,
+# the date and the commit), then the dam break's wall time (bench/run_dam_break.sh).
 bench: build
+	@mkdir -p bench/results
+	@$(BUILD_DIR)/bench/ringflow_bench --benchmark_out=bench/results/micro.json --benchmark_out_format=json \
+	  --benchmark_context=commit=$$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
 	@bench/run_dam_break.sh
 
 study-mps: build
@@ -45,4 +90,4 @@ study-pump: build
 	@/usr/bin/python3 scripts/study_pump.py
 
 clean:
-	rm -rf $(BUILD_DIR) $(BUILD_DIR).configure.log
+	rm -rf $(BUILD_DIR) $(BUILD_DIR).configure.log $(SANITIZE_DIR) $(SANITIZE_DIR).configure.log $(FUZZ_DIR) $(FUZZ_DIR).configure.log

@@ -1,7 +1,21 @@
-// Micro benchmarks of the hot pieces on the 2D dam-break geometry (l0 = 0.008 m, 2,682 particles).
+// Micro benchmarks of the hot pieces (make bench writes bench/results/micro.json with the machine
+// and the commit): the neighbour search on the 2D dam break (l0 = 0.008 m, 2,682 particles) and
+// the 3D one (203,160), the kernels, one MPS step with its assembly and solve, the SPH interaction
+// pass, one step of the 2D pump (its body placement and penetration guard) and one output frame.
 #include <benchmark/benchmark.h>
 
+#include <filesystem>
+#include <random>
+
+#include "geometry/body_guard.hpp"
+#include "geometry/pump.hpp"
+#include "geometry/scene_meshes.hpp"
+#include "io/hdf5_writer.hpp"
+#include "kernels/registry.hpp"
+#include "kernels/sph_kernels.hpp"
 #include "model/scene.hpp"
+#include "rigid/rigid_world.hpp"
+#include "sim/simulation.hpp"
 #include "mps/mps_solver.hpp"
 #include "sim/scene_builder.hpp"
 #include "sim/solver_settings.hpp"
@@ -51,6 +65,7 @@ static void BM_MpsStep(benchmark::State& state) {
   const auto& t = solver.pipeline();
   const double steps = static_cast<double>(state.iterations()) + 200.0;
   state.counters["neighbors_ms"] = 1e3 * t.seconds("neighbors") / steps;
+  state.counters["assembly_ms"] = 1e3 * t.seconds("assembly") / steps;
   state.counters["solve_ms"] = 1e3 * t.seconds("solve") / steps;
 }
 BENCHMARK(BM_MpsStep)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);  // 0 Jacobi, 1 incomplete Cholesky
@@ -114,4 +129,92 @@ static void BM_NeighborListEvolved(benchmark::State& state) {
   state.counters["pairs"] = static_cast<double>(nl.pairs());
 }
 BENCHMARK(BM_NeighborListEvolved);
+
+// The 3D dam break (cases/dam_break_3d.toml, 203,160 particles): cell bins and the MPS list.
+static void BM_NeighborList3D(benchmark::State& state) {
+  auto built = build_scene(load_scene(RINGFLOW_SOURCE_DIR "/cases/dam_break_3d.toml"));
+  auto& ps = built.particles;
+  const Real l0 = built.particles.size() > 0 ? load_scene(RINGFLOW_SOURCE_DIR "/cases/dam_break_3d.toml").simulation.spacing : 0.0;
+  CellList cells;
+  NeighborList nl;
+  std::vector<std::uint8_t> query(ps.size());
+  for (std::size_t i = 0; i < ps.size(); ++i) query[i] = !is_dummy(ps.kind[i]);
+  for (auto _ : state) {
+    cells.build(ps.x.data(), ps.y.data(), ps.z.data(), ps.size(), 3.2 * l0, 3);
+    cells.neighbor_list(ps.x.data(), ps.y.data(), ps.z.data(), 3.2 * l0, query.data(), nl, 2.2 * l0);
+  }
+  state.counters["particles"] = static_cast<double>(ps.size());
+  state.counters["pairs"] = static_cast<double>(nl.pairs());
+  state.counters["ns_per_pair"] = benchmark::Counter(static_cast<double>(nl.pairs()),
+                                                     benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_NeighborList3D)->Unit(benchmark::kMillisecond);
+
+// Kernel evaluation: 2^16 distances in (0, r_e) per iteration, MPS weights (Arg: the registry's
+// index) and the SPH Wendland C2 kernel with its gradient factor (Arg 5).
+static void BM_Kernel(benchmark::State& state) {
+  std::mt19937 random(1);
+  std::uniform_real_distribution<Real> u(0.1, 3.1);
+  std::vector<Real> r(1u << 16);
+  for (auto& v : r) v = u(random) * 0.008;
+  const char* names[] = {"standard", "log", "hyperbolic", "cubic", "kondo"};
+  const int which = static_cast<int>(state.range(0));
+  Real sum = 0.0;
+  if (which < 5) {
+    const auto w = kernels::make_mps_weight(names[which], 0.1 * 0.008);
+    for (auto _ : state) {
+      for (const Real d : r) sum += kernels::evaluate(w, d, 3.1 * 0.008);
+      benchmark::DoNotOptimize(sum);
+    }
+    state.SetLabel(names[which]);
+  } else {
+    const kernels::SphWendlandC2 k(1.3 * 0.008, 2);
+    for (auto _ : state) {
+      for (const Real d : r) sum += k.w(d) + k.f(d);
+      benchmark::DoNotOptimize(sum);
+    }
+    state.SetLabel("sph wendland-c2 (W and F)");
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(r.size()));
+}
+BENCHMARK(BM_Kernel)->DenseRange(0, 5);
+
+// One step of the 2D pump (cases/liquid_ring_pump_2d.toml at t = 0.01 s, 2400 rpm ramping):
+// the whole step, and per step the body placement ("bodies") and the penetration guard.
+static void BM_PumpStep(benchmark::State& state) {
+  Modules modules{geometry::scene_mesh_builder(), make_rigid_world,
+                  [](const Scene& s) { return geometry::make_penetration_guard(s); },
+                  [](const Scene& s) { geometry::ensure_pump_meshes(s.pump->design, s.pump->mesh_dir); }};
+  Simulation sim(load_scene(RINGFLOW_SOURCE_DIR "/cases/liquid_ring_pump_2d.toml", {"simulation.end_time=1.0"}), modules);
+  sim.prepare();
+  while (sim.time() < 0.01) sim.step();
+  const auto before = sim.stage_seconds();
+  const long steps0 = sim.step_count();
+  for (auto _ : state) sim.step();
+  const auto after = sim.stage_seconds();
+  const double steps = static_cast<double>(sim.step_count() - steps0);
+  for (std::size_t k = 0; k < after.size(); ++k)
+    if (after[k].first == "bodies_s" || after[k].first == "penetration_guard_s")
+      state.counters[after[k].first.substr(0, after[k].first.size() - 2) + "_us"] = 1e6 * (after[k].second - before[k].second) / steps;
+  state.counters["particles"] = static_cast<double>(sim.particles().size());
+}
+BENCHMARK(BM_PumpStep)->Unit(benchmark::kMillisecond);
+
+// One particles.h5 frame of the 2D dam break (2,682 particles) written and flushed.
+static void BM_OutputFrame(benchmark::State& state) {
+  auto built = build_scene(dam_break_scene());
+  const auto dir = std::filesystem::temp_directory_path() / "ringflow_bench_frame";
+  std::filesystem::create_directories(dir);
+  {
+    ParticleWriter writer;
+    writer.open(dir, "particles", {"mps", 2, 0.008, "", "bench"});
+    long step = 0;
+    for (auto _ : state) writer.write_frame(built.particles, 0.0, step++);
+    writer.finish();
+  }
+  state.counters["bytes"] = static_cast<double>(std::filesystem::file_size(dir / "particles.h5")) / static_cast<double>(state.iterations());
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_OutputFrame)->Unit(benchmark::kMicrosecond);
+
 BENCHMARK_MAIN();

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs the Debian packages ringflow needs, only when some are missing.
-# Usage: scripts/install-deps.sh [--check]   (--check: list what is missing, install nothing)
+# Usage: scripts/install-deps.sh [--fuzz] [--check]   (--check: list what is missing, install nothing)
 set -euo pipefail
 
 PACKAGES=(
@@ -12,6 +12,12 @@ PACKAGES=(
   python3-numpy python3-h5py python3-matplotlib
   time
 )
+
+# --fuzz: also what `make fuzz` needs (clang with libFuzzer and its sanitizer runtimes, LLVM's OpenMP).
+if [[ "${1:-}" == "--fuzz" ]]; then
+  PACKAGES+=(clang libclang-rt-dev libomp-dev)
+  shift
+fi
 
 missing=()
 for pkg in "${PACKAGES[@]}"; do

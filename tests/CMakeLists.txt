@@ -15,6 +15,8 @@ add_executable(ringflow_tests
   test_sph.cpp
   test_sweep.cpp
   test_threads.cpp
+  test_fuzz_regressions.cpp
+  test_bad_input.cpp
 )
 target_link_libraries(ringflow_tests PRIVATE ringflow_core ringflow_sweep GTest::gtest GTest::gtest_main)
 if(MPI_CXX_FOUND)
@@ -32,6 +34,7 @@ gtest_discover_tests(ringflow_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 
 add_executable(ringflow_geometry_tests
   test_geometry.cpp
   test_geometry_cli.cpp
+  test_fuzz_mesh_regressions.cpp
   test_geometry_scene.cpp
   test_body_guard.cpp
 )
@@ -62,6 +65,14 @@ target_compile_definitions(ringflow_body_tests PRIVATE
   RINGFLOW_BINARY="$<TARGET_FILE:ringflow>"
   RINGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(ringflow_body_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_WAIT_POLICY=passive")
+
+# Stress tests (tests/test_stress.cpp): the quick set here; `make stress` runs the binary with
+# RINGFLOW_STRESS=full. Linked as the body tests (the pump and bodies need Bullet and FCL).
+add_executable(ringflow_stress_tests test_stress.cpp test_stress_main.cpp)
+target_link_libraries(ringflow_stress_tests PRIVATE ringflow_core ringflow_rigid ringflow_geometry GTest::gtest)
+target_compile_options(ringflow_stress_tests PRIVATE ${RINGFLOW_WARNINGS})
+target_compile_definitions(ringflow_stress_tests PRIVATE RINGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(ringflow_stress_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ENVIRONMENT "OMP_WAIT_POLICY=passive")
 
 # The installed package: cmake --install into a temporary prefix, then examples/ configured with
 # find_package(ringflow), built and run (a scene built in code, run in memory, a probe read).

@@ -116,14 +116,15 @@ void write_checkpoint(const std::filesystem::path& path, const StateArchive& arc
     H5Pset_create_intermediate_group(lcpl.id, 1);
     const std::string format = kFormat;
     write_array(file.id, lcpl.id, partial, "format", H5T_NATIVE_UINT8, format.data(), format.size(), true);
-    for (const auto& [name, entry] : archive.entries()) {
+    for (const auto& item : archive.entries()) {
+      const std::string& name = item.first;  // (a structured binding cannot be captured before C++20 in clang 14)
       std::visit([&](const auto& v) {
         using T = std::decay_t<decltype(v)>;
         if constexpr (std::is_same_v<T, std::string>)
           write_array(file.id, lcpl.id, partial, name, H5T_NATIVE_UINT8, v.data(), v.size(), true);
         else
           write_array(file.id, lcpl.id, partial, name, native_type<typename T::value_type>(), v.data(), v.size(), false);
-      }, entry);
+      }, item.second);
     }
     if (H5Fflush(file.id, H5F_SCOPE_GLOBAL) < 0) fail(partial, "cannot flush");
   }

@@ -28,6 +28,8 @@ std::vector<Segment> parse_path(const std::string& path, const std::string& file
       const std::string digits = part.substr(bracket + 1, part.size() - bracket - 2);
       if (digits.empty() || !std::all_of(digits.begin(), digits.end(), [](unsigned char c) { return std::isdigit(c); }))
         throw InputError(file, full, "malformed index in --set key (use name[i])");
+      // At most 9 digits: no scene has a billion tables, and stoul would overflow past 20.
+      if (digits.size() > 9) throw InputError(file, full, "index " + digits + " in --set key is out of range");
       seg.index = std::stoul(digits);
       part = part.substr(0, bracket);
     }

@@ -229,7 +229,12 @@ MeshShape parse_mesh_shape(Reader& r, int d, const std::filesystem::path& file_p
   MeshShape m;
   m.file = r.string("mesh");
   m.path = file_path.parent_path() / m.file;
-  if (!std::filesystem::is_regular_file(m.path)) r.fail("mesh", "mesh file not found: " + m.path.string());
+  std::error_code ec;
+  const auto status = std::filesystem::status(m.path, ec);
+  if (!std::filesystem::exists(status)) r.fail("mesh", "mesh file not found: " + m.path.string());
+  if (std::filesystem::is_directory(status)) r.fail("mesh", "is a directory, not a mesh file: " + m.path.string());
+  if (!std::filesystem::is_regular_file(status))
+    r.fail("mesh", "is not a regular file (a device or a pipe), not a mesh file: " + m.path.string());
   m.units = choose<LengthUnit>(r, "units", m.units);
   m.scale = r.real("scale", m.scale);
   if (!(m.scale > 0.0)) r.fail("scale", "must be positive");

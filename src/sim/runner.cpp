@@ -208,7 +208,10 @@ int run_case(const RunOptions& options) {
                                                                    : std::filesystem::path("out") / params.name;
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
-  if (ec) throw std::runtime_error("cannot create the output folder " + out_dir.string() + ": " + ec.message());
+  if (ec || !std::filesystem::is_directory(out_dir))
+    throw InputError(out_dir.string(), "--out", "cannot create the output folder (" +
+                                                    (ec ? ec.message() : std::string("a file of that name is in the way")) +
+                                                    "): not a folder that can be written");
   // The results of an earlier run in this folder stay until this run's files replace them (each
   // is written as NAME.partial and renamed at the end), so a crash loses neither.
 

@@ -1,0 +1,185 @@
+#!/usr/bin/python3
+"""make bench-accuracy: run time against error on the 2D dam break (docs/benchmarks.md).
+
+For each method (the paper's standard MPS, ringflow's default MPS, the tuned SPH case) the 2D dam
+break runs to t = 0.35 s at l0 = 16, 8, 4 and 2 mm through `ringflow sweep` (one point at a time
+on every core, so that wall times are comparable; resumable: a finished point is not run again).
+From the points' summary.json it writes bench/results/accuracy.csv, the log-log plot
+docs/figures/bench_accuracy_pareto.png (front error against wall time, one line per method) and
+the section of docs/benchmarks.md between the bench-accuracy markers.
+
+Usage: scripts/bench_accuracy.py [--out DIR] [--report-only] [--spacings 0.016,0.008,...]
+"""
+import argparse
+import csv
+import json
+import os
+import platform
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+METHODS = [  # (label, case, extra --set)
+    ("standard MPS", "cases/dam_break_2d_standard.toml", []),
+    ("default MPS", "cases/dam_break_2d.toml", []),
+    ("SPH", "cases/dam_break_2d_sph.toml", []),
+]
+END_TIME = 0.35
+BEGIN, END = "<!-- bench-accuracy:begin (scripts/bench_accuracy.py writes this section) -->", "<!-- bench-accuracy:end -->"
+
+
+def slug(label):
+    return label.lower().replace(" ", "_")
+
+
+def run_sweeps(out, spacings, binary):
+    values = "[" + ", ".join(f"{s:g}" for s in spacings) + "]"
+    for label, case, extra in METHODS:
+        cmd = [str(binary), "sweep", str(ROOT / case), "--vary", f"simulation.spacing={values}",
+               "--set", f"simulation.end_time={END_TIME}", "--set", "simulation.output_interval=0.05",
+               "--jobs", "1", "--no-plots", "--quiet", "--out", str(out / slug(label))]
+        for e in extra:
+            cmd += ["--set", e]
+        print("bench-accuracy:", label, flush=True)
+        code = subprocess.call(cmd)
+        if code not in (0, 4):
+            sys.exit(f"bench-accuracy: the sweep for {label} failed (exit {code})")
+
+
+def rows_from(out, spacings):
+    rows = []
+    for label, case, _ in METHODS:
+        for s in spacings:
+            folder = out / slug(label) / f"simulation.spacing={s:g}"
+            summary = folder / "summary.json"
+            if not summary.exists():
+                continue
+            j = json.loads(summary.read_text())
+            v = j.get("validation", {})
+            p = j["particles"]
+            noise = v.get("pressure:left_wall_bottom", {}).get("noise")
+            rows.append({
+                "method": label, "case": case, "kernel": j["kernel"], "spacing_m": s,
+                "particles": p["fluid"] + p["wall"] + p["dummy"], "fluid": p["fluid"], "steps": j["steps"],
+                "status": j["status"], "wall_time_s": j["wall_time_s"], "particle_steps_per_s": j["particle_steps_per_s"],
+                "threads": j.get("threads", {}).get("most"),
+                "front_rms": v.get("martin_moyce_rms"), "front_max": v.get("martin_moyce_max"),
+                "front_rms_shifted": v.get("martin_moyce_rms_shift_0.175"),
+                "front_max_shifted": v.get("martin_moyce_max_shift_0.175"),
+                "front_third_rms_shifted": v.get("martin_moyce_third_rms_shift_0.175"),
+                "pressure_noise": noise,
+            })
+    return rows
+
+
+def write_csv(rows, path):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
+        w.writeheader()
+        w.writerows(rows)
+
+
+def plot(rows, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
+    for ax, key, title in ((axes[0], "front_rms", "raw"), (axes[1], "front_rms_shifted", "shifted +0.175")):
+        for label, _, _ in METHODS:
+            pts = sorted((r["wall_time_s"], r[key], r["spacing_m"]) for r in rows
+                         if r["method"] == label and r[key] is not None and r["status"] == "ok")
+            if not pts:
+                continue
+            ax.plot([p[0] for p in pts], [100 * p[1] for p in pts], "o-", label=label)
+            for t, e, s in pts:
+                ax.annotate(f"{1000 * s:g} mm", (t, 100 * e), textcoords="offset points", xytext=(4, 4), fontsize=7)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("wall time to t = 0.35 s [s]")
+        ax.set_ylabel("surge-front RMS error [%]")
+        ax.set_title(f"2D dam break vs Martin & Moyce ({title})")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+
+
+def fastest_for(rows, key, target):
+    """The method and spacing that reach an error <= target in the least wall time."""
+    ok = [r for r in rows if r["status"] == "ok" and r[key] is not None and r[key] <= target]
+    return min(ok, key=lambda r: r["wall_time_s"]) if ok else None
+
+
+def pct(x):
+    return "" if x is None else f"{100 * x:.1f}"
+
+
+def section(rows, machine):
+    lines = [BEGIN, "", f"Measured {machine}. Every run to t = 0.35 s with all cores (`--jobs 1`); the",
+             "front error is over the table's points up to t ≈ 0.31 s (docs/validation.md: the definitions),",
+             "the pressure noise is the RMS of the left wall's bottom probe about its moving average, / ρgH.", "",
+             "| method | kernel | l0 [mm] | particles | steps | wall [s] | particle-steps/s | front RMS / max [%] | shifted RMS / max [%] | pressure noise |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        status = "" if r["status"] == "ok" else f" ({r['status']})"
+        lines.append(f"| {r['method']}{status} | {r['kernel']} | {1000 * r['spacing_m']:g} | {r['particles']:,} | {r['steps']:,} | "
+                     f"{r['wall_time_s']:.1f} | {r['particle_steps_per_s']:.3g} | {pct(r['front_rms'])} / {pct(r['front_max'])} | "
+                     f"{pct(r['front_rms_shifted'])} / {pct(r['front_max_shifted'])} | "
+                     f"{'' if r['pressure_noise'] is None else format(r['pressure_noise'], '.3f')} |")
+    lines += ["", "![front error against wall time](figures/bench_accuracy_pareto.png)", "",
+              "Which method gives a given error fastest (the Pareto front of the plot):", ""]
+    for key, name in (("front_rms", "raw"), ("front_rms_shifted", "shifted")):
+        for target in (0.15, 0.10, 0.05, 0.03):
+            best = fastest_for(rows, key, target)
+            if best:
+                lines.append(f"- {name} front RMS ≤ {100 * target:g} %: {best['method']} at l0 = {1000 * best['spacing_m']:g} mm, "
+                             f"{best['wall_time_s']:.1f} s ({pct(best[key])} %)")
+            else:
+                lines.append(f"- {name} front RMS ≤ {100 * target:g} %: no run reaches it")
+    for target in (0.10, 0.05, 0.03):
+        best = fastest_for(rows, "pressure_noise", target)
+        lines.append(f"- wall-pressure noise ≤ {target:g}: " + (f"{best['method']} at l0 = {1000 * best['spacing_m']:g} mm, "
+                     f"{best['wall_time_s']:.1f} s ({best['pressure_noise']:.3f})" if best else "no run reaches it"))
+    lines += ["", END]
+    return "\n".join(lines)
+
+
+def write_page(text):
+    page = ROOT / "docs" / "benchmarks.md"
+    old = page.read_text()
+    if BEGIN in old and END in old:
+        new = old[:old.index(BEGIN)] + text + old[old.index(END) + len(END):]
+    else:
+        new = old.rstrip() + "\n\n## Run time against error (`make bench-accuracy`)\n\n" + text + "\n"
+    page.write_text(new)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "accuracy"))
+    ap.add_argument("--report-only", action="store_true")
+    ap.add_argument("--spacings", default="0.016,0.008,0.004,0.002")
+    ap.add_argument("--binary", default=str(ROOT / "build" / "ringflow"))
+    a = ap.parse_args()
+    out = Path(a.out)
+    spacings = [float(s) for s in a.spacings.split(",")]
+    if not a.report_only:
+        run_sweeps(out, spacings, a.binary)
+    rows = rows_from(out, spacings)
+    if not rows:
+        sys.exit("bench-accuracy: no finished runs in " + str(out))
+    write_csv(rows, ROOT / "bench" / "results" / "accuracy.csv")
+    plot(rows, ROOT / "docs" / "figures" / "bench_accuracy_pareto.png")
+    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.machine())
+    commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    import datetime
+    machine = f"{datetime.date.today()} at commit {commit} on {os.cpu_count()} cores ({cpu})"
+    write_page(section(rows, machine))
+    print("bench-accuracy: bench/results/accuracy.csv, docs/figures/bench_accuracy_pareto.png, docs/benchmarks.md")
+
+
+if __name__ == "__main__":
+    main()
