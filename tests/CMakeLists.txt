@@ -22,6 +22,9 @@ target_link_libraries(ringflow_tests PRIVATE ringflow_core ringflow_sweep GTest:
 if(MPI_CXX_FOUND)
   target_compile_definitions(ringflow_tests PRIVATE RINGFLOW_TEST_MPI)
 endif()
+if(RINGFLOW_SANITIZE)
+  target_compile_definitions(ringflow_tests PRIVATE RINGFLOW_SANITIZED)
+endif()
 target_compile_definitions(ringflow_tests PRIVATE
   RINGFLOW_BINARY="$<TARGET_FILE:ringflow>"
   RINGFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -76,9 +79,13 @@ gtest_discover_tests(ringflow_stress_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEO
 
 # The installed package: cmake --install into a temporary prefix, then examples/ configured with
 # find_package(ringflow), built and run (a scene built in code, run in memory, a probe read).
+# (Not in a sanitized or fuzzing build: the installed libraries would need the sanitizer runtime
+# that the example does not link.)
+if(NOT RINGFLOW_SANITIZE AND NOT RINGFLOW_FUZZ)
 add_test(NAME Package.ExampleBuildsAgainstTheInstalledPackage
          COMMAND bash ${PROJECT_SOURCE_DIR}/tests/package_example.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(Package.ExampleBuildsAgainstTheInstalledPackage PROPERTIES TIMEOUT 300)
+endif()
 
 # The layering of docs/architecture.md, checked on the sources.
 add_test(NAME Architecture.LayersIncludeDownwardOnly COMMAND bash ${PROJECT_SOURCE_DIR}/tests/check_layers.sh ${PROJECT_SOURCE_DIR})

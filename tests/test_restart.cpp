@@ -292,7 +292,7 @@ TEST(Restart, AfterKill9AtRandomMomentsTheFilesAreWholeAndTheRestartedRunIsAnUni
   ASSERT_EQ(run_binary(with(long_case, {"--out", (dir / "whole").string()}), dir / "whole.log"), 0);
   const auto out = dir / "parts";
   std::mt19937 random(20261218);
-  std::uniform_int_distribution<int> pause_ms(150, 600);
+  std::uniform_int_distribution<int> pause_ms(0, 200);
   // Checkpoints every 0.05 s of wall time; each start continues from the one before (the first
   // has none yet). A kill may land in a frame, a row or a checkpoint being written.
   int kills = 0, restarts = 0;
@@ -302,7 +302,13 @@ TEST(Restart, AfterKill9AtRandomMomentsTheFilesAreWholeAndTheRestartedRunIsAnUni
       args.insert(args.end(), {"--restart", out.string()});
       ++restarts;
     }
+    // Killed once it has taken 100 steps past what is on disk (at any speed of the machine or
+    // the build: a sanitized one is several times slower), plus a random moment.
+    const std::size_t before = rows_written(out);
     const pid_t pid = spawn_binary(with(long_case, args), dir / "attempt.log");
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (rows_written(out) < before + 100 && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
     std::this_thread::sleep_for(std::chrono::milliseconds(pause_ms(random)));
     kill(pid, SIGKILL);
     int status = 0;

@@ -139,10 +139,11 @@ TEST(Stress, DISABLED_WithoutGravityTheDefaultMpsKeepsAStillColumnStill) {
 }
 
 TEST(Stress, ASingleParticleFallsFreely) {
-  const double l0 = 0.02, y0 = 0.6 + 0.5 * l0, t = full() ? 0.35 : 0.2;
+  // From y0 = 0.91 m the particle falls 0.6 m in 0.35 s: still 0.3 m above the floor's reach.
+  const double l0 = 0.02, y0 = 0.9 + 0.5 * l0, t = full() ? 0.35 : 0.2;
   for (const char* method : {"mps", "sph"}) {
     std::string scene = test::coarse_dam_break(l0, t);
-    scene = test::replace_once(scene, "min = [0.0, 0.0]\nmax = [0.2, 0.4]", "min = [0.3, 0.6]\nmax = [0.32, 0.62]");
+    scene = test::replace_once(scene, "min = [0.0, 0.0]\nmax = [0.2, 0.4]", "min = [0.3, 0.9]\nmax = [0.32, 0.92]");
     CaseRun run("stress_one_particle", scene, {std::string("simulation.method=") + method, "sph.sound_speed=10.0",
                                                "simulation.speed_limit=10.0"});
     ASSERT_EQ(run.code, 0) << method << ": " << run.summary();
@@ -222,10 +223,10 @@ TEST(Stress, ThePumpAtTwiceTheDesignSpeedRunsOrStopsCleanly) {
   CaseRun run("stress_pump_speed", absolute_paths(case_text("liquid_ring_pump_2d.toml")),
               {"pump.rpm=4800.0", "pump.ramp_time=0.003", full() ? "simulation.end_time=0.2" : "simulation.end_time=0.006"});
   expect_conserved_or_stopped(run, "pump at 4800 rpm");
-  if (run.code == 0) {
-    const std::string s = run.summary();
-    EXPECT_NE(s.find("\"mean_torque\""), std::string::npos);
-  }
+  // It must run: from rest, the time step is set by the impeller's speed at the step's end (a
+  // 3 ms ramp used to turn the impeller through its water in the first step, exit 3 at step 2).
+  EXPECT_EQ(run.code, 0) << run.summary();
+  EXPECT_NE(run.summary().find("\"mean_torque\""), std::string::npos);
 }
 
 TEST(Stress, LongRunsStayPhysical) {

@@ -270,8 +270,13 @@ TEST(Sweep, TwoMpiRanksShareThePointsAndRankZeroWritesTheTable) {
   const auto out = dir / "sweep";
   // CI runs as root: Debian's Open MPI refuses that unless told; --oversubscribe lets two ranks
   // start where the launcher counts fewer free slots.
-  const std::string mpirun = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 "
-                             "mpirun -n 2 --bind-to none ";
+  std::string mpirun = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 "
+                       "mpirun -n 2 --bind-to none ";
+#ifdef RINGFLOW_SANITIZED
+  // make test-sanitize: Open MPI's plugins keep allocations until exit and are unloaded before
+  // LeakSanitizer reports them (no module to suppress by): the ranks run without leak checks.
+  mpirun = "ASAN_OPTIONS=detect_leaks=0 " + mpirun;
+#endif
   auto r = test::run_command(mpirun + kBinary + " sweep " + quoted(scene) +
                              " --vary 'simulation.spacing=[0.02, 0.018, 0.016, 0.014]' --no-plots --out " + quoted(out),
                              dir / "log.txt");

@@ -139,12 +139,14 @@ bool ParticleWriter::resume(const std::filesystem::path& dir, const std::filesys
       continue;  // missing, or cut by a kill while a frame was written
     }
     if (old.frames.size() < frames || (frames > 0 && old.frames[frames - 1].step != last_step)) continue;
-    std::error_code ec;
-    if (!std::filesystem::equivalent(source, partial, ec))
-      std::filesystem::copy_file(source, partial, std::filesystem::copy_options::overwrite_existing);
+    // Cut back in a copy that replaces the partial file in one rename: the source may be the
+    // partial file itself (a kill -9 left it), and a kill while frames are removed must leave it
+    // whole for the next restart.
+    const auto fresh = dir / (stem + ".h5.partial.new");
+    std::filesystem::copy_file(source, fresh, std::filesystem::copy_options::overwrite_existing);
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-    hid_t f = H5Fopen(partial.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-    if (f < 0) throw std::runtime_error("cannot reopen " + partial.string());
+    hid_t f = H5Fopen(fresh.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    if (f < 0) throw std::runtime_error("cannot reopen " + fresh.string());
     file_ = f;
     dir_ = dir;
     stem_ = stem;
@@ -156,7 +158,12 @@ bool ParticleWriter::resume(const std::filesystem::path& dir, const std::filesys
     }
     if (H5Aexists(f, "scene") > 0) check(H5Adelete(f, "scene"), "replacing the scene attribute");
     write_string_attr(f, "scene", attrs.scene);
-    H5Fflush(f, H5F_SCOPE_GLOBAL);
+    H5Fclose(f);
+    file_ = -1;
+    std::filesystem::rename(fresh, partial);
+    f = H5Fopen(partial.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    if (f < 0) throw std::runtime_error("cannot reopen " + partial.string());
+    file_ = f;
     return true;
   }
   return false;

@@ -42,9 +42,17 @@ bool CsvWriter::resume(const std::filesystem::path& final_path, const std::files
     final_ = final_path;
     partial_ = final_path;
     partial_ += ".partial";
-    file_ = std::fopen(partial_.c_str(), "w");
-    if (!file_) throw std::runtime_error("cannot create " + partial_.string());
-    std::fwrite(kept.data(), 1, kept.size(), file_);
+    // The source may be this very partial file (a kill -9 left it): the kept rows go to a new
+    // file that replaces it in one rename, so a kill now leaves the old one whole.
+    std::filesystem::path fresh = partial_;
+    fresh += ".new";
+    std::FILE* out = std::fopen(fresh.c_str(), "w");
+    if (!out) throw std::runtime_error("cannot create " + fresh.string());
+    const bool written = std::fwrite(kept.data(), 1, kept.size(), out) == kept.size();
+    if (std::fclose(out) != 0 || !written) throw std::runtime_error("cannot write " + fresh.string());
+    std::filesystem::rename(fresh, partial_);
+    file_ = std::fopen(partial_.c_str(), "a");
+    if (!file_) throw std::runtime_error("cannot open " + partial_.string());
     columns_ = columns.size();
     rows_ = rows;
     return true;

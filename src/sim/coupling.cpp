@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "model/motions.hpp"
+
 namespace ringflow {
 
 BodyCoupling::BodyCoupling(const Scene& scene, const Modules& modules) {
@@ -16,7 +18,11 @@ BodyCoupling::BodyCoupling(const Scene& scene, const Modules& modules) {
     guard_ = modules.guard(scene);
   }
   states_ = dynamics_->states();
-  for (const auto& b : scene.bodies) moves_.push_back(b.moves());
+  for (const auto& b : scene.bodies) {
+    moves_.push_back(b.moves());
+    motions_.push_back(b.motion);
+  }
+  dimension_ = scene.simulation.dimension;
   loads_.assign(scene.bodies.size(), BodyLoad{});
   torque_sum_.assign(scene.bodies.size(), Vec3{0.0, 0.0, 0.0});
   work_sum_.assign(scene.bodies.size(), 0.0);
@@ -55,6 +61,16 @@ Real BodyCoupling::max_surface_speed() const {
                              st.angular_velocity[2] * st.angular_velocity[2]);
     const Real v = std::sqrt(st.velocity[0] * st.velocity[0] + st.velocity[1] * st.velocity[1] + st.velocity[2] * st.velocity[2]);
     fastest = std::max(fastest, v + w * max_radius_[b]);
+  }
+  return fastest;
+}
+
+Real BodyCoupling::max_surface_speed_at(Real t) const {
+  Real fastest = 0.0;
+  for (std::size_t b = 0; b < states_.size(); ++b) {
+    if (!moves_[b]) continue;
+    const BodyState st = motions_[b].type == MotionType::FreeRotation ? states_[b] : prescribed_state(motions_[b], dimension_, t);
+    fastest = std::max(fastest, norm(st.velocity) + norm(st.angular_velocity) * max_radius_[b]);
   }
   return fastest;
 }

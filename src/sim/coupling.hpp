@@ -30,6 +30,9 @@ class BodyCoupling {
 
   // The speed of the fastest moving body surface now [m/s] (0 without bodies).
   Real max_surface_speed() const;
+  // ... at time t by the prescribed laws (a free body at its present rate): a body that speeds
+  // up during a step (a ramp) must set that step by its speed at the step's end.
+  Real max_surface_speed_at(Real t) const;
   // The stages before and after the solver's (empty when inactive).
   const Pipeline& before() const { return before_; }
   const Pipeline& after() const { return after_; }
@@ -58,6 +61,8 @@ class BodyCoupling {
   std::unique_ptr<PenetrationGuard> guard_;
   std::vector<BodyState> states_;
   std::vector<std::uint8_t> moves_;
+  std::vector<MotionSpec> motions_;
+  int dimension_ = 2;
   std::vector<Real> max_radius_;
   std::vector<BodyLoad> loads_;
   std::vector<Real> sums_;  // 6 per body: force, torque

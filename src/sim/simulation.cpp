@@ -227,6 +227,11 @@ bool Simulation::step() {
   // The CFL condition also holds for the fastest body surface (an impeller spins up fluid at rest).
   vmax = std::max(vmax, coupling_.max_surface_speed());
   Real dt = method_->stable_dt(vmax, sim.cfl, sim.dt_max);
+  // A body that speeds up within the step (a ramp) sets it by its speed at the step's end: from
+  // rest, the first step was the whole dt_max, and a 3 ms ramp to 4800 rpm turned the pump's
+  // impeller through its water in it (tests/test_stress.cpp). A shorter step ends at a lower speed.
+  const Real body_at_end = coupling_.max_surface_speed_at(time_ + dt);
+  if (body_at_end > vmax) dt = method_->stable_dt(body_at_end, sim.cfl, sim.dt_max);
   // The run ends on t_end without a short last step: the time left is divided into whole steps
   // no longer than the stable one, except that within the last 10 steps a remainder of up to a
   // tenth of a step is spread over the others (each then at most 1/0.9 of the stable step, never
