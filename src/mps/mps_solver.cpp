@@ -171,13 +171,18 @@ void MpsSolver::build_neighbors(bool reorder) {
     reactions_.follow(ps_);  // the body particles' slots follow them
     cells_.build(ps_.x.data(), ps_.y.data(), ps_.z.data(), n, list_radius_, s_.dimension);
   }
-  // Dummy particles need no neighbours of their own: they only count in others' number density.
-  query_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) query_[i] = !is_dummy(ps_.kind[i]);
-  cells_.neighbor_list(ps_.x.data(), ps_.y.data(), ps_.z.data(), list_radius_, query_.data(), neighbors_, near_radius_);
+  list_at(ps_.x.data(), ps_.y.data(), ps_.z.data());
   lx_.assign(ps_.x.begin(), ps_.x.end());  // for a checkpoint (capacity kept: no allocation once sized)
   ly_.assign(ps_.y.begin(), ps_.y.end());
   lz_.assign(ps_.z.begin(), ps_.z.end());
+}
+
+void MpsSolver::list_at(const Real* x, const Real* y, const Real* z) {
+  const std::size_t n = ps_.size();
+  // Dummy particles need no neighbours of their own: they only count in others' number density.
+  query_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) query_[i] = !is_dummy(ps_.kind[i]);
+  cells_.neighbor_list(x, y, z, list_radius_, query_.data(), neighbors_, near_radius_);
 }
 
 void MpsSolver::save_state(StateArchive& archive, const std::string& prefix) const {
@@ -198,9 +203,7 @@ void MpsSolver::restore_state(const StateArchive& archive, const std::string& pr
   resize_work_arrays();
   // The list and bins of the step that wrote the checkpoint, from the positions it saw then.
   cells_.build(lx_.data(), ly_.data(), lz_.data(), n, list_radius_, s_.dimension);
-  query_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) query_[i] = !is_dummy(ps_.kind[i]);
-  cells_.neighbor_list(lx_.data(), ly_.data(), lz_.data(), list_radius_, query_.data(), neighbors_, near_radius_);
+  list_at(lx_.data(), ly_.data(), lz_.data());
 }
 
 // The no-slip wall of Adami, Hu & Adams (2012; "A generalized wall boundary condition for smoothed

@@ -124,6 +124,8 @@ class MpsSolver {
   }
   void resize_work_arrays();
   void build_neighbors(bool reorder);
+  // The neighbour list from the binned positions x, y, z (the step's, or a checkpoint's).
+  void list_at(const Real* x, const Real* y, const Real* z);
   void update_density_history();
   void extrapolate_wall_velocity();
   void viscous_acceleration();

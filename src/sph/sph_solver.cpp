@@ -101,11 +101,7 @@ void SphSolver::build_neighbors(bool reorder) {
     cells_.build(ps_.x.data(), ps_.y.data(), ps_.z.data(), n, radius, s_.dimension);
     update_pressure();  // p / rho^2 and 1 / rho are indexed by particle: recompute them in the new order
   }
-  // Only fluid particles get a row: every pair with a fluid end is found from its fluid side.
-  query_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) query_[i] = is_fluid(ps_.kind[i]);
-  cells_.neighbor_list(ps_.x.data(), ps_.y.data(), ps_.z.data(), radius, query_.data(), full_list_);
-  build_pair_list();
+  list_at(ps_.x.data(), ps_.y.data(), ps_.z.data());
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     bx_[i] = ps_.x[i];
@@ -114,6 +110,15 @@ void SphSolver::build_neighbors(bool reorder) {
   }
   list_valid_ = true;
   ++list_builds_;
+}
+
+void SphSolver::list_at(const Real* x, const Real* y, const Real* z) {
+  const std::size_t n = ps_.size();
+  // Only fluid particles get a row: every pair with a fluid end is found from its fluid side.
+  query_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) query_[i] = is_fluid(ps_.kind[i]);
+  cells_.neighbor_list(x, y, z, s_.support + s_.skin, query_.data(), full_list_);
+  build_pair_list();
 }
 
 void SphSolver::save_state(StateArchive& archive, const std::string& prefix) const {
@@ -141,12 +146,8 @@ void SphSolver::restore_state(const StateArchive& archive, const std::string& pr
   list_valid_ = archive.integer(prefix + "list_valid") != 0;
   if (!list_valid_) return;
   // The list of the last build, from the positions it was built at.
-  const Real radius = s_.support + s_.skin;
-  cells_.build(bx_.data(), by_.data(), bz_.data(), n, radius, s_.dimension);
-  query_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) query_[i] = is_fluid(ps_.kind[i]);
-  cells_.neighbor_list(bx_.data(), by_.data(), bz_.data(), radius, query_.data(), full_list_);
-  build_pair_list();
+  cells_.build(bx_.data(), by_.data(), bz_.data(), n, s_.support + s_.skin, s_.dimension);
+  list_at(bx_.data(), by_.data(), bz_.data());
 }
 
 void SphSolver::build_pair_list() {

@@ -89,6 +89,8 @@ class SphSolver {
  private:
   void ensure_neighbors(bool may_reorder);
   void build_neighbors(bool reorder);
+  // The Verlet and pair lists from the binned positions x, y, z (a build's, or a checkpoint's).
+  void list_at(const Real* x, const Real* y, const Real* z);
   void build_pair_list();
   void update_pressure();
   void build_pipeline();
