@@ -9,7 +9,7 @@ OUT ?= out/$(CASE_NAME)
 CMAKE_FLAGS ?=
 
 .PHONY: all deps configure build run test bench study-mps study-sph study-bodies study-pump clean \
-        test-sanitize test-sanitize-quick fuzz stress bench-accuracy
+        test-sanitize test-sanitize-quick fuzz stress bench-accuracy bench-scaling
 
 all: build
 
@@ -34,6 +34,12 @@ test: build
 # methods, resumable, the page regenerated from the stored runs in bench/results/accuracy/.
 bench-accuracy: build
 	@/usr/bin/python3 scripts/bench_accuracy.py
+
+# Time per step against particle count (2D and 3D, over a decade) and threads (1 and 2), with the
+# memory per particle (docs/benchmarks.md); resumable, REPEAT rounds.
+REPEAT ?= 3
+bench-scaling: build
+	@/usr/bin/python3 scripts/bench_scaling.py --repeat $(REPEAT)
 
 # The stress tests at full size (tests/test_stress.cpp; their quick set runs in make test).
 stress: build

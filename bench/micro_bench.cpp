@@ -4,7 +4,10 @@
 // pass, one step of the 2D pump (its body placement and penetration guard) and one output frame.
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <filesystem>
+
+#include <omp.h>
 #include <random>
 
 #include "geometry/body_guard.hpp"
@@ -53,15 +56,20 @@ static void BM_MpsStep(benchmark::State& state) {
   for (int k = 0; k < 200; ++k) solver.step(5e-4);
   ParticleSet start;
   start.assign_state(built.particles);
-  int iterations = 0;
+  mps::StepReport report;
   for (auto _ : state) {
     state.PauseTiming();
     built.particles.assign_state(start);
     solver.particles_changed();
     state.ResumeTiming();
-    iterations = solver.step(5e-4).solve.iterations;
+    report = solver.step(5e-4);
   }
+  const int iterations = report.solve.iterations;
   state.counters["cg_iterations"] = iterations;
+  // The pressure system's rows against the fluid and wall particles: walls and dummies far from
+  // the water and the free surface are not unknowns.
+  state.counters["unknowns"] = static_cast<double>(report.unknowns);
+  state.counters["fluid_and_wall"] = static_cast<double>(built.particles.size() - built.particles.count(ParticleKind::Dummy));
   const auto& t = solver.pipeline();
   const double steps = static_cast<double>(state.iterations()) + 200.0;
   state.counters["neighbors_ms"] = 1e3 * t.seconds("neighbors") / steps;
@@ -69,6 +77,30 @@ static void BM_MpsStep(benchmark::State& state) {
   state.counters["solve_ms"] = 1e3 * t.seconds("solve") / steps;
 }
 BENCHMARK(BM_MpsStep)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);  // 0 Jacobi, 1 incomplete Cholesky
+
+// What a scene without viscosity saves: the same step (Jacobi) with the case's nu = 1e-6 m^2/s
+// (arg 0: the viscous pass and its stage run) and with nu = 0 (arg 1: no viscous stage at all).
+static void BM_MpsStepViscosity(benchmark::State& state) {
+  Scene scene = dam_break_scene();
+  if (state.range(0) == 1) scene.fluid.kinematic_viscosity = 0.0;
+  auto built = build_scene(scene);
+  mps::MpsSolver solver(mps_settings(scene), built.particles);
+  solver.prepare();
+  for (int k = 0; k < 200; ++k) solver.step(5e-4);
+  ParticleSet start;
+  start.assign_state(built.particles);
+  for (auto _ : state) {
+    state.PauseTiming();
+    built.particles.assign_state(start);
+    solver.particles_changed();
+    state.ResumeTiming();
+    solver.step(5e-4);
+  }
+  const double steps = static_cast<double>(state.iterations()) + 200.0;
+  state.counters["viscosity_ms"] = 1e3 * solver.pipeline().seconds("viscosity") / steps;
+  state.counters["stages"] = static_cast<double>(solver.pipeline().size());
+}
+BENCHMARK(BM_MpsStepViscosity)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 
 
@@ -80,9 +112,28 @@ static void BM_SphInteraction(benchmark::State& state) {
   sph::SphSolver solver(sph_settings(scene, built.expected_max_speed), built.particles);
   solver.prepare();
   for (int k = 0; k < 1500; ++k) solver.step(7e-5);
+  const auto t0 = std::chrono::steady_clock::now();
   for (auto _ : state) solver.interact();
+  const double seconds_per_pass = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() /
+                                  static_cast<double>(state.iterations());
   const auto& ps = built.particles;
   state.counters["fluid"] = static_cast<double>(ps.count(ParticleKind::Fluid));
+  // The pairs the pass visits (each once: both particles get their share) and those within the
+  // kernel's support (the rest are the Verlet skin's); ns_per_interaction is per pair within the
+  // support and per core (the pass's time x the threads).
+  const NeighborList& nl = solver.pair_list();
+  const Real support2 = solver.settings().support * solver.settings().support;
+  std::size_t inside = 0;
+  for (std::size_t i = 0; i < ps.size(); ++i)
+    for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+      const std::uint32_t j = nl.indices[s];
+      const Real dx = ps.x[i] - ps.x[j], dy = ps.y[i] - ps.y[j], dz = ps.z[i] - ps.z[j];
+      inside += dx * dx + dy * dy + dz * dz < support2;
+    }
+  state.counters["listed_pairs"] = static_cast<double>(nl.pairs());
+  state.counters["interactions"] = static_cast<double>(inside);
+  state.counters["threads"] = omp_get_max_threads();
+  state.counters["ns_per_interaction"] = 1e9 * seconds_per_pass * omp_get_max_threads() / static_cast<double>(inside);
 }
 BENCHMARK(BM_SphInteraction)->Unit(benchmark::kMicrosecond);
 
@@ -181,11 +232,16 @@ BENCHMARK(BM_Kernel)->DenseRange(0, 5);
 
 // One step of the 2D pump (cases/liquid_ring_pump_2d.toml at t = 0.01 s, 2400 rpm ramping):
 // the whole step, and per step the body placement ("bodies") and the penetration guard.
+// Arg 1 holds the impeller at rest (omega = 0): a body that does not move is not placed and gets
+// no guard, so its step has neither stage (the saving of a resting body).
 static void BM_PumpStep(benchmark::State& state) {
   Modules modules{geometry::scene_mesh_builder(), make_rigid_world,
                   [](const Scene& s) { return geometry::make_penetration_guard(s); },
                   [](const Scene& s) { geometry::ensure_pump_meshes(s.pump->design, s.pump->mesh_dir); }};
-  Simulation sim(load_scene(RINGFLOW_SOURCE_DIR "/cases/liquid_ring_pump_2d.toml", {"simulation.end_time=1.0"}), modules);
+  Scene scene = load_scene(RINGFLOW_SOURCE_DIR "/cases/liquid_ring_pump_2d.toml", {"simulation.end_time=1.0"});
+  if (state.range(0) == 1)
+    for (auto& body : scene.bodies) body.motion.omega = 0.0;
+  Simulation sim(std::move(scene), modules);
   sim.prepare();
   while (sim.time() < 0.01) sim.step();
   const auto before = sim.stage_seconds();
@@ -198,7 +254,21 @@ static void BM_PumpStep(benchmark::State& state) {
       state.counters[after[k].first.substr(0, after[k].first.size() - 2) + "_us"] = 1e6 * (after[k].second - before[k].second) / steps;
   state.counters["particles"] = static_cast<double>(sim.particles().size());
 }
-BENCHMARK(BM_PumpStep)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PumpStep)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// What a dam break does not pay: building the pump's rigid-body world (Bullet) and its
+// penetration guard (FCL distance objects from the impeller mesh, assimp), once per run.
+static void BM_PumpModulesSetup(benchmark::State& state) {
+  Scene scene = load_scene(RINGFLOW_SOURCE_DIR "/cases/liquid_ring_pump_2d.toml");
+  geometry::ensure_pump_meshes(scene.pump->design, scene.pump->mesh_dir);
+  for (auto _ : state) {
+    auto world = make_rigid_world(scene);
+    auto guard = geometry::make_penetration_guard(scene);
+    benchmark::DoNotOptimize(world.get());
+    benchmark::DoNotOptimize(guard.get());
+  }
+}
+BENCHMARK(BM_PumpModulesSetup)->Unit(benchmark::kMillisecond);
 
 // One particles.h5 frame of the 2D dam break (2,682 particles) written and flushed.
 static void BM_OutputFrame(benchmark::State& state) {

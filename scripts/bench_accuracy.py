@@ -1,14 +1,16 @@
 #!/usr/bin/python3
-"""make bench-accuracy: run time against error on the 2D dam break (docs/benchmarks.md).
+"""make bench-accuracy: run time against error on the dam break (docs/benchmarks.md).
 
 For each method (the paper's standard MPS, ringflow's default MPS, the tuned SPH case) the 2D dam
-break runs to t = 0.35 s at l0 = 16, 8, 4 and 2 mm through `ringflow sweep` (one point at a time
-on every core, so that wall times are comparable; resumable: a finished point is not run again).
-From the points' summary.json it writes bench/results/accuracy.csv, the log-log plot
+break runs to t = 0.35 s at l0 = 16, 8, 4 and 2 mm, and the 3D dam break (its standard-MPS and
+SPH cases) at l0 = 16 and 8 mm, through `ringflow sweep` (one point at a time on every core, so
+that wall times are comparable). Resumable: a point whose folder holds a summary.json, or whose
+row is in the stored bench/results/accuracy.csv, is not run again (delete the row or the file to
+rerun it). From the points it writes bench/results/accuracy.csv, the log-log plot
 docs/figures/bench_accuracy_pareto.png (front error against wall time, one line per method) and
 the section of docs/benchmarks.md between the bench-accuracy markers.
 
-Usage: scripts/bench_accuracy.py [--out DIR] [--report-only] [--spacings 0.016,0.008,...]
+Usage: scripts/bench_accuracy.py [--out DIR] [--report-only]
 """
 import argparse
 import csv
@@ -20,10 +22,14 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-METHODS = [  # (label, case, extra --set)
-    ("standard MPS", "cases/dam_break_2d_standard.toml", []),
-    ("default MPS", "cases/dam_break_2d.toml", []),
-    ("SPH", "cases/dam_break_2d_sph.toml", []),
+SPACINGS_2D = [0.016, 0.008, 0.004, 0.002]
+SPACINGS_3D = [0.016, 0.008]
+METHODS = [  # (label, case, spacings [m])
+    ("standard MPS", "cases/dam_break_2d_standard.toml", SPACINGS_2D),
+    ("default MPS", "cases/dam_break_2d.toml", SPACINGS_2D),
+    ("SPH", "cases/dam_break_2d_sph.toml", SPACINGS_2D),
+    ("3D standard MPS", "cases/dam_break_3d.toml", SPACINGS_3D),
+    ("3D SPH", "cases/dam_break_3d_sph.toml", SPACINGS_3D),
 ]
 END_TIME = 0.35
 BEGIN, END = "<!-- bench-accuracy:begin (scripts/bench_accuracy.py writes this section) -->", "<!-- bench-accuracy:end -->"
@@ -33,27 +39,48 @@ def slug(label):
     return label.lower().replace(" ", "_")
 
 
-def run_sweeps(out, spacings, binary):
-    values = "[" + ", ".join(f"{s:g}" for s in spacings) + "]"
-    for label, case, extra in METHODS:
+def run_sweeps(out, binary, stored):
+    for label, case, spacings in METHODS:
+        spacings = [s for s in spacings if (label, s) not in stored]
+        if not spacings:
+            continue
+        values = "[" + ", ".join(f"{s:g}" for s in spacings) + "]"
         cmd = [str(binary), "sweep", str(ROOT / case), "--vary", f"simulation.spacing={values}",
                "--set", f"simulation.end_time={END_TIME}", "--set", "simulation.output_interval=0.05",
                "--jobs", "1", "--no-plots", "--quiet", "--out", str(out / slug(label))]
-        for e in extra:
-            cmd += ["--set", e]
         print("bench-accuracy:", label, flush=True)
         code = subprocess.call(cmd)
         if code not in (0, 4):
             sys.exit(f"bench-accuracy: the sweep for {label} failed (exit {code})")
 
 
-def rows_from(out, spacings):
+def stored_rows(path):
+    """The rows of an earlier accuracy.csv by (method, spacing): the stored results stand for runs
+    whose folders are gone (the folders are not kept in the repository)."""
+    if not path.exists():
+        return {}
+    numbers = ("spacing_m", "wall_time_s", "particle_steps_per_s", "front_rms", "front_max", "front_rms_shifted",
+               "front_max_shifted", "front_third_rms_shifted", "pressure_noise")
+    out = {}
+    with open(path, newline="") as f:
+        for r in csv.DictReader(f):
+            for k in numbers:
+                r[k] = float(r[k]) if r.get(k) not in (None, "") else None
+            for k in ("particles", "fluid", "steps", "threads"):
+                r[k] = int(r[k]) if r.get(k) not in (None, "") else None
+            out[(r["method"], r["spacing_m"])] = r
+    return out
+
+
+def rows_from(out, stored):
     rows = []
-    for label, case, _ in METHODS:
+    for label, case, spacings in METHODS:
         for s in spacings:
             folder = out / slug(label) / f"simulation.spacing={s:g}"
             summary = folder / "summary.json"
             if not summary.exists():
+                if (label, s) in stored:
+                    rows.append(stored[(label, s)])
                 continue
             j = json.loads(summary.read_text())
             v = j.get("validation", {})
@@ -99,7 +126,7 @@ def plot(rows, path):
         ax.set_yscale("log")
         ax.set_xlabel("wall time to t = 0.35 s [s]")
         ax.set_ylabel("surge-front RMS error [%]")
-        ax.set_title(f"2D dam break vs Martin & Moyce ({title})")
+        ax.set_title(f"Dam break vs Martin & Moyce ({title})")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
     fig.tight_layout()
@@ -161,14 +188,13 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "accuracy"))
     ap.add_argument("--report-only", action="store_true")
-    ap.add_argument("--spacings", default="0.016,0.008,0.004,0.002")
     ap.add_argument("--binary", default=str(ROOT / "build" / "ringflow"))
     a = ap.parse_args()
     out = Path(a.out)
-    spacings = [float(s) for s in a.spacings.split(",")]
+    stored = stored_rows(ROOT / "bench" / "results" / "accuracy.csv")
     if not a.report_only:
-        run_sweeps(out, spacings, a.binary)
-    rows = rows_from(out, spacings)
+        run_sweeps(out, a.binary, stored)
+    rows = rows_from(out, stored)
     if not rows:
         sys.exit("bench-accuracy: no finished runs in " + str(out))
     write_csv(rows, ROOT / "bench" / "results" / "accuracy.csv")

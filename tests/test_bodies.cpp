@@ -16,6 +16,7 @@
 #include "geometry/pump.hpp"
 #include "geometry/scene_meshes.hpp"
 #include "io/hdf5_writer.hpp"
+#include "io/json_reader.hpp"
 #include "model/motions.hpp"
 #include "rigid/rigid_world.hpp"
 
@@ -281,6 +282,63 @@ max = [0.6, 0.5]
   for (std::size_t k = 0; k < fw.position.size(); ++k) ASSERT_EQ(fw.position[k], fb.position[k]) << k;
   for (std::size_t k = 0; k < fw.velocity.size(); ++k) ASSERT_EQ(fw.velocity[k], fb.velocity[k]) << k;
   EXPECT_EQ(wall.summary_number("steps"), body.summary_number("steps"));
+}
+
+TEST(Bodies, AScenePaysOnlyForWhatItUses) {
+  // summary.json's pipeline block, with every module available (the executable's): a dam break
+  // calls none and runs no viscous or bodies stage; a body at rest builds the rigid-body world
+  // but is never placed and gets no guard; a moving body is placed every step, and guarded.
+  const std::string head = R"(
+[simulation]
+method = "mps"
+dimension = 2
+spacing = 0.02
+end_time = 0.03
+output_interval = 0.0
+[fluid]
+kinematic_viscosity = 0.0
+[[fluid_region]]
+min = [0.0, 0.0]
+max = [0.2, 0.3]
+[[wall]]
+shape = "tank"
+min = [0.0, 0.0]
+max = [0.6, 0.5]
+)";
+  const std::string post = "[[body]]\nname = \"post\"\nshape = \"cylinder\"\ncenter = [0.4, 0.1]\nradius = 0.05\n";
+  struct Expect {
+    std::string name, extra;
+    bool rigid, guard, placed;
+  };
+  for (const Expect& e : {Expect{"dam_break", "", false, false, false},
+                          Expect{"resting_body", post + "motion = { type = \"rotation\", center = [0.4, 0.1], rpm = 0.0 }\n",
+                                 true, false, false},
+                          Expect{"turning_body", post + "motion = { type = \"rotation\", center = [0.4, 0.1], rpm = 60.0 }\n",
+                                 true, true, true}}) {
+    SCOPED_TRACE(e.name);
+    CaseRun run("pays_" + e.name, head + e.extra);
+    ASSERT_EQ(run.code, 0);
+    const auto summary = read_json_file(run.out / "summary.json");
+    const auto steps = summary.at_path("steps").value<double>();
+    ASSERT_TRUE(steps && *steps > 0);
+    const auto calls = [&](const std::string& stage) {
+      return summary.at_path("pipeline.stage_calls." + stage).value<double>();
+    };
+    EXPECT_EQ(calls("explicit"), steps);
+    EXPECT_FALSE(calls("viscosity"));  // nu = 0
+    EXPECT_EQ(summary.at_path("pipeline.modules.mesh_queries").value<double>(), 0.0);
+    EXPECT_EQ(summary.at_path("pipeline.modules.pump_meshes").value<bool>(), false);
+    EXPECT_EQ(summary.at_path("pipeline.modules.rigid_bodies").value<bool>(), e.rigid);
+    EXPECT_EQ(summary.at_path("pipeline.modules.penetration_guard").value<bool>(), e.guard);
+    EXPECT_EQ(calls("bodies").has_value(), e.placed);
+    EXPECT_EQ(calls("penetration_guard").has_value(), e.guard);
+    if (e.rigid) {
+      EXPECT_EQ(calls("loads"), steps);  // a body at rest still feels the water
+      EXPECT_EQ(summary.at_path("bodies[0].placements").value<double>(), e.placed ? *steps : 0.0);
+    } else {
+      EXPECT_FALSE(summary.at_path("bodies"));
+    }
+  }
 }
 
 TEST(Bodies, AFreeRotorIsSpunUpByTheFluid) {

@@ -272,6 +272,9 @@ TEST(Restart, SigintWritesACheckpointAndTheRestartedRunsFilesAreThoseOfAnUninter
   const std::string whole = read_file(dir / "whole" / "summary.json");
   const auto validation = [](const std::string& s) { return s.substr(s.find("\"validation\""), s.find("\"timing\"") - s.find("\"validation\"")); };
   EXPECT_EQ(validation(whole), validation(summary));
+  // The stages' call counts cover the whole run, not only its restarted part.
+  const auto pipeline = [](const std::string& s) { return s.substr(s.find("\"pipeline\""), s.find("\"modules\"") - s.find("\"pipeline\"")); };
+  EXPECT_EQ(pipeline(whole), pipeline(summary));
 
   // Another scene: exit 2, the folder's files untouched.
   const std::string before = read_file(out / "timeseries.csv");

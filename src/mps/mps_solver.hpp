@@ -85,6 +85,7 @@ class MpsSolver {
   const MpsSettings& settings() const { return s_; }
   // The stages step() runs, in order, with their timers (built from the settings and the bodies).
   const Pipeline& pipeline() const { return pipeline_; }
+  Pipeline& pipeline() { return pipeline_; }
 
   // Rigid bodies: the states of the step about to run (the velocity of each body's rigid motion
   // enters the viscous load), one per body; an empty list turns the load passes off. After

@@ -13,6 +13,7 @@ BodyCoupling::BodyCoupling(const Scene& scene, const Modules& modules) {
   if (!modules.dynamics) throw InputError(file, "body", "rigid bodies need the rigid-body module (the ringflow executable has it)");
   dynamics_ = modules.dynamics(scene);
   const bool any_moving = std::any_of(scene.bodies.begin(), scene.bodies.end(), [](const BodySpec& b) { return b.moves(); });
+  any_moving_ = any_moving;
   if (any_moving) {
     if (!modules.guard) throw InputError(file, "body", "moving bodies need the penetration guard (the ringflow executable has it)");
     guard_ = modules.guard(scene);
@@ -35,14 +36,18 @@ void BodyCoupling::attach(const BuiltScene& built, ParticleSet& particles, Metho
   solver.set_body_states(states_);
   if (!active()) return;
   for (const auto& b : built.bodies) max_radius_.push_back(b.max_radius);
-  Stage& bodies = before_.add("bodies", "poses at t + dt, body particles placed exactly, velocities v + w x r",
-                              [this](Real dt) {
-                                // Driven by the fluid's load of the last step.
-                                dynamics_->advance(*time_, dt, loads_);
-                                states_ = dynamics_->states();
-                                place_body_particles();
-                              });
-  bodies.details = dynamics_->describe();
+  // Bodies at rest are built where they stay: without a moving body there is nothing to advance
+  // or place, and the step runs no "bodies" stage (their loads are still collected).
+  if (any_moving_) {
+    Stage& bodies = before_.add("bodies", "poses at t + dt, body particles placed exactly, velocities v + w x r",
+                                [this](Real dt) {
+                                  // Driven by the fluid's load of the last step.
+                                  dynamics_->advance(*time_, dt, loads_);
+                                  states_ = dynamics_->states();
+                                  place_body_particles();
+                                });
+    bodies.details = dynamics_->describe();
+  }
   after_.add("loads", "the fluid's force and torque on each body (the pair terms' reactions)",
              [this](Real dt) { collect_loads(dt); });
   if (guard_) {
@@ -50,6 +55,11 @@ void BodyCoupling::attach(const BuiltScene& built, ParticleSet& particles, Metho
                           [this](Real) { guard_step(); });
     g.details = guard_->describe();
   }
+}
+
+long BodyCoupling::placements(std::size_t b) const {
+  const Stage* bodies = before_.find("bodies");
+  return bodies && b < moves_.size() && moves_[b] ? bodies->calls : 0;
 }
 
 Real BodyCoupling::max_surface_speed() const {

@@ -23,6 +23,10 @@ class BodyCoupling {
   // InputError when the scene has bodies and a module is missing. No bodies: inactive, no stages.
   BodyCoupling(const Scene& scene, const Modules& modules);
   bool active() const { return dynamics_ != nullptr; }
+  bool has_guard() const { return guard_ != nullptr; }
+  // Steps in which body b's particles were placed: every step for a moving body, never for one
+  // at rest (a scene whose bodies all rest has no "bodies" stage).
+  long placements(std::size_t b) const;
 
   // The poses at t = 0 (build the particles at them), then the built bodies (their extent).
   const std::vector<BodyState>& states() const { return states_; }
@@ -61,6 +65,7 @@ class BodyCoupling {
   std::unique_ptr<PenetrationGuard> guard_;
   std::vector<BodyState> states_;
   std::vector<std::uint8_t> moves_;
+  bool any_moving_ = false;
   std::vector<MotionSpec> motions_;
   int dimension_ = 2;
   std::vector<Real> max_radius_;

@@ -36,6 +36,7 @@ class MpsMethod final : public MethodSolver {
     unknowns_ = static_cast<std::size_t>(archive.integer("mps/last_unknowns"));
   }
   const Pipeline& pipeline() const override { return solver_.pipeline(); }
+  Pipeline& pipeline() override { return solver_.pipeline(); }
   void set_body_states(const std::vector<BodyState>& states) override { solver_.set_body_states(states); }
   const BodyReactions& body_reactions() const override { return solver_.body_reactions(); }
   const mps::SolveStats* last_solve() const override { return &solve_; }
@@ -61,6 +62,7 @@ class SphMethod final : public MethodSolver {
   void save_state(StateArchive& archive) const override { solver_.save_state(archive, "sph/"); }
   void restore_state(const StateArchive& archive) override { solver_.restore_state(archive, "sph/"); }
   const Pipeline& pipeline() const override { return solver_.pipeline(); }
+  Pipeline& pipeline() override { return solver_.pipeline(); }
   void set_body_states(const std::vector<BodyState>& states) override { solver_.set_body_states(states); }
   const BodyReactions& body_reactions() const override { return solver_.body_reactions(); }
 

@@ -26,6 +26,7 @@ class MethodSolver {
   virtual void save_state(StateArchive& archive) const = 0;
   virtual void restore_state(const StateArchive& archive) = 0;
   virtual const Pipeline& pipeline() const = 0;
+  virtual Pipeline& pipeline() = 0;  // a restart restores the stages' counters
   virtual void set_body_states(const std::vector<BodyState>& states) = 0;
   // The fluid's force on each body particle over the last step (core/reactions.hpp).
   virtual const BodyReactions& body_reactions() const = 0;

@@ -1,6 +1,7 @@
 #include "sim/runner.hpp"
 
 #include <omp.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
@@ -98,6 +99,26 @@ Json summary_json(const Simulation& sim, const FrameOutput& frames, const Checkp
                                .set("changes", adaptive->changes()));
   else
     summary.set("threads", Json::object().set("mode", "fixed").set("most", threads));
+  // What the step ran and which optional modules the run called on: a scene pays only for what
+  // it uses (a dam break: no bodies stage, no viscosity without viscosity, no module at all).
+  {
+    std::vector<std::pair<std::string, long>> calls;
+    for (const Stage* s : sim.stages()) {
+      auto it = std::find_if(calls.begin(), calls.end(), [&](const auto& e) { return e.first == s->name; });
+      if (it == calls.end()) calls.emplace_back(s->name, s->calls);
+      else it->second += s->calls;  // a stage that runs twice a step (SPH's half steps)
+    }
+    Json stages = Json::object();
+    for (const auto& [name, count] : calls) stages.set(name, count);
+    const ModulesUsed& used = sim.modules_used();
+    summary.set("pipeline", Json::object()
+                                .set("stage_calls", stages)
+                                .set("modules", Json::object()
+                                                    .set("mesh_queries", used.mesh_queries)
+                                                    .set("rigid_bodies", used.rigid_bodies)
+                                                    .set("penetration_guard", used.penetration_guard)
+                                                    .set("pump_meshes", used.pump_meshes)));
+  }
   if (r.has_pressure_solver) {
     Json pressure = Json::object();
     pressure.set("mean_iterations", r.steps > 0 ? static_cast<double>(r.total_iterations) / static_cast<double>(r.steps) : 0.0)
@@ -106,6 +127,10 @@ Json summary_json(const Simulation& sim, const FrameOutput& frames, const Checkp
         // Fluid and wall particles with a pressure unknown, per step: walls and dummies far from
         // the fluid, and surface particles, are not in the system.
         .set("mean_unknowns", r.steps > 0 ? r.total_unknowns / static_cast<double>(r.steps) : 0.0)
+        .set("mean_share_of_fluid_and_wall", r.steps > 0 && r.fluid + r.wall > 0
+                                                 ? r.total_unknowns / static_cast<double>(r.steps) /
+                                                       static_cast<double>(r.fluid + r.wall)
+                                                 : 0.0)
         .set("preconditioner", std::string(name_of(scene.mps.preconditioner)))
         .set("tolerance", scene.mps.solver_tolerance);
     summary.set("pressure_solver", pressure);
@@ -135,6 +160,7 @@ Json summary_json(const Simulation& sim, const FrameOutput& frames, const Checkp
           .set("motion", b.motion)
           .set("particles", static_cast<unsigned long>(b.particles))
           .set("wall_particles", static_cast<unsigned long>(b.wall_particles))
+          .set("placements", b.placements)
           .set("angle_rad", b.state.angle)
           .set("angular_velocity", vec_json(b.state.angular_velocity))
           .set("center", vec_json(b.state.center))
@@ -152,6 +178,10 @@ Json summary_json(const Simulation& sim, const FrameOutput& frames, const Checkp
   for (const auto& [key, seconds] : sim.stage_seconds()) timing.set(key, seconds);
   timing.set("output_s", frames.seconds()).set("checkpoint_s", checkpoints.seconds()).set("time_loop_s", r.loop_seconds);
   summary.set("timing", timing);
+  // The process's peak resident memory so far (Linux reports kilobytes): what the run needed,
+  // setup included. docs/benchmarks.md derives the memory per particle from runs at several sizes.
+  rusage usage{};
+  if (getrusage(RUSAGE_SELF, &usage) == 0) summary.set("peak_memory_bytes", 1024.0 * static_cast<double>(usage.ru_maxrss));
   return summary;
 }
 

@@ -36,7 +36,22 @@ Simulation::Simulation(Scene scene, const Modules& modules)
     : scene_(with_pump_meshes(std::move(scene), modules)), coupling_(scene_, modules) {
   const std::string file = scene_.file_label();
   const auto& sim = scene_.simulation;
-  built_ = build_scene(scene_, coupling_.states(), modules.meshes);
+  modules_used_.pump_meshes = scene_.pump.has_value();
+  modules_used_.rigid_bodies = coupling_.active();
+  modules_used_.penetration_guard = coupling_.has_guard();
+  // The mesh module, counted: a scene without mesh shapes must never call it.
+  MeshBuilder meshes;
+  if (modules.meshes.particles)
+    meshes.particles = [this, inner = modules.meshes.particles](const MeshRequest& r) {
+      ++modules_used_.mesh_queries;
+      return inner(r);
+    };
+  if (modules.meshes.excluded)
+    meshes.excluded = [this, inner = modules.meshes.excluded](const MeshRequest& r, const std::vector<Vec3>& points) {
+      ++modules_used_.mesh_queries;
+      return inner(r, points);
+    };
+  built_ = build_scene(scene_, coupling_.states(), meshes);
   ParticleSet& ps = built_.particles;
   result_.fluid = ps.count(ParticleKind::Fluid);
   result_.wall = ps.count(ParticleKind::Wall);
@@ -90,7 +105,8 @@ Simulation::Simulation(Scene scene, const Modules& modules)
 
 std::vector<const Stage*> Simulation::stages() const {
   std::vector<const Stage*> out;
-  for (const Pipeline* p : {&coupling_.before(), &method_->pipeline(), &coupling_.after()})
+  const MethodSolver& method = *method_;
+  for (const Pipeline* p : {&coupling_.before(), &method.pipeline(), &coupling_.after()})
     for (const Stage& s : p->stages()) out.push_back(&s);
   return out;
 }
@@ -170,6 +186,15 @@ void Simulation::save_checkpoint(StateArchive& a) const {
       result_.loop_seconds + (running_ ? std::chrono::duration<double>(Clock::now() - loop_start_).count() : 0.0);
   a.put("run/sums", std::vector<double>{result_.particle_steps, result_.total_unknowns, loop_seconds});
   a.put("run/threads", static_cast<std::int64_t>(omp_get_max_threads()));
+  // The stages' counters, so that the timing and pipeline blocks of a restarted run cover it all.
+  std::vector<std::int64_t> calls;
+  std::vector<double> seconds;
+  for (const Stage* s : stages()) {
+    calls.push_back(s->calls);
+    seconds.push_back(s->seconds);
+  }
+  a.put("run/stage_calls", calls);
+  a.put("run/stage_seconds", seconds);
   built_.particles.save(a, "particles/");
   method_->save_state(a);
   coupling_.save_state(a);
@@ -203,6 +228,17 @@ void Simulation::restore_checkpoint(const StateArchive& a) {
   result_.particle_steps = sums[0];
   result_.total_unknowns = sums[1];
   result_.loop_seconds = sums[2];
+  {
+    std::size_t k = 0;
+    const std::size_t count = stages().size();
+    const auto& calls = a.array<std::int64_t>("run/stage_calls", count);
+    const auto& seconds = a.array<double>("run/stage_seconds", count);
+    for (Pipeline* p : {&coupling_.before(), &method_->pipeline(), &coupling_.after()})
+      for (Stage& s : p->stages()) {
+        s.calls = calls[k];
+        s.seconds = seconds[k++];
+      }
+  }
   ParticleSet& ps = built_.particles;
   ps.restore(a, "particles/");
   method_->restore_state(a);
@@ -337,6 +373,7 @@ const RunResult& Simulation::run(const std::vector<Observer*>& observers) {
     r.motion = std::string(name_of(scene_.bodies[b].motion.type));
     r.particles = built_.bodies[b].count;
     r.wall_particles = built_.bodies[b].walls;
+    r.placements = coupling_.placements(b);
     r.state = coupling_.states()[b];
     const Real span = time_ > 0.0 ? time_ : 1.0;
     for (int a = 0; a < 3; ++a) r.mean_torque[a] = coupling_.torque_integral()[b][a] / span;

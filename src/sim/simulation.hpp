@@ -35,10 +35,20 @@ class Observer {
 struct BodyResult {
   std::string name, motion;
   std::size_t particles = 0, wall_particles = 0;
+  long placements = 0;       // steps in which its particles were placed (0: a body at rest)
   BodyState state;           // at the end
   Vec3 mean_torque{};        // over the run [N m]
   Real shaft_work = 0.0;     // [J]
   Real mean_power = 0.0;     // [W]
+};
+
+// The optional modules a run called on (summary.json's pipeline block): a scene pays only for
+// what it uses, so a dam break calls none of them.
+struct ModulesUsed {
+  int mesh_queries = 0;             // calls into the mesh module: voxelisations, inside tests (assimp + FCL)
+  bool rigid_bodies = false;        // the rigid-body world was built (Bullet)
+  bool penetration_guard = false;   // the guard of moving bodies was built (FCL)
+  bool pump_meshes = false;         // a [pump]'s meshes were checked or written
 };
 
 // What a run did, in memory (summary.json is written from it).
@@ -82,6 +92,7 @@ class Simulation {
   const ProbeRecorder& probes() const { return recorder_; }
   const ProbeSet& probe_set() const { return probe_set_; }
   const RunResult& result() const { return result_; }
+  const ModulesUsed& modules_used() const { return modules_used_; }
   int last_iterations() const { return last_iterations_; }
   Real last_residual() const { return last_residual_; }
 
@@ -128,6 +139,7 @@ class Simulation {
   std::vector<std::uint8_t> lost_flag_;
   std::vector<double> values_;
   RunResult result_;
+  ModulesUsed modules_used_;
   Real time_ = 0.0, dt_ = 0.0, speed_limit_ = 0.0, particle_mass_ = 0.0;
   long steps_ = 0;
   int last_iterations_ = 0;

@@ -65,7 +65,10 @@ class SphSolver {
   const SphSettings& settings() const { return s_; }
   // The stages step() runs, in order, with their timers.
   const Pipeline& pipeline() const { return pipeline_; }
+  Pipeline& pipeline() { return pipeline_; }
   long list_builds() const { return list_builds_; }
+  // The pass's pair list: each pair with a fluid end once (within support + skin at its build).
+  const NeighborList& pair_list() const { return neighbors_; }
   Real max_acceleration() const { return a_max_; }
 
   // Rigid bodies: the states of the step about to run (the velocity of each body's rigid motion
