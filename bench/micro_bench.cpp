@@ -119,8 +119,10 @@ static void BM_SphInteraction(benchmark::State& state) {
   const auto& ps = built.particles;
   state.counters["fluid"] = static_cast<double>(ps.count(ParticleKind::Fluid));
   // The pairs the pass visits (each once: both particles get their share) and those within the
-  // kernel's support (the rest are the Verlet skin's); ns_per_interaction is per pair within the
-  // support and per core (the pass's time x the threads).
+  // kernel's support (the rest are the Verlet skin's). An interaction is one particle-neighbour
+  // term, so a pair within the support is two (the count of a code that visits each pair from both
+  // ends, as issue 15 counts it); ns_per_interaction is per interaction and per core (the time of
+  // interact(), its pressure update and list check included, x the threads).
   const NeighborList& nl = solver.pair_list();
   const Real support2 = solver.settings().support * solver.settings().support;
   std::size_t inside = 0;
@@ -131,9 +133,10 @@ static void BM_SphInteraction(benchmark::State& state) {
       inside += dx * dx + dy * dy + dz * dz < support2;
     }
   state.counters["listed_pairs"] = static_cast<double>(nl.pairs());
-  state.counters["interactions"] = static_cast<double>(inside);
+  state.counters["pairs_in_support"] = static_cast<double>(inside);
+  state.counters["interactions"] = 2.0 * static_cast<double>(inside);
   state.counters["threads"] = omp_get_max_threads();
-  state.counters["ns_per_interaction"] = 1e9 * seconds_per_pass * omp_get_max_threads() / static_cast<double>(inside);
+  state.counters["ns_per_interaction"] = 1e9 * seconds_per_pass * omp_get_max_threads() / (2.0 * static_cast<double>(inside));
 }
 BENCHMARK(BM_SphInteraction)->Unit(benchmark::kMicrosecond);
 
