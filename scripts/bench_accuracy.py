@@ -170,8 +170,78 @@ def section(rows, machine):
         best = fastest_for(rows, "pressure_noise", target)
         lines.append(f"- wall-pressure noise ≤ {target:g}: " + (f"{best['method']} at l0 = {1000 * best['spacing_m']:g} mm, "
                      f"{best['wall_time_s']:.1f} s ({best['pressure_noise']:.3f})" if best else "no run reaches it"))
+    lines += pump_section(pump_rows())
     lines += ["", END]
     return "\n".join(lines)
+
+
+PUMP_CSV = ROOT / "bench" / "results" / "pump_spacing.csv"
+PUMP_STUDY = ROOT / "out" / "study_pump"
+PUMP_FIELDS = ["spacing_m", "particles", "status", "steps", "wall_time_s", "ring_fraction", "ring_inner_radius_m",
+               "ring_offset_m", "cell_volume_min_m2", "cell_volume_max_m2", "torque_nm_per_m", "power_number", "source"]
+
+
+def pump_rows():
+    """The pump's spacing study at 2400 rpm (make study-pump: the speed sweep's 1.5 and 1.25 mm points
+    and the 1.0 mm sweep). From the study's sweep.csv files when they are here (then they replace
+    the stored bench/results/pump_spacing.csv), else from the stored file."""
+    found = []
+    for name, source in (("speed", "make study-pump: speed sweep at 2400 rpm"), ("spacing_fine", "make study-pump: spacing_fine sweep")):
+        path = PUMP_STUDY / name / "sweep.csv"
+        if not path.exists():
+            continue
+        with open(path, newline="") as f:
+            for r in csv.DictReader(f):
+                if "pump.rpm" in r and float(r["pump.rpm"]) != 2400.0:
+                    continue
+                found.append({"spacing_m": float(r["simulation.spacing"]), "particles": r.get("particles", ""),
+                              "status": r["status"], "steps": r["steps"], "wall_time_s": r["wall_time_s"],
+                              "ring_fraction": r["ring_fraction"], "ring_inner_radius_m": r["ring_inner_radius"],
+                              "ring_offset_m": r["ring_offset"], "cell_volume_min_m2": r["cell_volume_min"],
+                              "cell_volume_max_m2": r["cell_volume_max"], "torque_nm_per_m": r["torque"],
+                              "power_number": r["power_number"], "source": source})
+    if len(found) >= 3:
+        found.sort(key=lambda r: -r["spacing_m"])
+        with open(PUMP_CSV, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=PUMP_FIELDS)
+            w.writeheader()
+            w.writerows(found)
+    if not PUMP_CSV.exists():
+        return []
+    with open(PUMP_CSV, newline="") as f:
+        rows = list(csv.DictReader(f))
+    for r in rows:
+        for k in PUMP_FIELDS:
+            if k not in ("status", "source") and r.get(k) not in (None, ""):
+                r[k] = float(r[k])
+    return sorted(rows, key=lambda r: -r["spacing_m"])
+
+
+def pump_section(rows):
+    """The ring measures at three spacings, and each one's difference from the finest run (the
+    pump has no experiment to compare with: the finest spacing stands for the converged value)."""
+    if len(rows) < 2:
+        return ["", "The pump's spacing study is not here: `make study-pump` runs it (docs/pump.md)."]
+    finest = rows[-1]
+    lines = ["", "The pump's ring measures at three spacings (the 2D cut, `cases/liquid_ring_pump_2d.toml`, 2400 rpm, "
+             "to 0.4 s, the measures averaged over 0.3–0.4 s; from the spacing study of `make study-pump`, "
+             "`bench/results/pump_spacing.csv`, docs/pump.md). The study ran three to five points at once on the "
+             "2 cores, so each wall time is 2–3x that of a point alone. In brackets, the difference from the finest "
+             "run (l0 = 1.0 mm):", "",
+             "| l0 [mm] | particles | steps | wall [s] | ring fraction | inner radius [mm] | largest cell [mm²] | "
+             "smallest cell [mm²] | torque [N m/m] |", "|---|---|---|---|---|---|---|---|---|"]
+
+    def cell(r, key, scale, digits):
+        v = r[key] * scale
+        if r is finest:
+            return f"{v:.{digits}f}"
+        return f"{v:.{digits}f} ({100 * (r[key] - finest[key]) / abs(finest[key]):+.1f} %)"
+    for r in rows:
+        lines.append(f"| {1e3 * r['spacing_m']:g} | {int(r['particles']):,} | {int(r['steps']):,} | {r['wall_time_s']:.0f} | "
+                     f"{cell(r, 'ring_fraction', 1, 3)} | {cell(r, 'ring_inner_radius_m', 1e3, 2)} | "
+                     f"{cell(r, 'cell_volume_max_m2', 1e6, 0)} | {cell(r, 'cell_volume_min_m2', 1e6, 1)} | "
+                     f"{cell(r, 'torque_nm_per_m', 1, 2)} |")
+    return lines
 
 
 def write_page(text):
