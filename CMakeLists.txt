@@ -13,6 +13,8 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(RINGFLOW_NATIVE "Compile with -march=native" OFF)
 option(RINGFLOW_BUILD_TESTS "Build the test suite" ON)
 option(RINGFLOW_BUILD_BENCH "Build the micro benchmarks" ON)
+# `make bench-amg`: hypre's BoomerAMG against the PCG on the MPS pressure systems (libhypre-dev).
+option(RINGFLOW_HYPRE "Build the hypre BoomerAMG benchmark (bench/amg_bench.cpp)" OFF)
 # `make test-sanitize`: every target with AddressSanitizer and UndefinedBehaviorSanitizer.
 set(RINGFLOW_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. address,undefined")
 # `make fuzz` (clang): the libFuzzer targets of tests/fuzz, every target instrumented for them.

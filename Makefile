@@ -9,7 +9,7 @@ OUT ?= out/$(CASE_NAME)
 CMAKE_FLAGS ?=
 
 .PHONY: all deps configure build run test bench study-mps study-sph study-bodies study-pump clean \
-        test-sanitize test-sanitize-quick fuzz stress bench-accuracy bench-scaling
+        test-sanitize test-sanitize-quick fuzz stress bench-accuracy bench-scaling bench-amg
 
 all: build
 
@@ -40,6 +40,21 @@ bench-accuracy: build
 REPEAT ?= 3
 bench-scaling: build
 	@/usr/bin/python3 scripts/bench_scaling.py --repeat $(REPEAT)
+
+# hypre's BoomerAMG against the PCG on the 3D dam break's and the 3D pump's pressure systems
+# (docs/benchmarks.md): an optional build in build-amg/ (Debian's hypre brings MPI), one rank
+# (PCG at 1 and 2 threads, AMG on 1 rank), then two ranks; bench/results/amg.csv.
+AMG_DIR ?= build-amg
+MPIRUN_ENV = OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+bench-amg:
+	@scripts/install-deps.sh --hypre
+	@cmake -S . -B $(AMG_DIR) -DCMAKE_BUILD_TYPE=Release -DRINGFLOW_HYPRE=ON -DRINGFLOW_BUILD_TESTS=OFF \
+	  > $(AMG_DIR).configure.log 2>&1 || { cat $(AMG_DIR).configure.log; exit 1; }
+	@cmake --build $(AMG_DIR) -j $(JOBS) --target ringflow_amg_bench
+	@mkdir -p bench/results
+	@echo 'system,particles,unknowns,nonzeros,solver,cores,iterations,residual,copy_ms,setup_ms,solve_ms,total_ms' > bench/results/amg.csv
+	@$(AMG_DIR)/bench/ringflow_amg_bench --csv bench/results/amg.csv
+	@$(MPIRUN_ENV) mpirun -n 2 --bind-to none $(AMG_DIR)/bench/ringflow_amg_bench --csv bench/results/amg.csv
 
 # The stress tests at full size (tests/test_stress.cpp; their quick set runs in make test).
 stress: build

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs the Debian packages ringflow needs, only when some are missing.
-# Usage: scripts/install-deps.sh [--fuzz] [--check]   (--check: list what is missing, install nothing)
+# Usage: scripts/install-deps.sh [--fuzz] [--hypre] [--check]   (--check: list what is missing, install nothing)
 set -euo pipefail
 
 PACKAGES=(
@@ -16,6 +16,11 @@ PACKAGES=(
 # --fuzz: also what `make fuzz` needs (clang with libFuzzer and its sanitizer runtimes, LLVM's OpenMP).
 if [[ "${1:-}" == "--fuzz" ]]; then
   PACKAGES+=(clang libclang-rt-dev libomp-dev)
+  shift
+fi
+# --hypre: also what `make bench-amg` needs (hypre's BoomerAMG, built by Debian with MPI).
+if [[ "${1:-}" == "--hypre" ]]; then
+  PACKAGES+=(libhypre-dev)
   shift
 fi
 

@@ -107,6 +107,27 @@ TEST(Pcg, RejectsNonPositiveDiagonal) {
   EXPECT_THROW(pcg.solve(a, b, x), NumericalError);
 }
 
+TEST(Pcg, IncompleteCholeskyRefusesARowOutOfOrderAndJacobiTakesIt) {
+  // The IC(0) factor reads the earlier rows through the columns left of the diagonal; with a row
+  // out of order it would read entries not yet computed (the MPS assembly sorts its rows for IC(0)
+  // only). Jacobi does not care about the order and gives the same solution.
+  auto a = poisson(6, 0.1);
+  const std::vector<Real> b(a.rows, 1.0);
+  std::vector<Real> sorted(a.rows, 0.0), shuffled(a.rows, 0.0);
+  PcgSolver jacobi;
+  jacobi.tolerance = 1e-12;
+  ASSERT_TRUE(jacobi.solve(a, b, sorted).converged);
+  const std::size_t r = 10, first = static_cast<std::size_t>(a.row_ptr[r]), last = static_cast<std::size_t>(a.row_ptr[r + 1]) - 1;
+  std::swap(a.col[first], a.col[last]);
+  std::swap(a.val[first], a.val[last]);
+  ASSERT_TRUE(jacobi.solve(a, b, shuffled).converged);
+  for (std::size_t i = 0; i < a.rows; ++i) EXPECT_NEAR(sorted[i], shuffled[i], 1e-10);
+  PcgSolver ic;
+  ic.preconditioner = Preconditioner::IncompleteCholesky;
+  std::vector<Real> x(a.rows, 0.0);
+  EXPECT_THROW(ic.solve(a, b, x), std::logic_error);
+}
+
 TEST(Pcg, NamesItsPreconditioners) {
   EXPECT_EQ(preconditioner_name(Preconditioner::Jacobi), "jacobi");
   EXPECT_EQ(preconditioner_name(Preconditioner::IncompleteCholesky), "incomplete-cholesky");

@@ -83,6 +83,10 @@ class MpsSolver {
   Real stable_dt(Real u_max, Real cfl, Real dt_max) const;
 
   const MpsSettings& settings() const { return s_; }
+  // The last step's pressure system A p = b (its rows are the unknowns' particles); for the
+  // benchmarks that try other solvers on it (bench/amg_bench.cpp).
+  const CsrMatrix& pressure_matrix() const { return matrix_; }
+  const std::vector<Real>& pressure_rhs() const { return rhs_; }
   // The stages step() runs, in order, with their timers (built from the settings and the bodies).
   const Pipeline& pipeline() const { return pipeline_; }
   Pipeline& pipeline() { return pipeline_; }

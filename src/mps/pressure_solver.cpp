@@ -42,6 +42,11 @@ void PcgSolver::factorize(const CsrMatrix& a) {
     inv_diag_[i] = 1.0 / a.val[ic_diag_[i]];
   }
   if (preconditioner != Preconditioner::IncompleteCholesky) return;
+  // The factor below reads the rows before i through the columns left of the diagonal: a row out
+  // of order would read entries not yet computed (MpsSolver sorts its rows for IC(0)).
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::int32_t k = a.row_ptr[i] + 1; k < a.row_ptr[i + 1]; ++k)
+      if (a.col[k] <= a.col[k - 1]) throw std::logic_error("PcgSolver: IC(0) needs the columns of each row in increasing order");
   // IC(0): L has the pattern of the lower triangle of A. For an M-matrix (ours: positive
   // diagonal, non-positive off-diagonals, diagonally dominant) it exists and is stable.
   ic_val_.assign(a.val.begin(), a.val.end());

@@ -18,7 +18,7 @@ std::string_view preconditioner_name(Preconditioner p);
 struct CsrMatrix {
   std::size_t rows = 0;
   std::vector<std::int32_t> row_ptr;  // rows + 1
-  std::vector<std::int32_t> col;      // sorted within each row, diagonal included
+  std::vector<std::int32_t> col;      // diagonal included; sorted within each row for IC(0)
   std::vector<Real> val;
   void multiply(const Real* x, Real* y) const;  // y = A x
 };

@@ -40,6 +40,8 @@ class MpsMethod final : public MethodSolver {
   void set_body_states(const std::vector<BodyState>& states) override { solver_.set_body_states(states); }
   const BodyReactions& body_reactions() const override { return solver_.body_reactions(); }
   const mps::SolveStats* last_solve() const override { return &solve_; }
+  const mps::CsrMatrix* pressure_matrix() const override { return &solver_.pressure_matrix(); }
+  const std::vector<Real>* pressure_rhs() const override { return &solver_.pressure_rhs(); }
   std::size_t last_unknowns() const override { return unknowns_; }
   bool measures_dissipation() const override { return solver_.settings().viscosity > 0.0; }
   Real viscous_dissipation() const override { return solver_.viscous_dissipation(); }

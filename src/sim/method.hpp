@@ -32,6 +32,9 @@ class MethodSolver {
   virtual const BodyReactions& body_reactions() const = 0;
   // The pressure solve of the last step (MPS), or null.
   virtual const mps::SolveStats* last_solve() const { return nullptr; }
+  // The last step's pressure system (MPS), or null: for benchmarks of other solvers.
+  virtual const mps::CsrMatrix* pressure_matrix() const { return nullptr; }
+  virtual const std::vector<Real>* pressure_rhs() const { return nullptr; }
   // Rows of the last step's pressure system (MPS): the particles that carry an unknown pressure.
   virtual std::size_t last_unknowns() const { return 0; }
   // MPS with viscosity: the power diagnostics of the last step (sim/coupling.hpp).
