@@ -326,6 +326,13 @@ max = [0.6, 0.5]
     };
     EXPECT_EQ(calls("explicit"), steps);
     EXPECT_FALSE(calls("viscosity"));  // nu = 0
+    // The tank's walls above the water have no neighbour row.
+    const auto rows = summary.at_path("pipeline.mean_neighbor_rows").value<double>();
+    const auto fluid = summary.at_path("particles.fluid").value<double>();
+    const auto wall = summary.at_path("particles.wall").value<double>();
+    ASSERT_TRUE(rows && fluid && wall);
+    EXPECT_GT(*rows, *fluid);
+    EXPECT_LT(*rows, *fluid + *wall);
     EXPECT_EQ(summary.at_path("pipeline.modules.mesh_queries").value<double>(), 0.0);
     EXPECT_EQ(summary.at_path("pipeline.modules.pump_meshes").value<bool>(), false);
     EXPECT_EQ(summary.at_path("pipeline.modules.rigid_bodies").value<bool>(), e.rigid);

@@ -332,6 +332,83 @@ TEST(Physics, InviscidScenesSkipTheViscousPass) {
   EXPECT_FALSE(viscous.pipeline().has("viscous_loads"));  // no bodies
 }
 
+TEST(Physics, RestingWallsFarFromTheWaterGetNoNeighbourRow) {
+  // A low column in a tall 2D tank (3D: a short box): the side walls above the water have no
+  // fluid within a cell, so they get no neighbour row; their number density is still that of
+  // their wall and dummy neighbours (a brute-force sum over every particle), they are on the
+  // surface (no unknown), and every wall with fluid within the list radius has its row. (The
+  // walls that the neighbour count keeps off the surface, in the tank's corners, keep theirs.)
+  for (const int dim : {2, 3}) {
+    SCOPED_TRACE(dim);
+    const std::string text = dim == 2 ? R"(
+[simulation]
+method = "mps"
+dimension = 2
+spacing = 0.01
+end_time = 0.01
+[[fluid_region]]
+min = [0.0, 0.0]
+max = [0.2, 0.1]
+[[wall]]
+shape = "tank"
+min = [0.0, 0.0]
+max = [0.2, 0.6]
+)"
+                                      : R"(
+[simulation]
+method = "mps"
+dimension = 3
+spacing = 0.02
+end_time = 0.01
+[fluid]
+gravity = [0.0, -9.8, 0.0]
+[[fluid_region]]
+min = [0.0, 0.0, 0.0]
+max = [0.2, 0.1, 0.1]
+[[wall]]
+shape = "tank"
+min = [0.0, 0.0, 0.0]
+max = [0.2, 0.5, 0.1]
+)";
+    auto scene = parse_scene_text(text, "tall.toml");
+    auto built = build_scene(scene);
+    ParticleSet& ps = built.particles;
+    mps::MpsSolver solver(mps_settings(scene), ps);
+    solver.prepare();
+    for (int k = 0; k < 5; ++k) solver.step(1e-3);
+    std::size_t non_dummy = 0;
+    for (std::size_t i = 0; i < ps.size(); ++i) non_dummy += !is_dummy(ps.kind[i]);
+    EXPECT_LT(solver.list_rows(), non_dummy);
+    const auto& nl = solver.neighbors();
+    const Real re = solver.settings().density_lattice.re, list = solver.list_radius();
+    const Real limit = solver.settings().surface_threshold * solver.settings().density_lattice.n0;
+    std::size_t rowless = 0;
+    for (std::size_t i = 0; i < ps.size(); ++i) {
+      if (!is_wall(ps.kind[i])) continue;
+      Real n = 0.0, nearest_fluid = 1e300;
+      for (std::size_t j = 0; j < ps.size(); ++j) {
+        if (j == i) continue;
+        const Real r = std::sqrt((ps.x[j] - ps.x[i]) * (ps.x[j] - ps.x[i]) + (ps.y[j] - ps.y[i]) * (ps.y[j] - ps.y[i]) +
+                                 (ps.z[j] - ps.z[i]) * (ps.z[j] - ps.z[i]));
+        if (r < re) n += std::visit([&](const auto& w) { return w(r, re); }, solver.settings().weight);
+        if (is_fluid(ps.kind[j])) nearest_fluid = std::min(nearest_fluid, r);
+      }
+      // The solver's n is of the positions the list was built at (r* of the last step): the
+      // walls do not move, and the fluid is what moved since, so compare the walls' own sums.
+      if (nl.offsets[i] == nl.offsets[i + 1]) {
+        ++rowless;
+        EXPECT_GE(nearest_fluid, 0.9 * list) << i;  // no fluid within the list radius (it moved a little since)
+        EXPECT_NEAR(ps.n[i], n, 1e-12 * n) << i;
+        EXPECT_LT(ps.n[i], limit) << i;
+        EXPECT_TRUE(ps.free_surface[i]) << i;
+      } else if (nearest_fluid >= 1.2 * re) {
+        EXPECT_NEAR(ps.n[i], n, 1e-12 * n) << i;  // a wall with a row but no fluid within r_e
+      }
+    }
+    EXPECT_GT(rowless, 10u);
+  }
+}
+
 TEST(Physics, PreconditionersGiveTheSamePressure) {
   std::vector<std::vector<Real>> pressures;
   for (const char* pc : {"jacobi", "incomplete-cholesky"}) {

@@ -139,6 +139,7 @@ void MpsSolver::resize_work_arrays() {
 
 void MpsSolver::prepare() {
   resize_work_arrays();
+  measure_resting_walls();
   build_neighbors(false);
   compute_number_density();
   // Eq. (11) history: n^0 is the initial state's own density; the step before it does not
@@ -160,6 +161,7 @@ void MpsSolver::update_density_history() {
   std::visit([&](const auto& w) {
     number_density(ps_, neighbors_, w, s_.density_lattice.re, ps_.n_prev.data(), not_dummy, false);
   }, s_.weight);
+  fill_rowless_walls(ps_.n_prev.data(), resting_n_by_id_);
 }
 
 void MpsSolver::build_neighbors(bool reorder) {
@@ -180,9 +182,76 @@ void MpsSolver::build_neighbors(bool reorder) {
 void MpsSolver::list_at(const Real* x, const Real* y, const Real* z) {
   const std::size_t n = ps_.size();
   // Dummy particles need no neighbours of their own: they only count in others' number density.
+  // Nor do the resting walls far from the fluid (measure_resting_walls).
   query_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) query_[i] = !is_dummy(ps_.kind[i]);
+  fluid_flag_.resize(n);
+  near_fluid_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) fluid_flag_[i] = is_fluid(ps_.kind[i]);
+  cells_.mark_near(fluid_flag_.data(), near_fluid_.data());
+  std::size_t rows = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint8_t k = ps_.kind[i];
+    const std::uint32_t id = ps_.id[i];
+    const bool keeps_row = id >= keeps_row_by_id_.size() || keeps_row_by_id_[id];  // not measured yet: a row
+    query_[i] = !is_dummy(k) && (is_fluid(k) || ps_.body[i] >= 0 || near_fluid_[i] || keeps_row);
+    rows += query_[i];
+  }
+  list_rows_ = rows;
   cells_.neighbor_list(x, y, z, list_radius_, query_.data(), neighbors_, near_radius_);
+}
+
+void MpsSolver::measure_resting_walls() {
+  const std::size_t n = ps_.size();
+  std::uint32_t ids = 0;
+  for (std::size_t i = 0; i < n; ++i) ids = std::max(ids, ps_.id[i] + 1);
+  keeps_row_by_id_.assign(ids, 1);  // until measured: a row
+  resting_n_by_id_.assign(ids, 0.0);
+  resting_count_by_id_.assign(ids, 0.0);
+  // Every resting wall particle's neighbours among the walls and dummies, summed in the order of
+  // their ids: the same sums whatever the particles' order (a restart measures them again).
+  CellList cells;
+  cells.build(ps_.x.data(), ps_.y.data(), ps_.z.data(), n, list_radius_, s_.dimension);
+  std::vector<std::uint8_t> resting(n);
+  for (std::size_t i = 0; i < n; ++i) resting[i] = is_wall(ps_.kind[i]) && ps_.body[i] < 0;
+  NeighborList list;
+  cells.neighbor_list(ps_.x.data(), ps_.y.data(), ps_.z.data(), s_.density_lattice.re, resting.data(), list);
+  const Real re = s_.density_lattice.re, limit = s_.surface_threshold * s_.density_lattice.n0;
+  const bool by_count = s_.surface_count_threshold > 0.0;
+  const Real count_limit = s_.surface_count_threshold * lattice_count_;
+  std::visit([&](const auto& w) {
+#pragma omp parallel
+    {
+      std::vector<std::pair<std::uint32_t, Real>> terms;
+#pragma omp for schedule(static)
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!resting[i]) continue;
+        terms.clear();
+        for (std::uint32_t s = list.offsets[i]; s < list.offsets[i + 1]; ++s) {
+          const std::uint32_t j = list.indices[s];
+          if (is_fluid(ps_.kind[j])) continue;
+          const Real dx = ps_.x[j] - ps_.x[i], dy = ps_.y[j] - ps_.y[i], dz = ps_.z[j] - ps_.z[i];
+          terms.emplace_back(ps_.id[j], w(std::sqrt(dx * dx + dy * dy + dz * dz), re));
+        }
+        std::sort(terms.begin(), terms.end());
+        Real sum = 0.0;
+        for (const auto& t : terms) sum += t.second;
+        const std::uint32_t id = ps_.id[i];
+        resting_n_by_id_[id] = sum;
+        resting_count_by_id_[id] = static_cast<Real>(terms.size());
+        // Not on the surface by the walls alone (compute_number_density's criteria): it takes part
+        // in the pressure system without any fluid near, so it keeps its row.
+        const bool surface = sum < limit && (!by_count || static_cast<Real>(terms.size()) < count_limit);
+        keeps_row_by_id_[id] = !surface;
+      }
+    }
+  }, s_.weight);
+}
+
+void MpsSolver::fill_rowless_walls(Real* out, const std::vector<Real>& value_by_id) const {
+  const std::size_t n = ps_.size();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i)
+    if (!query_[i] && is_wall(ps_.kind[i])) out[i] = value_by_id[ps_.id[i]];
 }
 
 void MpsSolver::save_state(StateArchive& archive, const std::string& prefix) const {
@@ -201,6 +270,7 @@ void MpsSolver::restore_state(const StateArchive& archive, const std::string& pr
   ly_ = archive.array<Real>(prefix + "list_y", n);
   lz_ = archive.array<Real>(prefix + "list_z", n);
   resize_work_arrays();
+  measure_resting_walls();
   // The list and bins of the step that wrote the checkpoint, from the positions it saw then.
   cells_.build(lx_.data(), ly_.data(), lz_.data(), n, list_radius_, s_.dimension);
   list_at(lx_.data(), ly_.data(), lz_.data());
@@ -298,6 +368,7 @@ void MpsSolver::compute_number_density() {
   std::visit([&](const auto& w) {
     number_density(ps_, neighbors_, w, s_.density_lattice.re, ps_.n.data(), not_dummy, true);
   }, s_.weight);
+  fill_rowless_walls(ps_.n.data(), resting_n_by_id_);
   const Real limit = s_.surface_threshold * s_.density_lattice.n0;
   const std::size_t n = ps_.size();
   if (s_.surface_count_threshold > 0.0) {
@@ -308,6 +379,7 @@ void MpsSolver::compute_number_density() {
       Real operator()(Real, Real) const { return 1.0; }
     } unit;
     number_density(ps_, neighbors_, unit, s_.density_lattice.re, neighbor_count_.data(), not_dummy, true);
+    fill_rowless_walls(neighbor_count_.data(), resting_count_by_id_);
     const Real count_limit = s_.surface_count_threshold * lattice_count_;
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i)
@@ -496,6 +568,7 @@ void MpsSolver::assemble_rows(const W& w, const S& source, Real dt) {
 void MpsSolver::solve_pressure() {
   report_.solve = pcg_.solve(matrix_, rhs_, solution_);
   report_.unknowns = matrix_.rows;
+  report_.list_rows = list_rows_;
   const std::size_t n = ps_.size();
   const bool clamp = s_.clamp_negative_pressure;
 #pragma omp parallel for schedule(static)

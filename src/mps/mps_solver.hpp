@@ -25,6 +25,7 @@ struct StepReport {
   SolveStats solve;
   std::size_t unknowns = 0;      // rows of the pressure system
   std::size_t surface_particles = 0;
+  std::size_t list_rows = 0;     // particles with a neighbour row this step (fluid, bodies, walls near the fluid)
 };
 
 // What a wall or body particle shows the fluid's viscous term (Eq. 9): its own velocity (the
@@ -113,6 +114,9 @@ class MpsSolver {
   Real collision_power() const { return collision_power_; }
   const CellList& cells() const { return cells_; }
   const NeighborList& neighbors() const { return neighbors_; }
+  // Particles with a neighbour row in the last list: the fluid, body particles, and the wall
+  // particles that have fluid within a cell of them (or could carry a pressure of their own).
+  std::size_t list_rows() const { return list_rows_; }
   Real list_radius() const { return list_radius_; }
   Real particle_mass() const { return s_.density * std::pow(s_.spacing, s_.dimension); }
 
@@ -132,6 +136,11 @@ class MpsSolver {
   // The neighbour list from the binned positions x, y, z (the step's, or a checkpoint's).
   void list_at(const Real* x, const Real* y, const Real* z);
   void update_density_history();
+  // The number density (and neighbour count) of each resting wall particle from the walls and
+  // dummies alone, by particle id: what it is while no fluid comes near.
+  void measure_resting_walls();
+  // Sets out[i] = value for the resting wall particles without a row this step.
+  void fill_rowless_walls(Real* out, const std::vector<Real>& value_by_id) const;
   void extrapolate_wall_velocity();
   void viscous_acceleration();
   void explicit_step(Real dt);
@@ -158,6 +167,14 @@ class MpsSolver {
   std::vector<Real> lx_, ly_, lz_;  // the positions the neighbour list and cells were built at
 
   std::vector<std::uint8_t> query_;  // which particles get a neighbour list
+  // A resting wall particle (no body) with no fluid in or next to its cell gets no row: its
+  // number density is then that of the walls and dummies alone, measured once (by particle id),
+  // and on the surface it carries no pressure, so no operator needs its row. One that its walls
+  // and dummies alone keep off the surface (a concave corner by the neighbour count) takes part
+  // in the pressure system and keeps its row (keeps_row_by_id_).
+  std::vector<std::uint8_t> fluid_flag_, near_fluid_, keeps_row_by_id_;
+  std::vector<Real> resting_n_by_id_, resting_count_by_id_;
+  std::size_t list_rows_ = 0;
   std::vector<Real> ax_, ay_, az_;  // per-particle work arrays (accelerations, gradients)
   // wall_velocity = no-slip: the velocity each particle shows the viscous term, a fluid
   // particle's own, a wall or body particle's extrapolation (extrapolate_wall_velocity).

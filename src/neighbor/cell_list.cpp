@@ -89,6 +89,36 @@ void CellList::neighbor_list(const Real* x, const Real* y, const Real* z, Real r
   neighbor_list(x, y, z, radius, nullptr, out);
 }
 
+void CellList::mark_near(const std::uint8_t* source, std::uint8_t* near) {
+  const std::size_t cells = cell_count();
+  cell_flag_.assign(cells, 0);
+  for (std::size_t i = 0; i < count_; ++i)
+    if (source[i]) cell_flag_[cell_of_[i]] = 1;
+  const std::int64_t reach_z = dimension_ == 3 ? 1 : 0;
+  const auto points = static_cast<std::int64_t>(count_);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t ii = 0; ii < points; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    const std::int64_t c = cell_of_[i];
+    const std::int64_t cx = c % dims_[0], cy = (c / dims_[0]) % dims_[1], cz = c / (dims_[0] * dims_[1]);
+    std::uint8_t found = 0;
+    for (std::int64_t dz = -reach_z; dz <= reach_z && !found; ++dz) {
+      if (cz + dz < 0 || cz + dz >= dims_[2]) continue;
+      for (std::int64_t dy = -1; dy <= 1 && !found; ++dy) {
+        if (cy + dy < 0 || cy + dy >= dims_[1]) continue;
+        for (std::int64_t dx = -1; dx <= 1; ++dx) {
+          if (cx + dx < 0 || cx + dx >= dims_[0]) continue;
+          if (cell_flag_[cell_index(cx + dx, cy + dy, cz + dz)]) {
+            found = 1;
+            break;
+          }
+        }
+      }
+    }
+    near[i] = found;
+  }
+}
+
 void CellList::neighbor_list(const Real* x, const Real* y, const Real* z, Real radius, const std::uint8_t* query,
                              NeighborList& out, Real near_radius) {
   if (radius > cell_size_ * (1.0 + 1e-12))

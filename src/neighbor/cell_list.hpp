@@ -38,6 +38,10 @@ class CellList {
   void neighbor_list(const Real* x, const Real* y, const Real* z, Real radius, const std::uint8_t* query,
                      NeighborList& out, Real near_radius = 0.0);
 
+  // near[i] = 1 where a point with source[j] != 0 lies in point i's cell or one next to it (so
+  // every source point within one cell size of i is among them), else 0.
+  void mark_near(const std::uint8_t* source, std::uint8_t* near);
+
   // Calls f(j) for every binned point within `radius` of the point p (radius <= cell size).
   template <class F>
   void for_each_within(const Vec3& p, Real radius, const Real* x, const Real* y, const Real* z, F&& f) const;
@@ -62,6 +66,7 @@ class CellList {
   std::vector<std::uint32_t> cell_start_;  // CSR offsets of the cells into sorted_
   std::vector<std::uint32_t> sorted_;      // particle indices sorted by cell
   std::vector<std::uint32_t> cursor_;      // counting-sort scratch
+  std::vector<std::uint8_t> cell_flag_;    // mark_near scratch: cells that hold a source point
   std::size_t count_ = 0;
   std::vector<std::vector<std::uint32_t>> thread_buffers_;  // one per OpenMP thread
   std::vector<std::vector<std::uint32_t>> thread_far_;      // far part of the current row

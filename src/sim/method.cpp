@@ -18,6 +18,7 @@ class MpsMethod final : public MethodSolver {
     const mps::StepReport report = solver_.step(dt);
     solve_ = report.solve;
     unknowns_ = report.unknowns;
+    list_rows_ = report.list_rows;
   }
   Real stable_dt(Real u_max, Real cfl, Real dt_max) const override { return solver_.stable_dt(u_max, cfl, dt_max); }
   void particles_changed() override { solver_.particles_changed(); }
@@ -43,6 +44,7 @@ class MpsMethod final : public MethodSolver {
   const mps::CsrMatrix* pressure_matrix() const override { return &solver_.pressure_matrix(); }
   const std::vector<Real>* pressure_rhs() const override { return &solver_.pressure_rhs(); }
   std::size_t last_unknowns() const override { return unknowns_; }
+  std::size_t last_list_rows() const override { return list_rows_; }
   bool measures_dissipation() const override { return solver_.settings().viscosity > 0.0; }
   Real viscous_dissipation() const override { return solver_.viscous_dissipation(); }
   Real pressure_power() const override { return solver_.pressure_power(); }
@@ -51,7 +53,7 @@ class MpsMethod final : public MethodSolver {
  private:
   mps::MpsSolver solver_;
   mps::SolveStats solve_;
-  std::size_t unknowns_ = 0;
+  std::size_t unknowns_ = 0, list_rows_ = 0;
 };
 
 class SphMethod final : public MethodSolver {

@@ -37,6 +37,9 @@ class MethodSolver {
   virtual const std::vector<Real>* pressure_rhs() const { return nullptr; }
   // Rows of the last step's pressure system (MPS): the particles that carry an unknown pressure.
   virtual std::size_t last_unknowns() const { return 0; }
+  // Particles with a neighbour row in the last step's list (MPS: the resting walls far from the
+  // fluid have none).
+  virtual std::size_t last_list_rows() const { return 0; }
   // MPS with viscosity: the power diagnostics of the last step (sim/coupling.hpp).
   virtual bool measures_dissipation() const { return false; }
   virtual Real viscous_dissipation() const { return 0.0; }

@@ -111,13 +111,18 @@ Json summary_json(const Simulation& sim, const FrameOutput& frames, const Checkp
     Json stages = Json::object();
     for (const auto& [name, count] : calls) stages.set(name, count);
     const ModulesUsed& used = sim.modules_used();
-    summary.set("pipeline", Json::object()
-                                .set("stage_calls", stages)
-                                .set("modules", Json::object()
-                                                    .set("mesh_queries", used.mesh_queries)
-                                                    .set("rigid_bodies", used.rigid_bodies)
-                                                    .set("penetration_guard", used.penetration_guard)
-                                                    .set("pump_meshes", used.pump_meshes)));
+    Json pipeline = Json::object();
+    pipeline.set("stage_calls", stages)
+        .set("modules", Json::object()
+                            .set("mesh_queries", used.mesh_queries)
+                            .set("rigid_bodies", used.rigid_bodies)
+                            .set("penetration_guard", used.penetration_guard)
+                            .set("pump_meshes", used.pump_meshes));
+    // MPS: particles with a neighbour row per step (the fluid, body particles and the walls near
+    // the fluid; resting walls far from it have none).
+    if (r.has_pressure_solver)
+      pipeline.set("mean_neighbor_rows", r.steps > 0 ? r.total_list_rows / static_cast<double>(r.steps) : 0.0);
+    summary.set("pipeline", pipeline);
   }
   if (r.has_pressure_solver) {
     Json pressure = Json::object();

@@ -184,7 +184,7 @@ void Simulation::save_checkpoint(StateArchive& a) const {
                                                   result_.total_iterations, result_.unconverged, result_.max_iterations});
   const double loop_seconds =
       result_.loop_seconds + (running_ ? std::chrono::duration<double>(Clock::now() - loop_start_).count() : 0.0);
-  a.put("run/sums", std::vector<double>{result_.particle_steps, result_.total_unknowns, loop_seconds});
+  a.put("run/sums", std::vector<double>{result_.particle_steps, result_.total_unknowns, loop_seconds, result_.total_list_rows});
   a.put("run/threads", static_cast<std::int64_t>(omp_get_max_threads()));
   // The stages' counters, so that the timing and pipeline blocks of a restarted run cover it all.
   std::vector<std::int64_t> calls;
@@ -224,10 +224,11 @@ void Simulation::restore_checkpoint(const StateArchive& a) {
   result_.total_iterations = counters[2];
   result_.unconverged = counters[3];
   result_.max_iterations = static_cast<int>(counters[4]);
-  const auto& sums = a.array<double>("run/sums", 3);
+  const auto& sums = a.array<double>("run/sums", 4);
   result_.particle_steps = sums[0];
   result_.total_unknowns = sums[1];
   result_.loop_seconds = sums[2];
+  result_.total_list_rows = sums[3];
   {
     std::size_t k = 0;
     const std::size_t count = stages().size();
@@ -332,6 +333,7 @@ bool Simulation::step() {
     last_residual_ = solve->residual;
     result_.total_iterations += solve->iterations;
     result_.total_unknowns += static_cast<double>(method_->last_unknowns());
+    result_.total_list_rows += static_cast<double>(method_->last_list_rows());
     result_.max_iterations = std::max(result_.max_iterations, solve->iterations);
     result_.unconverged += !solve->converged;
   }

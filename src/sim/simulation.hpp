@@ -64,6 +64,7 @@ struct RunResult {
   bool has_pressure_solver = false;
   long total_iterations = 0, unconverged = 0;
   double total_unknowns = 0.0;  // pressure unknowns summed over the steps (MPS)
+  double total_list_rows = 0.0; // neighbour rows summed over the steps (MPS)
   int max_iterations = 0;
   // bodies
   bool has_bodies = false;
