@@ -46,26 +46,32 @@ static void BM_NeighborList(benchmark::State& state) {
 }
 BENCHMARK(BM_NeighborList);
 
-// One step from the same state (the collapsing column at t = 0.1 s) every iteration.
+// Brings the solver to the collapsing column at t = 0.1 s (200 steps of 5e-4 s), then times one
+// step from that same state per iteration; the last step's report.
+static mps::StepReport time_steps_from_collapse(benchmark::State& state, mps::MpsSolver& solver, ParticleSet& particles) {
+  solver.prepare();
+  for (int k = 0; k < 200; ++k) solver.step(5e-4);
+  ParticleSet start;
+  start.assign_state(particles);
+  mps::StepReport report;
+  for (auto _ : state) {
+    state.PauseTiming();
+    particles.assign_state(start);
+    solver.particles_changed();
+    state.ResumeTiming();
+    report = solver.step(5e-4);
+  }
+  return report;
+}
+
+// One MPS step of the 2D dam break, Jacobi (arg 0) or IC(0) (arg 1), with its stages' times.
 static void BM_MpsStep(benchmark::State& state) {
   Scene scene = dam_break_scene();
   scene.mps.preconditioner = state.range(0) == 0 ? PreconditionerChoice::Jacobi : PreconditionerChoice::IncompleteCholesky;
   auto built = build_scene(scene);
   mps::MpsSolver solver(mps_settings(scene), built.particles);
-  solver.prepare();
-  for (int k = 0; k < 200; ++k) solver.step(5e-4);
-  ParticleSet start;
-  start.assign_state(built.particles);
-  mps::StepReport report;
-  for (auto _ : state) {
-    state.PauseTiming();
-    built.particles.assign_state(start);
-    solver.particles_changed();
-    state.ResumeTiming();
-    report = solver.step(5e-4);
-  }
-  const int iterations = report.solve.iterations;
-  state.counters["cg_iterations"] = iterations;
+  const mps::StepReport report = time_steps_from_collapse(state, solver, built.particles);
+  state.counters["cg_iterations"] = report.solve.iterations;
   // The pressure system's rows against the fluid and wall particles: walls and dummies far from
   // the water and the free surface are not unknowns.
   state.counters["unknowns"] = static_cast<double>(report.unknowns);
@@ -85,17 +91,7 @@ static void BM_MpsStepViscosity(benchmark::State& state) {
   if (state.range(0) == 1) scene.fluid.kinematic_viscosity = 0.0;
   auto built = build_scene(scene);
   mps::MpsSolver solver(mps_settings(scene), built.particles);
-  solver.prepare();
-  for (int k = 0; k < 200; ++k) solver.step(5e-4);
-  ParticleSet start;
-  start.assign_state(built.particles);
-  for (auto _ : state) {
-    state.PauseTiming();
-    built.particles.assign_state(start);
-    solver.particles_changed();
-    state.ResumeTiming();
-    solver.step(5e-4);
-  }
+  time_steps_from_collapse(state, solver, built.particles);
   const double steps = static_cast<double>(state.iterations()) + 200.0;
   state.counters["viscosity_ms"] = 1e3 * solver.pipeline().seconds("viscosity") / steps;
   state.counters["stages"] = static_cast<double>(solver.pipeline().size());

@@ -15,11 +15,11 @@ Usage: scripts/bench_accuracy.py [--out DIR] [--report-only]
 import argparse
 import csv
 import json
-import os
-import platform
 import subprocess
 import sys
 from pathlib import Path
+
+from bench_common import machine_stamp, write_csv
 
 ROOT = Path(__file__).resolve().parent.parent
 SPACINGS_2D = [0.016, 0.008, 0.004, 0.002]
@@ -49,6 +49,10 @@ def run_sweeps(out, binary, stored):
                "--set", f"simulation.end_time={END_TIME}", "--set", "simulation.output_interval=0.05",
                "--jobs", "1", "--no-plots", "--quiet", "--out", str(out / slug(label))]
         print("bench-accuracy:", label, flush=True)
+        # The points of this sweep are measured now, by this build: their stamp (docs/benchmarks.md).
+        (out / slug(label)).mkdir(parents=True, exist_ok=True)
+        for s in spacings:
+            (out / slug(label) / f"measured_{s:g}.txt").write_text(machine_stamp() + "\n")
         code = subprocess.call(cmd)
         if code not in (0, 4):
             sys.exit(f"bench-accuracy: the sweep for {label} failed (exit {code})")
@@ -86,7 +90,9 @@ def rows_from(out, stored):
             v = j.get("validation", {})
             p = j["particles"]
             noise = v.get("pressure:left_wall_bottom", {}).get("noise")
+            stamp = out / slug(label) / f"measured_{s:g}.txt"
             rows.append({
+                "measured": stamp.read_text().strip() if stamp.exists() else stored.get((label, s), {}).get("measured", ""),
                 "method": label, "case": case, "kernel": j["kernel"], "spacing_m": s,
                 "particles": p["fluid"] + p["wall"] + p["dummy"], "fluid": p["fluid"], "steps": j["steps"],
                 "status": j["status"], "wall_time_s": j["wall_time_s"], "particle_steps_per_s": j["particle_steps_per_s"],
@@ -98,14 +104,6 @@ def rows_from(out, stored):
                 "pressure_noise": noise,
             })
     return rows
-
-
-def write_csv(rows, path):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        w.writeheader()
-        w.writerows(rows)
 
 
 def plot(rows, path):
@@ -144,8 +142,12 @@ def pct(x):
     return "" if x is None else f"{100 * x:.1f}"
 
 
-def section(rows, machine):
-    lines = [BEGIN, "", f"Measured {machine}. Every run to t = 0.35 s with all cores (`--jobs 1`); the",
+def section(rows):
+    stamps = []
+    for r in rows:
+        if (r.get("measured") or "earlier, commit not recorded") not in stamps:
+            stamps.append(r.get("measured") or "earlier, commit not recorded")
+    lines = [BEGIN, "", f"Measured {'; '.join(stamps)} (each row's in bench/results/accuracy.csv). Every run to t = 0.35 s with all cores (`--jobs 1`); the",
              "front error is over the table's points up to t ≈ 0.31 s (docs/validation.md: the definitions),",
              "the pressure noise is the RMS of the left wall's bottom probe about its moving average, / ρgH.", "",
              "| method | kernel | l0 [mm] | particles | steps | wall [s] | particle-steps/s | front RMS / max [%] | shifted RMS / max [%] | pressure noise |",
@@ -269,11 +271,7 @@ def main():
         sys.exit("bench-accuracy: no finished runs in " + str(out))
     write_csv(rows, ROOT / "bench" / "results" / "accuracy.csv")
     plot(rows, ROOT / "docs" / "figures" / "bench_accuracy_pareto.png")
-    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.machine())
-    commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    import datetime
-    machine = f"{datetime.date.today()} at commit {commit} on {os.cpu_count()} cores ({cpu})"
-    write_page(section(rows, machine))
+    write_page(section(rows))
     print("bench-accuracy: bench/results/accuracy.csv, docs/figures/bench_accuracy_pareto.png, docs/benchmarks.md")
 
 

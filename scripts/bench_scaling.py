@@ -16,15 +16,14 @@ between the bench-scaling markers.
 Usage: scripts/bench_scaling.py [--out DIR] [--repeat K] [--report-only]
 """
 import argparse
-import csv
 import json
 import math
-import os
-import platform
 import statistics
 import subprocess
 import sys
 from pathlib import Path
+
+from bench_common import machine_stamp, write_csv
 
 ROOT = Path(__file__).resolve().parent.parent
 CASES = [  # (label, case, dimension, spacings [m], end time [s], extra --set)
@@ -61,6 +60,8 @@ def run_points(out, binary, repeat):
                         cmd += ["--set", e]
                     print(f"bench-scaling: round {round_ + 1}/{repeat}, {label}, l0 = {1e3 * s:g} mm, {t} thread(s)",
                           flush=True)
+                    folder.mkdir(parents=True, exist_ok=True)
+                    (folder / "measured.txt").write_text(machine_stamp() + "\n")  # this build, now
                     code = subprocess.call(cmd)
                     if code != 0:
                         sys.exit(f"bench-scaling: {label} at l0 = {s:g} m, {t} thread(s) failed (exit {code})")
@@ -95,15 +96,6 @@ def rows_from(out):
                     "peak_memory_mb": statistics.median(m for m in memory if m) / 1e6 if any(memory) else None,
                 })
     return rows
-
-
-def write_csv(rows, path):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
-        w.writeheader()
-        for r in rows:
-            w.writerow(r)
 
 
 def plot(rows, path):
@@ -141,23 +133,6 @@ def memory_per_particle(rows, label):
         return None
     (n0, m0), (n1, m1) = pts[0], pts[-1]
     return 1e6 * (m1 - m0) / (n1 - n0)
-
-
-def commit():
-    try:
-        return subprocess.check_output(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], text=True).strip()
-    except Exception:
-        return "unknown"
-
-
-def cpu_name():
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
 
 
 def section(rows, stamp):
@@ -212,9 +187,9 @@ def main():
         sys.exit(f"bench-scaling: no finished point under {out}")
     write_csv(rows, ROOT / "bench" / "results" / "scaling.csv")
     plot(rows, ROOT / "docs" / "figures" / "bench_scaling.png")
-    import datetime
-    stamp = (f"Measured {datetime.date.today().isoformat()} at commit {commit()} on {os.cpu_count()} cores ({cpu_name()}), "
-             f"`--threads` fixed; the time per step is the time loop's over the run (0.05 s in 2D, 0.02 s in 3D), "
+    stamps = sorted({(p.read_text().strip() if p.exists() else "earlier, commit not recorded")
+                     for p in (d / "measured.txt" for d in out.glob("*/l0=*"))})
+    stamp = (f"Measured {'; '.join(stamps)}, `--threads` fixed; the time per step is the time loop's over the run (0.05 s in 2D, 0.02 s in 3D), "
              f"the median of the rounds with its range.")
     doc = ROOT / "docs" / "benchmarks.md"
     text = doc.read_text()
