@@ -12,6 +12,24 @@ namespace {
 // the 2D dam break (1,600 rows, 2 threads, runs interleaved): solve 2.1 s with this threshold at
 // 1,000 against 2.8 s when the solve stays serial.
 constexpr std::size_t kParallelRows = 1000;
+
+// Row i of A times x. Four partial sums instead of one: a single running sum makes every
+// multiply-add wait for the one before (the add's latency, not memory, bounded the product), and
+// the MPS rows are long (about 30 entries in 2D, 107 in 3D). The order is fixed: the same sums
+// at any thread count.
+inline Real row_times(const std::int32_t* row_ptr, const std::int32_t* col, const Real* val, std::int64_t i, const Real* x) {
+  std::int32_t k = row_ptr[i];
+  const std::int32_t end = row_ptr[i + 1];
+  Real s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  for (; k + 3 < end; k += 4) {
+    s0 += val[k] * x[col[k]];
+    s1 += val[k + 1] * x[col[k + 1]];
+    s2 += val[k + 2] * x[col[k + 2]];
+    s3 += val[k + 3] * x[col[k + 3]];
+  }
+  for (; k < end; ++k) s0 += val[k] * x[col[k]];
+  return (s0 + s1) + (s2 + s3);
+}
 }  // namespace
 
 std::string_view preconditioner_name(Preconditioner p) {
@@ -21,11 +39,7 @@ std::string_view preconditioner_name(Preconditioner p) {
 void CsrMatrix::multiply(const Real* x, Real* y) const {
   const auto n = static_cast<std::int64_t>(rows);
 #pragma omp parallel for schedule(static) if (rows > kParallelRows)
-  for (std::int64_t i = 0; i < n; ++i) {
-    Real sum = 0.0;
-    for (std::int32_t k = row_ptr[i]; k < row_ptr[i + 1]; ++k) sum += val[k] * x[col[k]];
-    y[i] = sum;
-  }
+  for (std::int64_t i = 0; i < n; ++i) y[i] = row_times(row_ptr.data(), col.data(), val.data(), i, x);
 }
 
 
@@ -137,8 +151,7 @@ SolveStats PcgSolver::solve(const CsrMatrix& a, const std::vector<Real>& b, std:
   {
 #pragma omp for simd schedule(static) reduction(+ : bb, rr)
     for (std::int64_t i = 0; i < m; ++i) {
-      Real ax = 0.0;
-      for (std::int32_t k = row_ptr[i]; k < row_ptr[i + 1]; ++k) ax += val[k] * xv[col[k]];
+      const Real ax = row_times(row_ptr, col, val, i, xv);
       r[i] = bv[i] - ax;
       bb += bv[i] * bv[i];
       rr += r[i] * r[i];
@@ -176,8 +189,7 @@ SolveStats PcgSolver::solve(const CsrMatrix& a, const std::vector<Real>& b, std:
         // q = A p and p.q
 #pragma omp for schedule(static) reduction(+ : pq)
         for (std::int64_t i = 0; i < m; ++i) {
-          Real ap = 0.0;
-          for (std::int32_t k = row_ptr[i]; k < row_ptr[i + 1]; ++k) ap += val[k] * p[col[k]];
+          const Real ap = row_times(row_ptr, col, val, i, p);
           q[i] = ap;
           pq += p[i] * ap;
         }
