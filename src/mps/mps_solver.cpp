@@ -182,18 +182,19 @@ void MpsSolver::build_neighbors(bool reorder) {
 void MpsSolver::list_at(const Real* x, const Real* y, const Real* z) {
   const std::size_t n = ps_.size();
   // Dummy particles need no neighbours of their own: they only count in others' number density.
-  // Nor do the resting walls far from the fluid (measure_resting_walls).
+  // Nor do the resting walls far from everything that moves, the fluid and the bodies
+  // (measure_resting_walls).
   query_.resize(n);
-  fluid_flag_.resize(n);
-  near_fluid_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) fluid_flag_[i] = is_fluid(ps_.kind[i]);
-  cells_.mark_near(fluid_flag_.data(), near_fluid_.data());
+  moving_.resize(n);
+  near_moving_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) moving_[i] = is_fluid(ps_.kind[i]) || ps_.body[i] >= 0;
+  cells_.mark_near(moving_.data(), near_moving_.data());
   std::size_t rows = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint8_t k = ps_.kind[i];
     const std::uint32_t id = ps_.id[i];
     const bool keeps_row = id >= keeps_row_by_id_.size() || keeps_row_by_id_[id];  // not measured yet: a row
-    query_[i] = !is_dummy(k) && (is_fluid(k) || ps_.body[i] >= 0 || near_fluid_[i] || keeps_row);
+    query_[i] = !is_dummy(k) && (moving_[i] || near_moving_[i] || keeps_row);
     rows += query_[i];
   }
   list_rows_ = rows;
@@ -207,8 +208,9 @@ void MpsSolver::measure_resting_walls() {
   keeps_row_by_id_.assign(ids, 1);  // until measured: a row
   resting_n_by_id_.assign(ids, 0.0);
   resting_count_by_id_.assign(ids, 0.0);
-  // Every resting wall particle's neighbours among the walls and dummies, summed in the order of
-  // their ids: the same sums whatever the particles' order (a restart measures them again).
+  // Every resting wall particle's neighbours among the resting walls and dummies (the fluid and
+  // the bodies are never near a wall without a row), summed in the order of their ids: the same
+  // sums whatever the particles' order (a restart measures them again).
   CellList cells;
   cells.build(ps_.x.data(), ps_.y.data(), ps_.z.data(), n, list_radius_, s_.dimension);
   std::vector<std::uint8_t> resting(n);
@@ -228,7 +230,7 @@ void MpsSolver::measure_resting_walls() {
         terms.clear();
         for (std::uint32_t s = list.offsets[i]; s < list.offsets[i + 1]; ++s) {
           const std::uint32_t j = list.indices[s];
-          if (is_fluid(ps_.kind[j])) continue;
+          if (is_fluid(ps_.kind[j]) || ps_.body[j] >= 0) continue;
           const Real dx = ps_.x[j] - ps_.x[i], dy = ps_.y[j] - ps_.y[i], dz = ps_.z[j] - ps_.z[i];
           terms.emplace_back(ps_.id[j], w(std::sqrt(dx * dx + dy * dy + dz * dz), re));
         }

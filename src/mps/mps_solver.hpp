@@ -115,7 +115,8 @@ class MpsSolver {
   const CellList& cells() const { return cells_; }
   const NeighborList& neighbors() const { return neighbors_; }
   // Particles with a neighbour row in the last list: the fluid, body particles, and the wall
-  // particles that have fluid within a cell of them (or could carry a pressure of their own).
+  // particles that have fluid or a body particle within a cell of them (or could carry a pressure
+  // of their own).
   std::size_t list_rows() const { return list_rows_; }
   Real list_radius() const { return list_radius_; }
   Real particle_mass() const { return s_.density * std::pow(s_.spacing, s_.dimension); }
@@ -167,12 +168,13 @@ class MpsSolver {
   std::vector<Real> lx_, ly_, lz_;  // the positions the neighbour list and cells were built at
 
   std::vector<std::uint8_t> query_;  // which particles get a neighbour list
-  // A resting wall particle (no body) with no fluid in or next to its cell gets no row: its
-  // number density is then that of the walls and dummies alone, measured once (by particle id),
+  // A resting wall particle (no body) with no fluid or body particle in or next to its cell gets
+  // no row: its number density is then that of the resting walls and dummies alone, measured once
+  // (by particle id),
   // and on the surface it carries no pressure, so no operator needs its row. One that its walls
   // and dummies alone keep off the surface (a concave corner by the neighbour count) takes part
   // in the pressure system and keeps its row (keeps_row_by_id_).
-  std::vector<std::uint8_t> fluid_flag_, near_fluid_, keeps_row_by_id_;
+  std::vector<std::uint8_t> moving_, near_moving_, keeps_row_by_id_;
   std::vector<Real> resting_n_by_id_, resting_count_by_id_;
   std::size_t list_rows_ = 0;
   std::vector<Real> ax_, ay_, az_;  // per-particle work arrays (accelerations, gradients)

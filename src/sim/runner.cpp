@@ -119,7 +119,7 @@ Json summary_json(const Simulation& sim, const FrameOutput& frames, const Checkp
                             .set("penetration_guard", used.penetration_guard)
                             .set("pump_meshes", used.pump_meshes));
     // MPS: particles with a neighbour row per step (the fluid, body particles and the walls near
-    // the fluid; resting walls far from it have none).
+    // them; resting walls far from both have none).
     if (r.has_pressure_solver)
       pipeline.set("mean_neighbor_rows", r.steps > 0 ? r.total_list_rows / static_cast<double>(r.steps) : 0.0);
     summary.set("pipeline", pipeline);
