@@ -12,12 +12,14 @@ struct HyperbolicWeight {
   static constexpr std::string_view description = "q^3 - 6q + 6 | (2 - q)^3, q = 2r/r_e (non-singular)";
   Real r_min = 0.0;  // unused: finite at r = 0
 
+  // Both branches evaluated and one selected: the operators' pair loops meet q < 1 and q >= 1 in
+  // no order a predictor could learn, and a multiply by 2 / r_e (hoisted out of those loops)
+  // replaces a division per pair.
   Real operator()(Real r, Real re) const {
-    if (r >= re) return 0.0;
-    const Real q = 2.0 * r / re;
-    if (q < 1.0) return q * q * q - 6.0 * q + 6.0;
+    const Real q = r * (2.0 / re);
     const Real s = 2.0 - q;
-    return s * s * s;
+    const Real inner = q * q * q - 6.0 * q + 6.0, outer = s * s * s;
+    return r >= re ? 0.0 : (q < 1.0 ? inner : outer);
   }
 };
 
