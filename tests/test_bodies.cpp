@@ -252,24 +252,23 @@ TEST(Bodies, NoSlipWallTaylorCouetteAtCoarseResolution) {
   for (const Result* r : {&body, &no_slip}) EXPECT_NEAR(r->balance, 1.0, 0.02);
 }
 
+namespace {
+// A 2D MPS column (0.2 m x 0.3 m) in a tank 0.6 m wide and 0.5 m high, spacing l0, to `end`,
+// frames only at the start and the end; `extra` adds sections (before the regions).
+std::string column_in_tank(Real l0, Real end, const std::string& extra = "") {
+  std::ostringstream os;
+  os << "[simulation]\nmethod = \"mps\"\ndimension = 2\nspacing = " << l0 << "\nend_time = " << end
+     << "\noutput_interval = 0.0\n" << extra
+     << "[[fluid_region]]\nmin = [0.0, 0.0]\nmax = [0.2, 0.3]\n"
+     << "[[wall]]\nshape = \"tank\"\nmin = [0.0, 0.0]\nmax = [0.6, 0.5]\n";
+  return os.str();
+}
+}  // namespace
+
 TEST(Bodies, ABodyAtRestIsAStaticWall) {
   // A column falls around a cylinder: as a [[wall]] and as a [[body]] that does not move, the
   // particles are built in the same order and the runs must agree bit for bit.
-  const std::string head = R"(
-[simulation]
-method = "mps"
-dimension = 2
-spacing = 0.01
-end_time = 0.15
-output_interval = 0.0
-[[fluid_region]]
-min = [0.0, 0.0]
-max = [0.2, 0.3]
-[[wall]]
-shape = "tank"
-min = [0.0, 0.0]
-max = [0.6, 0.5]
-)";
+  const std::string head = column_in_tank(0.01, 0.15);
   const std::string obstacle = "shape = \"cylinder\"\ncenter = [0.35, 0.06]\nradius = 0.05\n";
   CaseRun wall("at_rest_wall", head + "[[wall]]\n" + obstacle);
   CaseRun body("at_rest_body", head + "[[body]]\nname = \"post\"\n" + obstacle +
@@ -288,23 +287,7 @@ TEST(Bodies, AScenePaysOnlyForWhatItUses) {
   // summary.json's pipeline block, with every module available (the executable's): a dam break
   // calls none and runs no viscous or bodies stage; a body at rest builds the rigid-body world
   // but is never placed and gets no guard; a moving body is placed every step, and guarded.
-  const std::string head = R"(
-[simulation]
-method = "mps"
-dimension = 2
-spacing = 0.02
-end_time = 0.03
-output_interval = 0.0
-[fluid]
-kinematic_viscosity = 0.0
-[[fluid_region]]
-min = [0.0, 0.0]
-max = [0.2, 0.3]
-[[wall]]
-shape = "tank"
-min = [0.0, 0.0]
-max = [0.6, 0.5]
-)";
+  const std::string head = column_in_tank(0.02, 0.03, "[fluid]\nkinematic_viscosity = 0.0\n");
   const std::string post = "[[body]]\nname = \"post\"\nshape = \"cylinder\"\ncenter = [0.4, 0.1]\nradius = 0.05\n";
   struct Expect {
     std::string name, extra;
