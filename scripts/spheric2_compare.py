@@ -4,10 +4,11 @@ Kleefsman et al.'s measurements.
 
 Usage: /usr/bin/python3 scripts/spheric2_compare.py OUT [--label NAME] [--figure FILE]
 Reads OUT/timeseries.csv (or its .partial while the run goes on) and the two CSVs in cases/data/.
-Prints, for P1-P4, the time the pressure first passes 500 Pa and the peak of the pressure averaged
+Prints, for P1-P8, the time the pressure first passes 500 Pa and the peak of the pressure averaged
 over a centred 5 ms window (its time), both for the run and for the experiment; and for H1-H4 the
-RMS and largest difference of the water height over the run's time span. With --figure it draws
-P1, P3 and H1-H4 against the experiment.
+RMS and largest difference of the water height over the run's time span, by the water-fraction
+gauges (H1-H4) and, where the run has them, the top-particle gauges (H1_top-H4_top). With --figure
+it draws P1, P3, P5 and H1-H3 against the experiment.
 """
 import argparse
 import os
@@ -64,7 +65,7 @@ def main():
     te = pexp[:, 0]
     print(f"{a.label}: {path}, t = 0 .. {t[-1]:.3f} s, {len(t)} rows")
     print("sensor  first > 500 Pa: run / exp [s]   5 ms-averaged peak: run / exp [Pa] at [s]")
-    for k in range(1, 5):
+    for k in range(1, 9):
         name = f"P{k}"
         p = run[:, col[f"pressure:{name}"]]
         pe = pexp[:, pn.index(name)]
@@ -73,13 +74,16 @@ def main():
         ir, ie = int(np.argmax(ar)), int(np.argmax(ae))
         print(f"  {name}    {first_above(t, p):7.3f} / {first_above(te, pe):7.3f}"
               f"        {ar[ir]:8.0f} at {t[ir]:.3f} / {ae[ie]:8.0f} at {te[ie]:.3f}")
-    print("gauge   RMS / largest difference of the water height over the run [m]")
+    print("gauge   RMS / largest difference of the water height over the run [m]: water fraction; top particle")
     for k in range(1, 5):
         name = f"H{k}"
-        h = run[:, col[f"water_height:{name}"]]
         he = np.interp(t, hexp[:, 0], hexp[:, hn.index(name)])
-        d = h - he
-        print(f"  {name}    {np.sqrt(np.mean(d * d)):.4f} / {np.max(np.abs(d)):.4f}")
+        cells = []
+        for column in (f"water_height:{name}", f"water_height:{name}_top"):
+            if column in col:
+                d = run[:, col[column]] - he
+                cells.append(f"{np.sqrt(np.mean(d * d)):.4f} / {np.max(np.abs(d)):.4f}")
+        print(f"  {name}    " + ";  ".join(cells))
     if a.figure:
         import matplotlib
 
@@ -87,7 +91,7 @@ def main():
         import matplotlib.pyplot as plt
 
         fig, ax = plt.subplots(2, 3, figsize=(12, 6), constrained_layout=True)
-        for axis, name in zip(ax[0, :2], ["P1", "P3"]):
+        for axis, name in zip(ax[0], ["P1", "P3", "P5"]):
             m = te <= max(t[-1], 1.0)
             axis.plot(te[m], pexp[m, pn.index(name)], color="0.5", lw=0.8, label="experiment")
             axis.plot(t, run[:, col[f"pressure:{name}"]], lw=0.5, label=a.label)
@@ -96,10 +100,11 @@ def main():
             axis.set_ylabel("pressure [Pa]")
             axis.set_xlim(0.3, min(1.0, t[-1]))
             axis.legend(fontsize=7)
-        ax[0, 2].axis("off")
         for axis, name in zip(ax[1], ["H1", "H2", "H3"]):
             axis.plot(hexp[:, 0], hexp[:, hn.index(name)], color="0.5", lw=0.8, label="experiment")
-            axis.plot(t, run[:, col[f"water_height:{name}"]], lw=0.8, label=a.label)
+            axis.plot(t, run[:, col[f"water_height:{name}"]], lw=0.8, label=a.label + ", water fraction")
+            if f"water_height:{name}_top" in col:
+                axis.plot(t, run[:, col[f"water_height:{name}_top"]], lw=0.5, ls=":", label=a.label + ", top particle")
             axis.set_title(name, fontsize=9)
             axis.set_xlim(0, t[-1])
             axis.set_ylabel("water height [m]")

@@ -195,6 +195,73 @@ TEST(Probes, WaterHeightIsTheHighestFluidParticleNearTheGaugeLine) {
   EXPECT_NEAR(probe.evaluate(ps), 0.305, 1e-12);
 }
 
+TEST(Probes, WaterFractionLevelIsTheWaterStandingOnTheFloorNotTheSprayAbove) {
+  // The column of the test above (3D, 10 x 6 x 10 particles, l0 = 0.01 m, top at 0.06 m): the
+  // water-fraction level of a flat surface is the top particle's centre plus l0/2, as the top
+  // particle gives, to the lattice's ripple of the interpolation.
+  const Real l0 = 0.01;
+  ParticleSet ps;
+  for (int k = 0; k < 10; ++k)
+    for (int j = 0; j < 6; ++j)
+      for (int i = 0; i < 10; ++i) ps.add({(i + 0.5) * l0, (j + 0.5) * l0, (k + 0.5) * l0}, ParticleKind::Fluid);
+  WaterHeightProbe top, level;
+  for (WaterHeightProbe* q : {&top, &level}) {
+    q->position = {0.05, 0.0, 0.05};
+    q->radius = 2.0 * l0;
+    q->spacing = l0;
+    q->dimension = 3;
+  }
+  level.water_fraction = true;
+  EXPECT_NEAR(level.evaluate(ps), 0.06, 0.02 * l0);
+  // Off the lattice's columns the same.
+  level.position = {0.043, 0.0, 0.057};
+  EXPECT_NEAR(level.evaluate(ps), 0.06, 0.02 * l0);
+  level.position = {0.05, 0.0, 0.05};
+  // A sheet of spray 3 l0 above the water (an air gap of 2 layers) and a drop higher still: the
+  // top particle climbs to the drop, the water fraction stays on the water.
+  for (int k = 2; k < 8; ++k)
+    for (int i = 2; i < 8; ++i) ps.add({(i + 0.5) * l0, 0.085, (k + 0.5) * l0}, ParticleKind::Fluid);
+  ps.add({0.05, 0.4, 0.05}, ParticleKind::Fluid);
+  EXPECT_NEAR(top.evaluate(ps), 0.405, 1e-12);
+  EXPECT_NEAR(level.evaluate(ps), 0.06, 0.02 * l0);
+  // Measured from the foot's height; wall particles are not water.
+  level.position[1] = 0.02;
+  EXPECT_NEAR(level.evaluate(ps), 0.04, 0.02 * l0);
+  level.position[1] = 0.0;
+  // A dry line (the water more than `radius` away) and a line with only the drop over it read 0.
+  ParticleSet dry;
+  dry.add({0.05, 0.3, 0.05}, ParticleKind::Fluid);
+  for (int i = 0; i < 10; ++i) dry.add({(i + 0.5) * l0, 0.5 * l0, 0.05}, ParticleKind::Wall);
+  EXPECT_EQ(level.evaluate(dry), 0.0);
+  level.position = {0.3, 0.0, 0.05};
+  EXPECT_EQ(level.evaluate(ps), 0.0);
+  // 2D: a column 5 layers high (x in [0, 0.1)), the gauge in its middle reads 0.05.
+  ParticleSet flat;
+  for (int j = 0; j < 5; ++j)
+    for (int i = 0; i < 10; ++i) flat.add({(i + 0.5) * l0, (j + 0.5) * l0, 0.0}, ParticleKind::Fluid);
+  level.dimension = 2;
+  level.position = {0.052, 0.0, 0.0};
+  EXPECT_NEAR(level.evaluate(flat), 0.05, 0.02 * l0);
+}
+
+TEST(Probes, PressureProbeSamplesTheFluidAloneWhenAsked) {
+  // Fluid particles at 100 Pa, a wall particle at 1000 Pa and a dummy at 1e6 Pa at the same
+  // distance from the probe: the dummy never counts, the wall only with sample = "fluid_and_wall".
+  const Real l0 = 0.01;
+  ParticleSet ps;
+  ps.add({0.005, 0.0, 0.0}, ParticleKind::Fluid);
+  ps.add({-0.005, 0.0, 0.0}, ParticleKind::Fluid);
+  ps.add({0.0, 0.005, 0.0}, ParticleKind::Wall);
+  ps.add({0.0, -0.005, 0.0}, ParticleKind::Dummy);
+  ps.p = {100.0, 100.0, 1000.0, 1.0e6};
+  PressureProbe probe;
+  probe.radius = 2.0 * l0;
+  probe.weight = kernels::make_mps_weight("standard", 0.01 * l0);
+  EXPECT_NEAR(probe.evaluate(ps), 400.0, 1e-9);  // (100 + 100 + 1000) / 3
+  probe.fluid_only = true;
+  EXPECT_NEAR(probe.evaluate(ps), 100.0, 1e-9);
+}
+
 // The water_ring probe on particle sets of known shape (model/probes.hpp: WaterRingProbe).
 TEST(WaterRing, RingMeasuresOfKnownShapes) {
   const double l0 = 0.001, R = 0.06, a = 0.045;

@@ -8,6 +8,7 @@
 #include <functional>
 #include <limits>
 
+#include "kernels/sph_kernels.hpp"
 #include "model/keys.hpp"
 #include "model/scene.hpp"
 
@@ -35,7 +36,7 @@ Real PressureProbe::evaluate(const ParticleSet& ps) const {
   const std::size_t n = ps.size();
 #pragma omp parallel for reduction(+ : sum_w, sum_wp) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
-    if (is_dummy(ps.kind[i])) continue;
+    if (fluid_only ? !is_fluid(ps.kind[i]) : is_dummy(ps.kind[i])) continue;
     const Real dx = ps.x[i] - position[0], dy = ps.y[i] - position[1], dz = ps.z[i] - position[2];
     const Real r = std::sqrt(dx * dx + dy * dy + dz * dz);
     if (r >= radius) continue;
@@ -47,6 +48,7 @@ Real PressureProbe::evaluate(const ParticleSet& ps) const {
 }
 
 Real WaterHeightProbe::evaluate(const ParticleSet& ps) const {
+  if (water_fraction) return fraction_level(ps);
   Real top = -std::numeric_limits<Real>::infinity();
   const std::size_t n = ps.size();
   const Real r2 = radius * radius;
@@ -58,6 +60,42 @@ Real WaterHeightProbe::evaluate(const ParticleSet& ps) const {
     top = std::max(top, ps.y[i]);
   }
   return std::isfinite(top) ? std::max<Real>(0.0, top + 0.5 * spacing - position[1]) : 0.0;
+}
+
+Real WaterHeightProbe::fraction_level(const ParticleSet& ps) const {
+  const Real r2 = radius * radius;
+  near_.clear();
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    if (!is_fluid(ps.kind[i])) continue;
+    const Real dx = ps.x[i] - position[0], dz = dimension == 3 ? ps.z[i] - position[2] : 0.0;
+    const Real h2 = dx * dx + dz * dz;
+    if (h2 < r2) near_.emplace_back(ps.y[i], h2);
+  }
+  if (near_.empty()) return 0.0;
+  std::sort(near_.begin(), near_.end());
+  const kernels::SphWendlandC2 kernel(0.5 * radius, dimension);  // support 2h = radius
+  const Real volume = dimension == 3 ? spacing * spacing * spacing : spacing * spacing;
+  std::size_t first = 0;  // the lowest particle within `radius` of the sample, in height
+  auto fraction_at = [&](Real y) {
+    while (first < near_.size() && near_[first].first <= y - radius) ++first;
+    Real sum = 0.0;
+    for (std::size_t j = first; j < near_.size() && near_[j].first < y + radius; ++j) {
+      const Real dy = near_[j].first - y;
+      sum += kernel.w(std::sqrt(dy * dy + near_[j].second));
+    }
+    return volume * sum;
+  };
+  const Real foot = position[1], step = spacing / 8.0;
+  Real y = foot + 0.5 * spacing, phi = fraction_at(y);
+  if (phi < 0.5) return 0.0;  // dry, or a film thinner than a particle layer
+  const Real highest = near_.back().first + radius;
+  while (y < highest) {
+    const Real next = fraction_at(y + step);
+    if (next < 0.5) return y + step * (phi - 0.5) / (phi - next) - foot;
+    y += step;
+    phi = next;
+  }
+  return highest - foot;  // not reached: the fraction is 0 beyond the highest particle's support
 }
 
 std::vector<std::string> BodyLoadProbe::columns() const {
@@ -221,6 +259,7 @@ ProbeSet make_probes(const Scene& scene, const Vec3& fluid_min, const Vec3& flui
       q.radius = p.radius.value_or(2.0 * l0);
       q.spacing = l0;
       q.dimension = scene.simulation.dimension;
+      q.water_fraction = p.water_fraction;
       set.water_heights.push_back(q);
     } else if (p.type == ProbeType::WaterRing) {
       WaterRingProbe q;
@@ -250,6 +289,7 @@ ProbeSet make_probes(const Scene& scene, const Vec3& fluid_min, const Vec3& flui
       q.name = p.name;
       q.column = "pressure:" + p.name;
       q.hydrostatic = p.hydrostatic;
+      q.fluid_only = p.fluid_only;
       q.settle_time = p.settle_time.value_or(0.5 * scene.simulation.end_time);
       q.noise_window = p.noise_window;
       q.position = p.position;
@@ -314,6 +354,10 @@ ProbeSpec parse_probe(Reader& r, const Scene& s, const std::filesystem::path& fi
     p.position = r.vec("position", d);
     p.radius = r.optional_real("radius");
     if (p.radius) require(*p.radius > 0.0, r, "radius", "must be positive");
+    p.water_fraction = r.choice("level", {"top_particle", "water_fraction"}, "top_particle") == "water_fraction";
+    if (p.water_fraction && p.radius)
+      require(*p.radius >= s.simulation.spacing, r, "radius",
+              "must be at least the spacing with level = \"water_fraction\" (it is the interpolation's support)");
   } else if (p.type == ProbeType::WaterRing) {
     p.position = r.vec("center", d, Vec3{0.0, 0.0, 0.0});
     if (d == 3 && r.has("axis")) {
@@ -358,6 +402,10 @@ ProbeSpec parse_probe(Reader& r, const Scene& s, const std::filesystem::path& fi
     if (p.radius) require(*p.radius > 0.0, r, "radius", "must be positive");
     const std::string expected = r.choice("expected", {"none", "hydrostatic"}, "none");
     p.hydrostatic = expected == "hydrostatic";
+    // SPH's boundary particles carry the pressure of their own density, not the wall's: an SPH
+    // probe averages the fluid by default, as DualSPHysics' sensors do; MPS solves its wall pressure.
+    const bool sph = s.simulation.method == Method::Sph;
+    p.fluid_only = r.choice("sample", {"fluid_and_wall", "fluid"}, sph ? "fluid" : "fluid_and_wall") == "fluid";
     read_settle_time();
     p.noise_window = r.real("noise_window", 0.05);
     require(p.noise_window > 0.0, r, "noise_window", "must be positive");
@@ -383,6 +431,7 @@ toml::table write_probe(const ProbeSpec& p, int d) {
   } else if (p.type == ProbeType::WaterHeight) {
     t.insert("position", vector_array(p.position, d));
     if (p.radius) t.insert("radius", *p.radius);
+    t.insert("level", p.water_fraction ? "water_fraction" : "top_particle");
   } else if (p.type == ProbeType::WaterRing) {
     t.insert("center", vector_array(p.position, d));
     t.insert("bins", p.bins);
@@ -403,6 +452,7 @@ toml::table write_probe(const ProbeSpec& p, int d) {
     t.insert("position", vector_array(p.position, d));
     if (p.radius) t.insert("radius", *p.radius);
     t.insert("expected", p.hydrostatic ? "hydrostatic" : "none");
+    t.insert("sample", p.fluid_only ? "fluid" : "fluid_and_wall");
     if (p.settle_time) t.insert("settle_time", *p.settle_time);
     t.insert("noise_window", p.noise_window);
   }

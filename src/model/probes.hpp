@@ -43,6 +43,8 @@ struct ProbeSpec {
   bool hydrostatic = false;       // expected = "hydrostatic": compare the mean with rho g (H - y)
   std::optional<Real> settle_time;  // statistics from this time on [s]; default end_time / 2
   Real noise_window = 0.05;       // width of the moving average the noise is measured about [s]
+  bool fluid_only = false;        // pressure: average the fluid particles only (sample = "fluid")
+  bool water_fraction = false;    // water_height: the level where the water fraction falls to 1/2
   // resting_column (settle_time as above, default 1 s)
   Real sample_interval = 0.02;    // between the pressure samples of every particle [s]
   Real depth_fraction = 0.8;      // the statistics take the particles below this fraction of H
@@ -76,28 +78,43 @@ struct SurgeFrontProbe {
 };
 
 // Kernel-weighted mean pressure of the fluid and wall particles within `radius` of `position`
-// (0 when none).
+// (0 when none); with `fluid_only`, of the fluid particles alone (SPH's boundary particles carry a
+// pressure from their own density, not the wall's: docs/scene-format.md, `sample`).
 struct PressureProbe {
   std::string name, column;
   Vec3 position{};
   Real radius = 0.0;
   kernels::MpsWeight weight;
-  bool hydrostatic = false;
+  bool hydrostatic = false, fluid_only = false;
   Real settle_time = 0.0, noise_window = 0.05;
   Real evaluate(const ParticleSet& ps) const;
 };
 
-// Water height at a vertical gauge: the highest fluid particle whose horizontal distance (in x
-// and z; in 2D along x) from the gauge's line through `position` is below `radius`, plus l0/2 for
-// the particle's extent, less the foot's height position[1]; 0 when no fluid particle is near the
-// line. Like the wave gauges of the public codes it counts every particle above the gauge, a
-// detached drop included. Column `column` [m].
+// Water height at a vertical gauge through `position` (its foot: x, z and the floor's height y;
+// in 2D the line is x = position[0]), by one of two definitions (docs/scene-format.md, `level`):
+//   top particle    the highest fluid particle whose horizontal distance from the line is below
+//                   `radius`, plus l0/2 for the particle's extent; like the wave gauges of most
+//                   public codes it counts every particle above the gauge, a detached drop included;
+//   water fraction  the lowest height above the foot at which the water fraction on the line, a
+//                   Wendland C2 interpolation l0^d sum_j W(|x - x_j|) of the fluid particles with
+//                   support `radius` (its mean over a lattice is exactly 1), falls below 1/2 (first sampled at l0/2
+//                   above the foot, then every l0/8, linear between samples): the top of the water
+//                   that stands on the floor, which spray and sheets above an air gap do not reach.
+//                   At a flat surface it is the top particle's centre plus l0/2, as the other.
+// Both less the foot's height position[1]; 0 when no water is on the line. Column `column` [m].
 struct WaterHeightProbe {
   std::string name, column;
   Vec3 position{};
   Real radius = 0.0, spacing = 0.0;
   int dimension = 2;
+  bool water_fraction = false;
   Real evaluate(const ParticleSet& ps) const;
+
+ private:
+  Real fraction_level(const ParticleSet& ps) const;
+  // The fluid particles near the line, as (height, horizontal distance squared), sorted by height;
+  // kept between calls so that the time loop does not allocate once it has grown.
+  mutable std::vector<std::pair<Real, Real>> near_;
 };
 
 // The fluid's load on a body (columns force_x:<body>, force_y (, force_z, torque_x, torque_y in
