@@ -598,7 +598,8 @@ TEST(Physics, KondoKoshizukaSourceSuppressesThePressureNoise) {
 
 TEST(Physics, KondoKoshizukaHistoryFollowsTheSteps) {
   // n^k and n^{k-1} are the number densities at the positions the last two steps ended with; at
-  // the start n^0 is the initial state's own and n0 stands in for the step before.
+  // the start n^0 is the initial state's own, and the step before had the same (the fluid was at
+  // rest before the start: no rate of change of n at t = 0).
   auto scene = parse_scene_text(hydrostatic_scene(), "hydro.toml",
                                 {"mps.source=kondo-koshizuka", "mps.source_relaxation=1.0"});
   auto built = build_scene(scene);
@@ -609,7 +610,7 @@ TEST(Physics, KondoKoshizukaHistoryFollowsTheSteps) {
   for (std::size_t i = 0; i < ps.size(); ++i)
     if (!is_dummy(ps.kind[i])) {
       EXPECT_DOUBLE_EQ(ps.n_prev[i], ps.n[i]);
-      EXPECT_DOUBLE_EQ(ps.n_prev2[i], n0);
+      EXPECT_DOUBLE_EQ(ps.n_prev2[i], ps.n[i]);
     }
   std::vector<Real> after_first;
   solver.step(1e-3);

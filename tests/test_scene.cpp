@@ -1,6 +1,8 @@
 // Scene parsing, defaults, --set overrides and strict validation (every error names FILE: KEY).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -502,30 +504,48 @@ TEST(SceneBuilder, LatticeCountsFollowTheGeometryConventions) {
   EXPECT_NEAR(b.particles.y[0], 0.004, 1e-12);
 }
 
-TEST(SceneBuilder, WallLayerSitsHalfASpacingOutsideEveryFace) {
-  // A tank 0.805 m wide is not a whole number of 0.01 m spacings: the right wall still starts at
-  // max + l0/2, and the right-most fluid column keeps at least l0/2 from the face.
-  const Scene s = parse(kMinimal, {"wall[0].max=[0.805, 1.0]"});
+TEST(SceneBuilder, WallLayerSitsHalfASpacingOutsideEveryFaceAndTheTankStandsOnTheLattice) {
+  // A tank 0.8075 m wide is not a whole number of 0.01 m spacings: it stands on the lattice with
+  // 80 of them (its far face at 0.80), so the floor's particles follow one another at l0 into the
+  // corner and up the far wall, whose first layer is at 0.80 + l0/2. (With the far wall at
+  // 0.8075 + l0/2 the floor ended 1.25 l0 short of it: a hole at the corner.)
+  const Scene s = parse(kMinimal, {"wall[0].max=[0.8075, 1.0]"});
   const BuiltScene b = build_scene(s);
   const auto& ps = b.particles;
   double first_right_wall = 1e9, last_left_wall = -1e9, lowest_floor_wall = 1e9, highest_floor_wall = -1e9;
+  std::vector<double> floor_row;  // the wall layer under the fluid, along x
   for (std::size_t i = 0; i < ps.size(); ++i) {
     if (ps.kind[i] == static_cast<std::uint8_t>(ParticleKind::Fluid)) continue;
-    if (ps.x[i] > 0.805) first_right_wall = std::min(first_right_wall, ps.x[i]);
+    if (ps.x[i] > 0.79 && ps.y[i] > 0.0) first_right_wall = std::min(first_right_wall, ps.x[i]);
     if (ps.x[i] < 0.0) last_left_wall = std::max(last_left_wall, ps.x[i]);
     if (ps.y[i] < 0.0) {
       lowest_floor_wall = std::min(lowest_floor_wall, ps.y[i]);
       highest_floor_wall = std::max(highest_floor_wall, ps.y[i]);
+      if (std::abs(ps.y[i] + 0.005) < 1e-12) floor_row.push_back(ps.x[i]);
     }
   }
-  EXPECT_NEAR(first_right_wall, 0.805 + 0.005, 1e-12);
+  EXPECT_NEAR(first_right_wall, 0.80 + 0.005, 1e-12);
+  EXPECT_NEAR(b.tanks.at(0).max[0], 0.80, 1e-12);
   EXPECT_NEAR(last_left_wall, -0.005, 1e-12);
   EXPECT_NEAR(highest_floor_wall, -0.005, 1e-12);
   EXPECT_NEAR(lowest_floor_wall, -0.035, 1e-12);  // wall layer + 3 dummy layers
+  std::sort(floor_row.begin(), floor_row.end());
+  ASSERT_GT(floor_row.size(), 80u);
+  for (std::size_t k = 1; k < floor_row.size(); ++k) EXPECT_NEAR(floor_row[k] - floor_row[k - 1], 0.01, 1e-12) << k;
   // No particle sits inside the tank's inner box apart from the fluid.
   for (std::size_t i = 0; i < ps.size(); ++i)
     if (ps.kind[i] != static_cast<std::uint8_t>(ParticleKind::Fluid))
-      EXPECT_FALSE(ps.x[i] > 0.0 && ps.x[i] < 0.805 && ps.y[i] > 0.0) << i;
+      EXPECT_FALSE(ps.x[i] > 0.0 && ps.x[i] < 0.80 && ps.y[i] > 0.0) << i;
+  // A region reaching to the written face, on a lattice offset by 0.003 m: its last column
+  // (x = 0.798) would sit 0.7 l0 from the far wall and is dropped; the others stay.
+  const Scene offset = parse(kMinimal, {"wall[0].max=[0.8075, 1.0]", "fluid_region[0].min=[0.003, 0.0]",
+                                        "fluid_region[0].max=[0.8075, 0.1]"});
+  const BuiltScene c = build_scene(offset);
+  double rightmost = 0.0;
+  for (std::size_t i = 0; i < c.particles.size(); ++i)
+    if (c.particles.kind[i] == static_cast<std::uint8_t>(ParticleKind::Fluid)) rightmost = std::max(rightmost, c.particles.x[i]);
+  EXPECT_NEAR(rightmost, 0.788, 1e-12);
+  EXPECT_EQ(c.particles.count(ParticleKind::Fluid), 79u * 10u);
 }
 
 TEST(Scene, RestingColumnProbeKeys) {
@@ -562,4 +582,25 @@ TEST(Scene, WaterHeightProbeKeys) {
   expect_error(text, "probe[0].radius", "must be positive", {"probe[0].radius=0"});
   expect_error(text, "probe[0].position", "expected 2 components", {"probe[0].position=[0.1, 0.1, 0.1]"});
   expect_error(text, "probe[0].settle_time", "unknown key", {"probe[0].settle_time=0.1"});
+}
+
+TEST(Scene, WaterHeightLevelAndPressureSampleKeys) {
+  const std::string gauge = std::string(kMinimal) + "\n[[probe]]\ntype = \"water_height\"\nposition = [0.3, 0.0]\n";
+  EXPECT_FALSE(parse(gauge).probes[0].water_fraction);  // "top_particle"
+  const Scene s = parse(gauge + "level = \"water_fraction\"\nradius = 0.05\n");
+  EXPECT_TRUE(s.probes[0].water_fraction);
+  EXPECT_TRUE(parse_scene_text(resolved_scene_toml(s), "again.toml").probes[0].water_fraction);
+  expect_error(gauge, "probe[0].level", "is not one of", {"probe[0].level=\"highest\""});
+  expect_error(gauge + "level = \"water_fraction\"\n", "probe[0].radius", "at least the spacing",
+               {"probe[0].radius=0.001"});
+  // A pressure probe averages fluid and wall under MPS, the fluid alone under SPH, unless told.
+  const std::string probe = "\n[[probe]]\ntype = \"pressure\"\nposition = [0.1, 0.05]\n";
+  const std::string mps = std::string(kMinimal) + probe;
+  EXPECT_FALSE(parse(mps).probes[0].fluid_only);
+  EXPECT_TRUE(parse(mps + "sample = \"fluid\"\n").probes[0].fluid_only);
+  const Scene sph = parse(mps, {"simulation.method=\"sph\""});
+  EXPECT_TRUE(sph.probes[0].fluid_only);
+  EXPECT_TRUE(parse_scene_text(resolved_scene_toml(sph), "again.toml").probes[0].fluid_only);
+  EXPECT_FALSE(parse(mps + "sample = \"fluid_and_wall\"\n", {"simulation.method=\"sph\""}).probes[0].fluid_only);
+  expect_error(mps, "probe[0].sample", "is not one of", {"probe[0].sample=\"wall\""});
 }

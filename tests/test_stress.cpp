@@ -118,7 +118,7 @@ double fastest_of(const CaseRun& run) {
 }
 
 TEST(Stress, WithoutGravityAStillColumnStaysStill) {
-  // SPH, and MPS with the standard source of Eq. 10 (the default MPS: see the disabled test below).
+  // SPH, and MPS with the standard source of Eq. 10 (the default MPS: the test below).
   for (const auto& [what, method] : {std::pair{"sph", "simulation.method=sph"}, std::pair{"mps standard", "mps.source=standard"}}) {
     CaseRun run("stress_no_gravity", test::coarse_dam_break(0.02, full() ? 2.0 : 0.3),
                 {"fluid.gravity=[0.0, 0.0]", "simulation.speed_limit=1.0", method, "sph.sound_speed=10.0"});
@@ -128,14 +128,16 @@ TEST(Stress, WithoutGravityAStillColumnStaysStill) {
   }
 }
 
-// A known defect (docs/testing.md, "Stress tests"): the default MPS (Eq. 11) throws the still
-// column's two corner particles where its free surface meets a wall off at 0.49 m/s in its first
-// step, because the history of Eq. 11 starts with n0 for the step before t = 0 and reads
-// (n^0 - n0) / dt as a rate wherever n^0 < n0. Run with --gtest_also_run_disabled_tests.
-TEST(Stress, DISABLED_WithoutGravityTheDefaultMpsKeepsAStillColumnStill) {
-  CaseRun run("stress_no_gravity_mps", test::coarse_dam_break(0.02, 0.3), {"fluid.gravity=[0.0, 0.0]", "simulation.speed_limit=1.0"});
+// The default MPS (Eq. 11) without gravity: a defect found by this stress test (docs/testing.md)
+// threw the corner particles where the still column's free surface meets a wall off at 0.49 m/s in
+// the first step, because Eq. 11's history started with n0 for the step before t = 0 and read the
+// lattice's deficit at the surface, (n^0 - n0) / dt, as a compression rate.
+TEST(Stress, WithoutGravityTheDefaultMpsKeepsAStillColumnStill) {
+  CaseRun run("stress_no_gravity_mps", test::coarse_dam_break(0.02, full() ? 2.0 : 0.3),
+              {"fluid.gravity=[0.0, 0.0]", "simulation.speed_limit=1.0"});
+  expect_conserved_or_stopped(run, "default mps");
   ASSERT_EQ(run.code, 0);
-  EXPECT_LT(fastest_of(run), 1e-3);
+  EXPECT_LT(fastest_of(run), 1e-3) << "a fluid at rest with nothing acting on it started to move";
 }
 
 TEST(Stress, ASingleParticleFallsFreely) {

@@ -142,12 +142,15 @@ void MpsSolver::prepare() {
   measure_resting_walls();
   build_neighbors(false);
   compute_number_density();
-  // Eq. (11) history: n^0 is the initial state's own density; the step before it does not
-  // exist, and n0 stands in for it.
+  // Eq. (11) history: n^0 is the initial state's own density, and the fluid was at rest before
+  // the start, so the step before it had the same density (n^(-1) = n^0): no rate of change of n
+  // at t = 0. Putting n0 there instead reads the lattice's deficit near a free surface
+  // (n^0 < n0) as a compression rate (n^0 - n0) / dt and kicks the surface particles at the first
+  // step (docs/testing.md: 0.49 m/s at the corners of a still column without gravity).
   const std::size_t n = ps_.size();
   for (std::size_t i = 0; i < n; ++i) {
     ps_.n_prev[i] = is_dummy(ps_.kind[i]) ? s_.density_lattice.n0 : ps_.n[i];
-    ps_.n_prev2[i] = s_.density_lattice.n0;
+    ps_.n_prev2[i] = ps_.n_prev[i];
   }
 }
 

@@ -200,7 +200,7 @@ void add_ring_wall(ParticleSet& ps, const WallSpec& w, Real l0, Real depth_max, 
 // An open box: floor and side walls. Along each axis the points are the interior lattice
 // min + (i + 1/2) l0 and the layers min - (k + 1/2) l0 and max + (k + 1/2) l0 outside the faces
 // (none above the top: the box is open), so the first layer sits l0/2 outside every inner face
-// even when the box is not a whole number of spacings. The depth of a point is its largest
+// (the faces across are on the lattice: tank_on_lattice). The depth of a point is its largest
 // distance past a face (Chebyshev), which fills the corners; depth < l0 is the wall layer,
 // deeper points are dummies.
 struct AxisPoint {
@@ -215,6 +215,20 @@ std::vector<AxisPoint> axis_points(Real mn, Real mx, Real l0, int layers, bool u
   if (upper_layers)
     for (int k = 0; k < layers; ++k) points.push_back({mx + (k + 0.5) * l0, (k + 0.5) * l0});
   return points;
+}
+
+// A tank on the lattice: the upper inner faces across (x, and z in 3D) at min + n l0, n the whole
+// spacings the inner extent holds. With a width that is not a whole number of spacings the interior
+// lattice min + (i + 1/2) l0 would otherwise end up to 1.5 l0 short of the far wall's first layer:
+// a hole at the floor's corner through which a particle falls (measured: the 0.2 m column at
+// l0 = 16 mm, 12.5 spacings, lost its corner particle). The tank gets narrower by less than l0.
+WallSpec tank_on_lattice(const WallSpec& w, Real l0, int d) {
+  WallSpec t = w;
+  for (int a : {0, 2}) {
+    if (a == 2 && d != 3) continue;
+    t.max[a] = w.min[a] + lattice_count(w.max[a] - w.min[a], l0) * l0;
+  }
+  return t;
 }
 
 void add_tank(ParticleSet& ps, const WallSpec& w, Real l0, int d, int layers) {
@@ -339,7 +353,19 @@ class SceneBuild {
   // Fluid in walls and bodies: region points inside a solid or outside a container are no fluid.
   // Bodies are tested in their reference frame, at their initial pose.
   void remove_fluid_in(const WallSpec& w, const std::string& key, const BodyState* pose) {
-    if (w.shape == ShapeKind::Tank) return;
+    if (w.shape == ShapeKind::Tank) {
+      // The fluid regions lie inside the tank as written (model/scene.cpp); a point past the face
+      // the tank's walls stand at on the lattice (tank_on_lattice), closer than l0 to its first
+      // layer, is no fluid.
+      const WallSpec t = tank_on_lattice(w, l0_, d_);
+      const ParticleSet& ps = out_.particles;
+      std::vector<std::uint8_t> excluded(ps.size(), 0);
+      const Real tie = 1e-9 * l0_;
+      for (std::size_t i = 0; i < ps.size(); ++i)
+        excluded[i] = ps.x[i] > t.max[0] - 0.5 * l0_ + tie || (d_ == 3 && ps.z[i] > t.max[2] - 0.5 * l0_ + tie);
+      out_.particles.remove_flagged(excluded);
+      return;
+    }
     const ParticleSet& ps = out_.particles;
     auto reference_point = [&](std::size_t i) {
       const Vec3 p{ps.x[i], ps.y[i], ps.z[i]};
@@ -376,8 +402,9 @@ class SceneBuild {
       else add_primitive_wall(out_.particles, w, l0_, d_, depth, body);
       off_lattice_ = true;
     } else {
-      add_tank(out_.particles, w, l0_, d_, layers_);
-      out_.tanks.push_back({w.min, w.max, layers_ * l0_});
+      const WallSpec t = tank_on_lattice(w, l0_, d_);
+      add_tank(out_.particles, t, l0_, d_, layers_);
+      out_.tanks.push_back({t.min, t.max, layers_ * l0_});
     }
   }
 
