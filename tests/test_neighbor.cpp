@@ -162,3 +162,40 @@ TEST(NeighborSearch, NonFinitePositionsAreANumericalError) {
   CellList cells;
   EXPECT_THROW(cells.build(c.x.data(), c.y.data(), c.z.data(), c.size(), 0.5, 2), NumericalError);
 }
+
+TEST(NeighborSearch, SourceCellsSayWhereARadiusSearchCanFindASourcePoint) {
+  // Sources in one corner of a random 3D cloud; query points anywhere, some moved off their
+  // binned place by up to a tenth of a cell (as a wall particle between list builds): where
+  // source_near says no, a search of the cell size finds no source point, and where a source
+  // point is within the cell size, it says yes.
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<Real> u(0.0, 1.0), jitter(-0.01, 0.01);
+  Cloud c;
+  for (int i = 0; i < 2000; ++i) c.add(u(rng), u(rng), u(rng));
+  std::vector<std::uint8_t> source(c.size());
+  for (std::size_t i = 0; i < c.size(); ++i) source[i] = c.x[i] < 0.3 && c.y[i] < 0.4;
+  const Real cell = 0.1;
+  CellList cells;
+  cells.build(c.x.data(), c.y.data(), c.z.data(), c.size(), cell, 3);
+  cells.flag_source_cells(source.data());
+  std::size_t said_no = 0, said_yes = 0;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const Vec3 p{c.x[i] + jitter(rng), c.y[i] + jitter(rng), c.z[i] + jitter(rng)};
+    bool found = false;
+    cells.for_each_within(p, cell, c.x.data(), c.y.data(), c.z.data(), [&](std::uint32_t j) { found = found || source[j]; });
+    bool within = false;
+    for (std::size_t j = 0; j < c.size(); ++j) {
+      const Real dx = c.x[j] - p[0], dy = c.y[j] - p[1], dz = c.z[j] - p[2];
+      within = within || (source[j] && dx * dx + dy * dy + dz * dz < cell * cell);
+    }
+    EXPECT_EQ(found, within) << i;
+    if (cells.source_near(p)) {
+      ++said_yes;
+    } else {
+      ++said_no;
+      EXPECT_FALSE(found) << i;
+    }
+  }
+  EXPECT_GT(said_no, 1000u);  // most of the cloud is far from the corner
+  EXPECT_GT(said_yes, 100u);
+}

@@ -301,6 +301,11 @@ void MpsSolver::extrapolate_wall_velocity() {
   const std::size_t n = ps_.size();
   const auto& lap = s_.laplacian_lattice;
   const std::vector<BodyState>* states = has_bodies() ? body_states_ : nullptr;
+  // Most walls and dummies have no fluid in the cells the search below scans (the hub's interior,
+  // the casing's outer layers, the tank above the water): they skip it, with the same result.
+  scratch_flags_.resize(n);
+  for (std::size_t j = 0; j < n; ++j) scratch_flags_[j] = is_fluid(ps_.kind[j]);
+  cells_.flag_source_cells(scratch_flags_.data());
   std::visit([&](const auto& w) {
 #pragma omp parallel for schedule(static)
     for (std::size_t j = 0; j < n; ++j) {
@@ -308,9 +313,10 @@ void MpsSolver::extrapolate_wall_velocity() {
       wvy_[j] = ps_.vy[j];
       wvz_[j] = ps_.vz[j];
       if (is_fluid(ps_.kind[j])) continue;
+      const Vec3 xj{ps_.x[j], ps_.y[j], ps_.z[j]};
+      if (!cells_.source_near(xj)) continue;
       const std::int32_t b = states ? ps_.body[j] : -1;
       const BodyState* body = b >= 0 ? &(*states)[static_cast<std::size_t>(b)] : nullptr;
-      const Vec3 xj{ps_.x[j], ps_.y[j], ps_.z[j]};
       Real sw = 0.0, sx = 0.0, sy = 0.0, sz = 0.0;
       cells_.for_each_within(xj, lap.re, ps_.x.data(), ps_.y.data(), ps_.z.data(), [&](std::uint32_t f) {
         if (!is_fluid(ps_.kind[f])) return;
@@ -772,10 +778,12 @@ void MpsSolver::measure_dissipation() {
         const Real dx = ps_.x[j] - ps_.x[i], dy = ps_.y[j] - ps_.y[i], dz = ps_.z[j] - ps_.z[i];
         const Real r2 = dx * dx + dy * dy + dz * dz;
         if (r2 >= re2) continue;
+        // A fluid pair once, from its lower index (its two halves are equal).
+        if (is_fluid(ps_.kind[j]) && j < i) continue;
         const Real wij = w(std::sqrt(r2), lap.re);
         const Real ux_ = ps_.vx[j] - ps_.vx[i], uy_ = ps_.vy[j] - ps_.vy[i], uz_ = ps_.vz[j] - ps_.vz[i];
         if (is_fluid(ps_.kind[j])) {
-          sum += 0.5 * wij * (ux_ * ux_ + uy_ * uy_ + uz_ * uz_);
+          sum += wij * (ux_ * ux_ + uy_ * uy_ + uz_ * uz_);
         } else {
           const Real sx = ux[j] - ps_.vx[i], sy = uy[j] - ps_.vy[i], sz = uz[j] - ps_.vz[i];
           if (mid && ps_.body[j] >= 0) {
@@ -803,13 +811,19 @@ void MpsSolver::add_pressure_body_loads() {
   const std::size_t n = ps_.size();
   const auto& nl = neighbors_;
   const Real* p = ps_.p.data();
+  // Only fluid particles with a body wall particle in or next to their cell can have one among
+  // their neighbours (the cells and the list are binned at the same positions, r*).
+  scratch_flags_.resize(n);
+  near_flags_.resize(n);
+  for (std::size_t j = 0; j < n; ++j) scratch_flags_[j] = ps_.body[j] >= 0 && !is_dummy(ps_.kind[j]);
+  cells_.mark_near(scratch_flags_.data(), near_flags_.data());
   std::visit([&](const auto& w) {
 #pragma omp parallel
     {
       Real* sums = reactions_.thread_sums(omp_get_thread_num());
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
-      if (!is_fluid(ps_.kind[i])) continue;
+      if (!is_fluid(ps_.kind[i]) || !near_flags_[i]) continue;
       bool near_body = false;
       Real p_hat = p[i];
       for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {

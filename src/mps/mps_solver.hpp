@@ -175,6 +175,7 @@ class MpsSolver {
   // and dummies alone keep off the surface (a concave corner by the neighbour count) takes part
   // in the pressure system and keeps its row (keeps_row_by_id_).
   std::vector<std::uint8_t> moving_, near_moving_, keeps_row_by_id_;
+  std::vector<std::uint8_t> scratch_flags_, near_flags_;  // the body-load and wall-velocity passes: who is near whom
   std::vector<Real> resting_n_by_id_, resting_count_by_id_;
   std::size_t list_rows_ = 0;
   std::vector<Real> ax_, ay_, az_;  // per-particle work arrays (accelerations, gradients)

@@ -119,6 +119,31 @@ void CellList::mark_near(const std::uint8_t* source, std::uint8_t* near) {
   }
 }
 
+void CellList::flag_source_cells(const std::uint8_t* source) {
+  source_cell_.assign(cell_count(), 0);
+  for (std::size_t i = 0; i < count_; ++i)
+    if (source[i]) source_cell_[cell_of_[i]] = 1;
+}
+
+bool CellList::source_near(const Vec3& p) const {
+  if (count_ == 0) return false;
+  const std::int64_t c[3] = {cell_coord(p[0], 0), cell_coord(p[1], 1), dimension_ == 3 ? cell_coord(p[2], 2) : 0};
+  const std::int64_t reach_z = dimension_ == 3 ? 1 : 0;
+  for (std::int64_t dz = -reach_z; dz <= reach_z; ++dz) {
+    const std::int64_t cz = c[2] + dz;
+    if (cz < 0 || cz >= dims_[2]) continue;
+    for (std::int64_t dy = -1; dy <= 1; ++dy) {
+      const std::int64_t cy = c[1] + dy;
+      if (cy < 0 || cy >= dims_[1]) continue;
+      for (std::int64_t dx = -1; dx <= 1; ++dx) {
+        const std::int64_t cx = c[0] + dx;
+        if (cx >= 0 && cx < dims_[0] && source_cell_[cell_index(cx, cy, cz)]) return true;
+      }
+    }
+  }
+  return false;
+}
+
 void CellList::neighbor_list(const Real* x, const Real* y, const Real* z, Real radius, const std::uint8_t* query,
                              NeighborList& out, Real near_radius) {
   if (radius > cell_size_ * (1.0 + 1e-12))

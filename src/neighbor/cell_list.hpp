@@ -42,6 +42,12 @@ class CellList {
   // every source point within one cell size of i is among them), else 0.
   void mark_near(const std::uint8_t* source, std::uint8_t* near);
 
+  // Flags the cells that hold a point with source[j] != 0; then source_near(p) says whether any of
+  // them is p's cell or one next to it, the cells for_each_within(p, ...) scans: where it says
+  // no, for_each_within finds no source point at all.
+  void flag_source_cells(const std::uint8_t* source);
+  bool source_near(const Vec3& p) const;
+
   // Calls f(j) for every binned point within `radius` of the point p (radius <= cell size).
   template <class F>
   void for_each_within(const Vec3& p, Real radius, const Real* x, const Real* y, const Real* z, F&& f) const;
@@ -67,6 +73,7 @@ class CellList {
   std::vector<std::uint32_t> sorted_;      // particle indices sorted by cell
   std::vector<std::uint32_t> cursor_;      // counting-sort scratch
   std::vector<std::uint8_t> cell_flag_;    // mark_near scratch: cells that hold a source point
+  std::vector<std::uint8_t> source_cell_;  // flag_source_cells: cells that hold a source point
   std::size_t count_ = 0;
   std::vector<std::vector<std::uint32_t>> thread_buffers_;  // one per OpenMP thread
   std::vector<std::vector<std::uint32_t>> thread_far_;      // far part of the current row
