@@ -235,6 +235,16 @@ TEST(Probes, WaterFractionLevelIsTheWaterStandingOnTheFloorNotTheSprayAbove) {
   EXPECT_EQ(level.evaluate(dry), 0.0);
   level.position = {0.3, 0.0, 0.05};
   EXPECT_EQ(level.evaluate(ps), 0.0);
+  // Water held 1.2 l0 off the floor (as SPH's boundary particles hold it): its bottom is found
+  // within `radius`, and the level is its top; lifted 3 l0 off the floor it stands on nothing.
+  level.position = {0.05, 0.0, 0.05};
+  for (const auto& [lift, expected] : {std::pair{1.2 * l0, 0.06 + 1.2 * l0}, std::pair{3.0 * l0, 0.0}}) {
+    ParticleSet lifted;
+    for (int k = 0; k < 10; ++k)
+      for (int j = 0; j < 6; ++j)
+        for (int i = 0; i < 10; ++i) lifted.add({(i + 0.5) * l0, (j + 0.5) * l0 + lift, (k + 0.5) * l0}, ParticleKind::Fluid);
+    EXPECT_NEAR(level.evaluate(lifted), expected, 0.02 * l0) << lift;
+  }
   // 2D: a column 5 layers high (x in [0, 0.1)), the gauge in its middle reads 0.05.
   ParticleSet flat;
   for (int j = 0; j < 5; ++j)

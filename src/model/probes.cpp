@@ -86,8 +86,16 @@ Real WaterHeightProbe::fraction_level(const ParticleSet& ps) const {
     return volume * sum;
   };
   const Real foot = position[1], step = spacing / 8.0;
+  // The water's bottom: the fraction reaches 1/2 within `radius` + l0/2 of the foot (SPH's
+  // boundary particles hold the water up to about 1.5 l0 off the floor); otherwise the line is
+  // dry, and water higher up (a sheet, spray) is not standing on this floor.
   Real y = foot + 0.5 * spacing, phi = fraction_at(y);
-  if (phi < 0.5) return 0.0;  // dry, or a film thinner than a particle layer
+  const Real bottom_limit = foot + 0.5 * spacing + radius;
+  while (phi < 0.5) {
+    y += step;
+    if (y > bottom_limit + 1e-12 * spacing) return 0.0;
+    phi = fraction_at(y);
+  }
   const Real highest = near_.back().first + radius;
   while (y < highest) {
     const Real next = fraction_at(y + step);

@@ -95,12 +95,15 @@ struct PressureProbe {
 //   top particle    the highest fluid particle whose horizontal distance from the line is below
 //                   `radius`, plus l0/2 for the particle's extent; like the wave gauges of most
 //                   public codes it counts every particle above the gauge, a detached drop included;
-//   water fraction  the lowest height above the foot at which the water fraction on the line, a
-//                   Wendland C2 interpolation l0^d sum_j W(|x - x_j|) of the fluid particles with
-//                   support `radius` (its mean over a lattice is exactly 1), falls below 1/2 (first sampled at l0/2
-//                   above the foot, then every l0/8, linear between samples): the top of the water
-//                   that stands on the floor, which spray and sheets above an air gap do not reach.
-//                   At a flat surface it is the top particle's centre plus l0/2, as the other.
+//   water fraction  the top of the water standing on the floor: scanning up the line from l0/2
+//                   above the foot in steps of l0/8, the water fraction (a Wendland C2
+//                   interpolation l0^d sum_j W(|x - x_j|) of the fluid particles with support
+//                   `radius`, whose mean over a lattice is exactly 1) must reach 1/2 within
+//                   `radius` of that start (the water's bottom; SPH's boundary particles hold the
+//                   water up to about 1.5 l0 off the floor), else the line is dry; the level is
+//                   where it first falls below 1/2 again (linear between samples). Spray and sheets
+//                   above an air gap do not count. At a flat surface it is the top particle's
+//                   centre plus l0/2, as the other.
 // Both less the foot's height position[1]; 0 when no water is on the line. Column `column` [m].
 struct WaterHeightProbe {
   std::string name, column;
