@@ -127,21 +127,7 @@ void CellList::flag_source_cells(const std::uint8_t* source) {
 
 bool CellList::source_near(const Vec3& p) const {
   if (count_ == 0) return false;
-  const std::int64_t c[3] = {cell_coord(p[0], 0), cell_coord(p[1], 1), dimension_ == 3 ? cell_coord(p[2], 2) : 0};
-  const std::int64_t reach_z = dimension_ == 3 ? 1 : 0;
-  for (std::int64_t dz = -reach_z; dz <= reach_z; ++dz) {
-    const std::int64_t cz = c[2] + dz;
-    if (cz < 0 || cz >= dims_[2]) continue;
-    for (std::int64_t dy = -1; dy <= 1; ++dy) {
-      const std::int64_t cy = c[1] + dy;
-      if (cy < 0 || cy >= dims_[1]) continue;
-      for (std::int64_t dx = -1; dx <= 1; ++dx) {
-        const std::int64_t cx = c[0] + dx;
-        if (cx >= 0 && cx < dims_[0] && source_cell_[cell_index(cx, cy, cz)]) return true;
-      }
-    }
-  }
-  return false;
+  return any_cell_around(p, [&](std::size_t cell) { return source_cell_[cell] != 0; });
 }
 
 void CellList::neighbor_list(const Real* x, const Real* y, const Real* z, Real radius, const std::uint8_t* query,

@@ -59,6 +59,10 @@ class CellList {
 
  private:
   std::int64_t cell_coord(Real v, int axis) const;
+  // Calls f(cell) for p's cell and the cells next to it (within the grid) until f returns true;
+  // says whether it did.
+  template <class F>
+  bool any_cell_around(const Vec3& p, F&& f) const;
   std::size_t cell_index(std::int64_t cx, std::int64_t cy, std::int64_t cz) const {
     return static_cast<std::size_t>((cz * dims_[1] + cy) * dims_[0] + cx);
   }
@@ -80,10 +84,7 @@ class CellList {
 };
 
 template <class F>
-void CellList::for_each_within(const Vec3& p, Real radius, const Real* x, const Real* y, const Real* z,
-                               F&& f) const {
-  if (count_ == 0) return;
-  const Real r2 = radius * radius;
+bool CellList::any_cell_around(const Vec3& p, F&& f) const {
   const std::int64_t c[3] = {cell_coord(p[0], 0), cell_coord(p[1], 1), dimension_ == 3 ? cell_coord(p[2], 2) : 0};
   const std::int64_t reach_z = dimension_ == 3 ? 1 : 0;
   for (std::int64_t dz = -reach_z; dz <= reach_z; ++dz) {
@@ -94,16 +95,26 @@ void CellList::for_each_within(const Vec3& p, Real radius, const Real* x, const 
       if (cy < 0 || cy >= dims_[1]) continue;
       for (std::int64_t dx = -1; dx <= 1; ++dx) {
         const std::int64_t cx = c[0] + dx;
-        if (cx < 0 || cx >= dims_[0]) continue;
-        const std::size_t cell = cell_index(cx, cy, cz);
-        for (std::uint32_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) {
-          const std::uint32_t j = sorted_[s];
-          const Real ex = x[j] - p[0], ey = y[j] - p[1], ez = z[j] - p[2];
-          if (ex * ex + ey * ey + ez * ez < r2) f(j);
-        }
+        if (cx >= 0 && cx < dims_[0] && f(cell_index(cx, cy, cz))) return true;
       }
     }
   }
+  return false;
+}
+
+template <class F>
+void CellList::for_each_within(const Vec3& p, Real radius, const Real* x, const Real* y, const Real* z,
+                               F&& f) const {
+  if (count_ == 0) return;
+  const Real r2 = radius * radius;
+  any_cell_around(p, [&](std::size_t cell) {
+    for (std::uint32_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) {
+      const std::uint32_t j = sorted_[s];
+      const Real ex = x[j] - p[0], ey = y[j] - p[1], ez = z[j] - p[2];
+      if (ex * ex + ey * ey + ez * ez < r2) f(j);
+    }
+    return false;
+  });
 }
 
 }  // namespace ringflow
