@@ -411,7 +411,7 @@ ProbeSpec parse_probe(Reader& r, const Scene& s, const std::filesystem::path& fi
     const std::string expected = r.choice("expected", {"none", "hydrostatic"}, "none");
     p.hydrostatic = expected == "hydrostatic";
     // SPH's boundary particles carry the pressure of their own density, not the wall's: an SPH
-    // probe averages the fluid by default, as DualSPHysics' sensors do; MPS solves its wall pressure.
+    // probe averages the fluid by default; MPS solves its wall pressure, so its probes take it.
     const bool sph = s.simulation.method == Method::Sph;
     p.fluid_only = r.choice("sample", {"fluid_and_wall", "fluid"}, sph ? "fluid" : "fluid_and_wall") == "fluid";
     read_settle_time();

@@ -301,8 +301,8 @@ void MpsSolver::extrapolate_wall_velocity() {
   const std::size_t n = ps_.size();
   const auto& lap = s_.laplacian_lattice;
   const std::vector<BodyState>* states = has_bodies() ? body_states_ : nullptr;
-  // Most walls and dummies have no fluid in the cells the search below scans (the hub's interior,
-  // the casing's outer layers, the tank above the water): they skip it, with the same result.
+  // A wall or dummy particle with no fluid in the cells the search below scans (a dry hub, the
+  // tank's walls above the water) skips it, with the same result.
   scratch_flags_.resize(n);
   for (std::size_t j = 0; j < n; ++j) scratch_flags_[j] = is_fluid(ps_.kind[j]);
   cells_.flag_source_cells(scratch_flags_.data());
