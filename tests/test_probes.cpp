@@ -163,14 +163,20 @@ TEST(Probes, RestingColumnMeasuresEachParticlesPressureAgainstHydrostatics) {
   EXPECT_EQ(st.most_misfires, 1);
 }
 
+// A 3D column of fluid 10 x 6 x 10 particles at x, z in [0, 10 l0), its rows at (j + 1/2) l0 + lift.
+ParticleSet fluid_column_3d(Real l0, Real lift) {
+  ParticleSet ps;
+  for (int k = 0; k < 10; ++k)
+    for (int j = 0; j < 6; ++j)
+      for (int i = 0; i < 10; ++i) ps.add({(i + 0.5) * l0, (j + 0.5) * l0 + lift, (k + 0.5) * l0}, ParticleKind::Fluid);
+  return ps;
+}
+
 TEST(Probes, WaterHeightIsTheHighestFluidParticleNearTheGaugeLine) {
   // A 3D column 6 l0 high at x in [0, 0.1), z in [0, 0.1) (l0 = 0.01 m): a gauge at its middle reads
   // the top of the column, 0.06 m (the highest centre, 5.5 l0, plus l0/2).
   const Real l0 = 0.01;
-  ParticleSet ps;
-  for (int k = 0; k < 10; ++k)
-    for (int j = 0; j < 6; ++j)
-      for (int i = 0; i < 10; ++i) ps.add({(i + 0.5) * l0, (j + 0.5) * l0, (k + 0.5) * l0}, ParticleKind::Fluid);
+  ParticleSet ps = fluid_column_3d(l0, 0.0);
   ps.add({0.05, 0.5, 0.05}, ParticleKind::Wall);  // not fluid: ignored
   WaterHeightProbe probe;
   probe.position = {0.05, 0.0, 0.05};
@@ -200,10 +206,7 @@ TEST(Probes, WaterFractionLevelIsTheWaterStandingOnTheFloorNotTheSprayAbove) {
   // water-fraction level of a flat surface is the top particle's centre plus l0/2, as the top
   // particle gives, to the lattice's ripple of the interpolation.
   const Real l0 = 0.01;
-  ParticleSet ps;
-  for (int k = 0; k < 10; ++k)
-    for (int j = 0; j < 6; ++j)
-      for (int i = 0; i < 10; ++i) ps.add({(i + 0.5) * l0, (j + 0.5) * l0, (k + 0.5) * l0}, ParticleKind::Fluid);
+  ParticleSet ps = fluid_column_3d(l0, 0.0);
   WaterHeightProbe top, level;
   for (WaterHeightProbe* q : {&top, &level}) {
     q->position = {0.05, 0.0, 0.05};
@@ -239,11 +242,7 @@ TEST(Probes, WaterFractionLevelIsTheWaterStandingOnTheFloorNotTheSprayAbove) {
   // within `radius`, and the level is its top; lifted 3 l0 off the floor it stands on nothing.
   level.position = {0.05, 0.0, 0.05};
   for (const auto& [lift, expected] : {std::pair{1.2 * l0, 0.06 + 1.2 * l0}, std::pair{3.0 * l0, 0.0}}) {
-    ParticleSet lifted;
-    for (int k = 0; k < 10; ++k)
-      for (int j = 0; j < 6; ++j)
-        for (int i = 0; i < 10; ++i) lifted.add({(i + 0.5) * l0, (j + 0.5) * l0 + lift, (k + 0.5) * l0}, ParticleKind::Fluid);
-    EXPECT_NEAR(level.evaluate(lifted), expected, 0.02 * l0) << lift;
+    EXPECT_NEAR(level.evaluate(fluid_column_3d(l0, lift)), expected, 0.02 * l0) << lift;
   }
   // 2D: a column 5 layers high (x in [0, 0.1)), the gauge in its middle reads 0.05.
   ParticleSet flat;
