@@ -204,52 +204,80 @@ TEST(Bodies, TaylorCouetteProfileAndTorque) {
   EXPECT_NEAR(torque / exact, 1.0, 0.25);
 }
 
-TEST(Bodies, NoSlipWallTaylorCouetteAtCoarseResolution) {
-  // l0 = 3 mm, 10 particles across the gap. With the body's own velocity at its particles
-  // (wall_velocity = "body") the first fluid ring slips along the rotor and the torque is 20 %
-  // short; with the no-slip wall of Adami, Hu & Adams (2012) the ring turns with the rotor, the
-  // profile and the torque come within a few per cent, and the shaft power still balances the
-  // dissipation (a concentric case: no pressure work).
+namespace {
+// Taylor-Couette at l0 = 3 mm (10 particles across the gap) to t = 1.2 s, with `overrides`.
+struct CouetteResult {
+  double first_ring = 0.0, profile = 0.0, torque = 0.0, balance = 0.0;
+};
+CouetteResult couette_at_3mm(const std::string& name, const std::vector<std::string>& overrides) {
   const Real r1 = 0.02, r2 = 0.05, w1 = 10.0, mu = 1.0, l0 = 0.003;
   const Real a = -w1 * r1 * r1 / (r2 * r2 - r1 * r1), b = w1 * r1 * r1 * r2 * r2 / (r2 * r2 - r1 * r1);
   const auto exact_u = [&](Real r) { return a * r + b / r; };
   const double exact_torque = -4.0 * kPi * mu * b;
-  struct Result {
-    double first_ring = 0.0, profile = 0.0, torque = 0.0, balance = 0.0;
-  };
-  auto run_with = [&](const std::string& wall) {
-    CaseRun run("couette_" + wall, couette_scene(l0, 1.2, "rings"), {wall_velocity(wall)});
-    EXPECT_EQ(run.code, 0) << run.summary();
-    Result res;
-    // The first fluid ring (r < R1 + l0): its mean u_theta over A r + B / r.
-    const FrameData f = read_particle_file(run.out / "particles.h5").frames.back();
-    double sum = 0.0;
-    int count = 0;
-    for (std::size_t i = 0; i < f.size(); ++i) {
-      const Real x = f.position[3 * i], y = f.position[3 * i + 1], r = std::hypot(x, y);
-      if (f.kind[i] != 0 || r >= r1 + l0) continue;
-      sum += (-y * f.velocity[3 * i] + x * f.velocity[3 * i + 1]) / r / exact_u(r);
-      ++count;
-    }
-    res.first_ring = count ? sum / count : 0.0;
-    res.profile = profile_error(run.out / "particles.h5", exact_u, [](Real) { return 0.0; }).velocity_rms / (w1 * r1);
-    const Series s = run.series();
-    res.torque = time_mean(s, "torque_z:rotor", 0.9, 1.2) / exact_torque - 1.0;
+  CaseRun run("couette_" + name, couette_scene(l0, 1.2, "rings"), overrides);
+  EXPECT_EQ(run.code, 0) << run.summary();
+  CouetteResult res;
+  // The first fluid ring (r < R1 + l0): its mean u_theta over A r + B / r.
+  const FrameData f = read_particle_file(run.out / "particles.h5").frames.back();
+  double sum = 0.0;
+  int count = 0;
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    const Real x = f.position[3 * i], y = f.position[3 * i + 1], r = std::hypot(x, y);
+    if (f.kind[i] != 0 || r >= r1 + l0) continue;
+    sum += (-y * f.velocity[3 * i] + x * f.velocity[3 * i + 1]) / r / exact_u(r);
+    ++count;
+  }
+  res.first_ring = count ? sum / count : 0.0;
+  res.profile = profile_error(run.out / "particles.h5", exact_u, [](Real) { return 0.0; }).velocity_rms / (w1 * r1);
+  const Series s = run.series();
+  res.torque = time_mean(s, "torque_z:rotor", 0.9, 1.2) / exact_torque - 1.0;
+  if (std::count(s.names.begin(), s.names.end(), "viscous_dissipation")) {  // MPS only
     const double dke = (value_at(s, "kinetic_energy", 1.2) - value_at(s, "kinetic_energy", 0.9)) / 0.3;
     res.balance = time_mean(s, "power:rotor", 0.9, 1.2) / (time_mean(s, "viscous_dissipation", 0.9, 1.2) + dke);
-    std::printf("  %s: first ring at %.3f of A r + B / r, profile error %.2f %% of omega1 R1, torque %+.1f %%, "
-                "shaft / (dissipation + dKE/dt) %.4f\n",
-                wall.c_str(), res.first_ring, 100 * res.profile, 100 * res.torque, res.balance);
-    return res;
-  };
-  const Result body = run_with("body"), no_slip = run_with("no-slip");
+  }
+  std::printf("  %s: first ring at %.3f of A r + B / r, profile error %.2f %% of omega1 R1, torque %+.1f %%, "
+              "shaft / (dissipation + dKE/dt) %.4f\n",
+              name.c_str(), res.first_ring, 100 * res.profile, 100 * res.torque, res.balance);
+  return res;
+}
+}  // namespace
+
+TEST(Bodies, NoSlipWallTaylorCouetteAtCoarseResolution) {
+  // With the body's own velocity at its particles (wall_velocity = "body") the first fluid ring
+  // slips along the rotor and the torque is 20 % short; with the no-slip wall of Adami, Hu &
+  // Adams (2012) the ring turns with the rotor, the profile and the torque come within a few per
+  // cent, and the shaft power still balances the dissipation (a concentric case: no pressure work).
+  const CouetteResult body = couette_at_3mm("body", {wall_velocity("body")});
+  const CouetteResult no_slip = couette_at_3mm("no-slip", {wall_velocity("no-slip")});
   EXPECT_LT(body.first_ring, 0.9);  // the slip this option removes
   EXPECT_NEAR(no_slip.first_ring, 1.0, 0.03);
   EXPECT_LT(no_slip.profile, 0.5 * body.profile);
   EXPECT_LT(no_slip.profile, 0.02);
   EXPECT_LT(body.torque, -0.15);
   EXPECT_LT(std::abs(no_slip.torque), 0.05);
-  for (const Result* r : {&body, &no_slip}) EXPECT_NEAR(r->balance, 1.0, 0.02);
+  for (const CouetteResult* r : {&body, &no_slip}) EXPECT_NEAR(r->balance, 1.0, 0.02);
+}
+
+TEST(Bodies, SphNoSlipWallTaylorCouetteAtCoarseResolution) {
+  // The same with SPH ([sph] wall_velocity; the kernel as the Shepard weight): the dynamic
+  // boundary's walls slip as MPS's do (first ring at 0.80 of A r + B / r at this l0, measured);
+  // the no-slip wall removes the slip. The torque improves but stays short: the dynamic boundary
+  // particles hold the fluid off the wall, beyond the surface the extrapolation mirrors about
+  // (docs/bodies.md: Limitations).
+  const std::vector<std::string> sph{"simulation.method=\"sph\""};
+  auto with = [&](const std::string& wall) {
+    std::vector<std::string> o = sph;
+    o.push_back("sph.wall_velocity=\"" + wall + "\"");
+    return o;
+  };
+  const CouetteResult body = couette_at_3mm("sph_body", with("body"));
+  const CouetteResult no_slip = couette_at_3mm("sph_no-slip", with("no-slip"));
+  EXPECT_LT(body.first_ring, 0.9);
+  EXPECT_NEAR(no_slip.first_ring, 1.0, 0.03);
+  EXPECT_LT(no_slip.profile, 0.5 * body.profile);
+  EXPECT_LT(no_slip.profile, 0.02);
+  EXPECT_LT(body.torque, -0.2);
+  EXPECT_GT(no_slip.torque, body.torque + 0.1);
 }
 
 namespace {
@@ -504,7 +532,8 @@ TEST(Bodies, PenetrationCorrectionsAreCountedAndABurstIsAWarning) {
 
 TEST(Bodies, SphRunsAMovingBody) {
   // The same drum with SPH: dynamic boundary particles that move with the body, their velocity
-  // in the continuity equation and the viscous terms.
+  // in the continuity equation and the viscous terms; with either wall velocity of the laminar
+  // term (the no-slip one leaves rigid co-rotation alone too).
   const std::string scene = R"(
 [simulation]
 method = "sph"
@@ -519,20 +548,23 @@ gravity = [0.0, 0.0]
 [sph]
 artificial_viscosity = 0.0
 )" + kDrum;
-  CaseRun run("sph_drum", scene);
-  ASSERT_EQ(run.code, 0) << run.summary();
-  const Real omega = 2.0 * kPi, radius = 0.05;
-  const Profile e = profile_error(run.out / "particles.h5", [&](Real r) { return omega * r; }, [](Real) { return 0.0; });
-  std::printf("  u_theta error %.2f %% of omega R\n", 100 * e.velocity_rms / (omega * radius));
-  EXPECT_LT(e.velocity_rms / (omega * radius), 0.05);
-  // The loads come out of the SPH pass too: the spin-up's torque, then none once the water turns
-  // with the drum.
-  const Series s = run.series();
-  const double late = std::abs(time_mean(s, "torque_z:drum", 0.3, 0.4));
-  const double peak = std::abs(time_mean(s, "torque_z:drum", 0.02, 0.06));
-  std::printf("  drum torque %.2e during the spin-up, %.2e at the end\n", peak, late);
-  EXPECT_GT(peak, 0.0);
-  EXPECT_LT(late, 0.1 * peak);
+  for (const std::string wall : {"body", "no-slip"}) {
+    SCOPED_TRACE(wall);
+    CaseRun run("sph_drum_" + wall, scene, {"sph.wall_velocity=\"" + wall + "\""});
+    ASSERT_EQ(run.code, 0) << run.summary();
+    const Real omega = 2.0 * kPi, radius = 0.05;
+    const Profile e = profile_error(run.out / "particles.h5", [&](Real r) { return omega * r; }, [](Real) { return 0.0; });
+    std::printf("  %s: u_theta error %.2f %% of omega R\n", wall.c_str(), 100 * e.velocity_rms / (omega * radius));
+    EXPECT_LT(e.velocity_rms / (omega * radius), 0.05);
+    // The loads come out of the SPH pass too: the spin-up's torque, then none once the water
+    // turns with the drum.
+    const Series s = run.series();
+    const double late = std::abs(time_mean(s, "torque_z:drum", 0.3, 0.4));
+    const double peak = std::abs(time_mean(s, "torque_z:drum", 0.02, 0.06));
+    std::printf("  %s: drum torque %.2e during the spin-up, %.2e at the end\n", wall.c_str(), peak, late);
+    EXPECT_GT(peak, 0.0);
+    EXPECT_LT(late, 0.1 * peak);
+  }
 }
 
 TEST(Bodies, ThreeDimensionalRotationAboutATiltedAxis) {

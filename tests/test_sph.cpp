@@ -170,6 +170,74 @@ TEST(Sph, LaminarViscosityDampsShear) {
   EXPECT_LT(viscous, 0.0);
 }
 
+namespace {
+// A 2D block of fluid (10 x 6 particles, l0 = 1 cm, at rest density) over a body block (10 x 3,
+// its top row the wall layer), the fluid sheared along x, the body translating at v_body; one
+// symplectic step of the viscous SPH pass with `wall` as [sph] wall_velocity.
+struct SphShearOverBody {
+  ParticleSet ps;
+  std::vector<BodyState> states{1};
+  Real dt = 1e-5;
+  Vec3 fluid_momentum_gain{}, body_force{};
+  std::vector<std::string> stages;
+  SphShearOverBody(const std::string& wall, Vec3 v_body) {
+    const Real l0 = 0.01;
+    for (int i = 0; i < 10; ++i) {
+      for (int k = 0; k < 3; ++k) {
+        ps.add({i * l0, -(k + 0.5) * l0, 0.0}, k == 0 ? ParticleKind::Wall : ParticleKind::Dummy);
+        ps.body.back() = 0;
+        ps.vx.back() = v_body[0];
+      }
+      for (int k = 0; k < 6; ++k) {
+        ps.add({i * l0, (k + 0.5) * l0, 0.0}, ParticleKind::Fluid);
+        ps.vx.back() = 0.02 * (k + 1) + 0.003 * i;
+        ps.vy.back() = 0.001 * (i - 4.5);
+      }
+    }
+    states[0].velocity = v_body;
+    const Real m = 1000.0 * l0 * l0;
+    auto fluid_momentum = [&] {
+      Vec3 sum{};
+      for (std::size_t i = 0; i < ps.size(); ++i)
+        if (is_fluid(ps.kind[i])) sum[0] += m * ps.vx[i], sum[1] += m * ps.vy[i];
+      return sum;
+    };
+    const Vec3 before = fluid_momentum();
+    sph::SphSolver solver(pair_settings({"fluid.kinematic_viscosity=1e-3", "sph.wall_velocity=\"" + wall + "\""}), ps);
+    solver.set_body_states(states);
+    solver.prepare();
+    solver.step(dt);
+    stages = solver.pipeline().names();
+    const Vec3 after = fluid_momentum();
+    for (int a = 0; a < 2; ++a) fluid_momentum_gain[a] = after[a] - before[a];
+    const BodyReactions& r = solver.body_reactions();
+    for (std::size_t k = 0; k < r.size(); ++k) body_force[0] += r.fx[k], body_force[1] += r.fy[k];
+  }
+};
+}  // namespace
+
+TEST(Sph, NoSlipWallVelocityIsAStageAndItsLoadIsTheFluidsReaction) {
+  // As for MPS (Physics.NoSlipWallVelocityIsAStageAndItsLoadIsTheFluidsReaction): every pair
+  // term between fluid and body passes momentum without loss, the fluid's gain over the step is
+  // minus the body's load (of the half step's pass) times dt, with either wall velocity; the
+  // no-slip one puts about twice the shear on the wall layer. Symplectic: the wall velocity is
+  // extrapolated before each of the two passes.
+  const Vec3 v_body{0.01, 0.0, 0.0};
+  SphShearOverBody body("body", v_body), no_slip("no-slip", v_body);
+  EXPECT_EQ(std::count(body.stages.begin(), body.stages.end(), "wall_velocity"), 0);
+  EXPECT_EQ(no_slip.stages, (std::vector<std::string>{"neighbors", "wall_velocity", "interaction", "predictor", "neighbors",
+                                                      "wall_velocity", "interaction", "corrector"}));
+  for (const SphShearOverBody* run : {&body, &no_slip})
+    for (int a = 0; a < 2; ++a)
+      EXPECT_NEAR(run->fluid_momentum_gain[a] + run->dt * run->body_force[a], 0.0,
+                  1e-6 * std::abs(run->dt * run->body_force[0])) << a;
+  EXPECT_GT(body.body_force[0], 0.0);  // the faster fluid drags the body along +x
+  const Real ratio = no_slip.body_force[0] / body.body_force[0];
+  std::printf("  body drag %.4e N/m (body), %.4e N/m (no-slip): x %.2f\n", body.body_force[0], no_slip.body_force[0], ratio);
+  EXPECT_GT(ratio, 1.5);
+  EXPECT_LT(ratio, 3.0);
+}
+
 TEST(Sph, FourtakasDiffusionLeavesAHydrostaticDensityAlone) {
   // Two particles one above the other with the hydrostatic density difference of c0 = 20 m/s:
   // rho_below - rho_above = rho0 g l0 / c0^2. Molteni & Colagrossi's term diffuses it away;
@@ -360,8 +428,10 @@ TEST(SphPairTerms, EachTermOnItsOwn) {
   EXPECT_EQ(rate_i, 0.0);
   EXPECT_EQ(rate_j, 0.0);
   // Laminar viscosity: a shear velocity gives a force along it, opposing it; off gives none.
+  // It reads v_i - u'_j, u'_j what j shows it (a no-slip wall's u_w), not v_i - v_j.
   sph::Pair shear = p;
-  shear.dvx = 0.1, shear.dvy = 0.0, shear.vdotr = 0.0;
+  shear.dvx = 0.0, shear.dvy = 0.0, shear.vdotr = 0.0;
+  shear.wdvx = 0.1, shear.wdvy = 0.0, shear.wdvz = 0.0;
   Real fx = 0.0, fy = 0.0, fz = 0.0;
   sph::LaminarViscosity{true, 4.0 * 1e-6 * 0.064}.add(shear, fx, fy, fz);
   EXPECT_LT(fx, 0.0);

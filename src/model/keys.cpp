@@ -361,6 +361,10 @@ const std::vector<KeySpec<SphParams>>& sph_keys() {
                               "`\"symplectic\"` or `cfl` ≤ 0.1 (Verlet at CFL 0.2 blows up in the dam break, "
                               "docs/validation/sph.md)"));
     k.push_back(integer_key<S>("verlet_steps", &S::verlet_steps, 1, "Verlet: a first-order step every `verlet_steps` steps"));
+    k.push_back(choice_key<S>("wall_velocity", &S::wall_velocity,
+                              "{choices}: the velocity wall and body particles carry in the laminar term (with "
+                              "`kinematic_viscosity` > 0), as in `[mps]`: their own, or the no-slip wall of Adami, Hu & "
+                              "Adams 2012 with the kernel as weight (docs/bodies.md: Loads)"));
     return k;
   }();
   return keys;

@@ -93,6 +93,8 @@ struct SphParams {
   DiffusionTermChoice density_diffusion_term = DiffusionTermChoice::Fourtakas;
   IntegratorChoice integrator = IntegratorChoice::Symplectic;
   int verlet_steps = 40;          // Verlet: a first-order step every verlet_steps steps
+  // The velocity boundary particles show the laminar term, as [mps] wall_velocity.
+  WallVelocityChoice wall_velocity = WallVelocityChoice::Body;
   // Kernel support in units of l0 (the depth the dummy layers must reach).
   Real support_radius() const;
 };

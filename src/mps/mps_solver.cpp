@@ -281,59 +281,16 @@ void MpsSolver::restore_state(const StateArchive& archive, const std::string& pr
   list_at(lx_.data(), ly_.data(), lz_.data());
 }
 
-// The no-slip wall of Adami, Hu & Adams (2012; "A generalized wall boundary condition for smoothed
-// particle hydrodynamics", J. Comput. Phys. 231, 7057-7075): a wall particle w shows the viscous term
-//   u_w = 2 u_b - u~_w,   u~_w = sum_f w_wf u_f / sum_f w_wf        (their Eqs. 22 and 23)
-// over the fluid particles f within r_e, with the MPS weight of the Laplacian. The mean and the
-// wall velocity cancel at the wall's surface, half-way between the two, where a wall particle
-// showing u_b (a constant extension) halves the shear that the first fluid layer feels.
-// A moving body has no one u_b: its rigid motion u_b(x) = v + omega x (x - c) varies over the
-// stencil. The rule is applied to the velocity relative to that motion, which is zero on the
-// body's surface and, in rigid co-rotation, everywhere:
-//   u_w = u_b(x_w) - sum_f w_wf (u_f - u_b(x_f)) / sum_f w_wf.
-// For a wall at rest or in translation (u_b uniform) it is Adami's Eq. (22) itself; in rigid
-// co-rotation it gives u_w = u_b(x_w) (nothing to correct), where 2 u_b(x_w) - u~_w would show
-// omega x (x_w - x~_w) of spurious shear. A wall particle without fluid within r_e keeps its own
-// velocity. Static walls: u_b is the wall particle's own velocity.
-// Dummies have no neighbour list (build_neighbors): the sums walk the cell list, whose cells are
-// at least r_e plus the list's skin wide, so the pairs the fluid's rows hold are all found.
+// The no-slip wall of Adami, Hu & Adams (2012; core/no_slip_wall.hpp) with the MPS weight of the
+// Laplacian over r_e. Dummies have no neighbour list (build_neighbors): the sums walk the cell
+// list, whose cells are at least r_e plus the list's skin wide, so the pairs the fluid's rows hold
+// are all found.
 void MpsSolver::extrapolate_wall_velocity() {
-  const std::size_t n = ps_.size();
   const auto& lap = s_.laplacian_lattice;
-  const std::vector<BodyState>* states = has_bodies() ? body_states_ : nullptr;
-  // A wall or dummy particle with no fluid in the cells the search below scans (a dry hub, the
-  // tank's walls above the water) skips it, with the same result.
-  scratch_flags_.resize(n);
-  for (std::size_t j = 0; j < n; ++j) scratch_flags_[j] = is_fluid(ps_.kind[j]);
-  cells_.flag_source_cells(scratch_flags_.data());
   std::visit([&](const auto& w) {
-#pragma omp parallel for schedule(static)
-    for (std::size_t j = 0; j < n; ++j) {
-      wvx_[j] = ps_.vx[j];
-      wvy_[j] = ps_.vy[j];
-      wvz_[j] = ps_.vz[j];
-      if (is_fluid(ps_.kind[j])) continue;
-      const Vec3 xj{ps_.x[j], ps_.y[j], ps_.z[j]};
-      if (!cells_.source_near(xj)) continue;
-      const std::int32_t b = states ? ps_.body[j] : -1;
-      const BodyState* body = b >= 0 ? &(*states)[static_cast<std::size_t>(b)] : nullptr;
-      Real sw = 0.0, sx = 0.0, sy = 0.0, sz = 0.0;
-      cells_.for_each_within(xj, lap.re, ps_.x.data(), ps_.y.data(), ps_.z.data(), [&](std::uint32_t f) {
-        if (!is_fluid(ps_.kind[f])) return;
-        const Real dx = ps_.x[f] - xj[0], dy = ps_.y[f] - xj[1], dz = ps_.z[f] - xj[2];
-        const Real wf = w(std::sqrt(dx * dx + dy * dy + dz * dz), lap.re);
-        // u_b at the fluid particle: the body's rigid motion there, or the wall's own velocity.
-        const Vec3 ub = body ? body->velocity_at({ps_.x[f], ps_.y[f], ps_.z[f]}) : Vec3{ps_.vx[j], ps_.vy[j], ps_.vz[j]};
-        sw += wf;
-        sx += wf * (ps_.vx[f] - ub[0]);
-        sy += wf * (ps_.vy[f] - ub[1]);
-        sz += wf * (ps_.vz[f] - ub[2]);
-      });
-      if (sw <= 0.0) continue;
-      wvx_[j] -= sx / sw;
-      wvy_[j] -= sy / sw;
-      wvz_[j] -= sz / sw;
-    }
+    const auto weight = [&](Real r) { return w(r, lap.re); };
+    extrapolate_no_slip_velocity(ps_, cells_, lap.re, weight, has_bodies() ? body_states_ : nullptr, scratch_flags_,
+                                 wvx_.data(), wvy_.data(), wvz_.data());
   }, s_.weight);
 }
 

@@ -9,6 +9,7 @@
 
 #include "core/bodies.hpp"
 #include "core/particles.hpp"
+#include "core/no_slip_wall.hpp"
 #include "core/reactions.hpp"
 #include "core/stage.hpp"
 #include "core/state_archive.hpp"
@@ -28,9 +29,7 @@ struct StepReport {
   std::size_t list_rows = 0;     // particles with a neighbour row this step (fluid, bodies, walls near the fluid)
 };
 
-// What a wall or body particle shows the fluid's viscous term (Eq. 9): its own velocity (the
-// wall's, or the body's rigid motion), or the no-slip extrapolation of Adami, Hu & Adams (2012).
-enum class WallVelocity { Body, NoSlip };
+using ringflow::WallVelocity;  // what walls show the viscous term, Eq. (9) (core/no_slip_wall.hpp)
 
 struct MpsSettings {
   int dimension = 2;

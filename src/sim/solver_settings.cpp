@@ -60,6 +60,7 @@ sph::SphSettings sph_settings(const Scene& scene, Real expected_max_speed) {
   s.diffusion = sp.density_diffusion_term == DiffusionTermChoice::Molteni ? sph::DiffusionTerm::Molteni
                                                                          : sph::DiffusionTerm::Fourtakas;
   s.integrator = sp.integrator == IntegratorChoice::Verlet ? sph::Integrator::Verlet : sph::Integrator::Symplectic;
+  s.wall_velocity = sp.wall_velocity == WallVelocityChoice::NoSlip ? WallVelocity::NoSlip : WallVelocity::Body;
   s.verlet_steps = sp.verlet_steps;
   s.mass = s.density * std::pow(s.spacing, s.dimension);
   s.skin = sph::kSkinFraction * s.support;

@@ -17,6 +17,7 @@ struct Pair {
   Real dx, dy, dz, r2;
   Real f;                  // the kernel gradient factor at r
   Real dvx, dvy, dvz;      // v_i - v_j
+  Real wdvx, wdvy, wdvz;   // v_i - u'_j, u'_j what j shows the laminar term (v_j, or a no-slip wall's u_w)
   Real vdotr;              // (v_i - v_j) . (r_i - r_j)
   Real inv_r2e;            // 1 / (r^2 + eta^2), eta^2 = 0.01 h^2
   Real rho_i, rho_j, inv_rho_i, inv_rho_j;
@@ -66,16 +67,17 @@ struct ArtificialViscosity {
   }
 };
 
-// Laminar viscosity (Lo & Shao 2002): sum_j m 4 nu (r_ij . grad W) / ((rho_i + rho_j)(r^2 + eta^2)) v_ij.
+// Laminar viscosity (Lo & Shao 2002): sum_j m 4 nu (r_ij . grad W) / ((rho_i + rho_j)(r^2 + eta^2)) v_ij,
+// with v_j what j shows the term (a no-slip wall's u_w, core/no_slip_wall.hpp).
 struct LaminarViscosity {
   bool on;
   Real coef;  // 4 nu m
   void add(const Pair& p, Real& fx, Real& fy, Real& fz) const {
     if (!on) return;
     const Real scale = coef * p.r2 * p.f * p.inv_r2e / (p.rho_i + p.rho_j);
-    fx += scale * p.dvx;
-    fy += scale * p.dvy;
-    fz += scale * p.dvz;
+    fx += scale * p.wdvx;
+    fy += scale * p.wdvy;
+    fz += scale * p.wdvz;
   }
 };
 

@@ -37,16 +37,27 @@ void SphSolver::build_pipeline() {
     os << " (no density diffusion)";
   os << "; momentum: Tait pressure (c0 = " << s_.sound_speed << " m/s), artificial viscosity alpha = " << s_.alpha;
   os << (s_.viscosity > 0.0 ? ", laminar viscosity (Lo & Shao)" : ", no laminar viscosity") << ", gravity";
+  if (no_slip()) os << "; the laminar term's walls show the no-slip velocity";
   os << "; boundaries: wall and dummy particles as dynamic boundary particles (continuity + equation of state, "
         "fixed positions, density >= rho0)";
   const std::string interaction = os.str();
+  os.str("");
+  os << "no-slip wall velocity u_b - (Shepard mean of u - u_b over the fluid within the support, kernel "
+     << s_.kernel_name << "), Adami, Hu & Adams 2012 (core/no_slip_wall.hpp)";
+  const std::string wall_velocity = os.str();
+  // The laminar term reads the wall velocity of the state it is evaluated at.
+  const auto add_wall_velocity = [&](const std::string& text) {
+    if (no_slip()) pipeline_.add("wall_velocity", text, [this](Real) { extrapolate_wall_velocity(); });
+  };
   if (s_.integrator == Integrator::Symplectic) {
     pipeline_.add("neighbors", neighbours, [this](Real) { ensure_neighbors(true); });
+    add_wall_velocity(wall_velocity);
     pipeline_.add("interaction", interaction, [this](Real) { interaction_pass(); });
     pipeline_.add("predictor", "symplectic: half step of positions, velocities and densities",
                   [this](Real dt) { symplectic_predictor(dt); });
     pipeline_.add("neighbors", "at the half step (rebuilt only if a particle moved half the skin)",
                   [this](Real) { ensure_neighbors(false); });
+    add_wall_velocity("the same at the half step");
     pipeline_.add("interaction", "the same pass at the half step", [this](Real) { interaction_pass(); });
     pipeline_.add("corrector", "symplectic: rho^{n+1} = rho^n (2 - eps) / (2 + eps), positions and velocities",
                   [this](Real dt) { symplectic_corrector(dt); });
@@ -54,6 +65,7 @@ void SphSolver::build_pipeline() {
     os.str("");
     os << "leapfrog over two steps, a first-order step every " << s_.verlet_steps << " steps";
     pipeline_.add("neighbors", neighbours, [this](Real) { ensure_neighbors(true); });
+    add_wall_velocity(wall_velocity);
     pipeline_.add("interaction", interaction, [this](Real) { interaction_pass(); });
     pipeline_.add("verlet", os.str(), [this](Real dt) { verlet_update(dt); });
   }
@@ -89,6 +101,8 @@ void SphSolver::particles_changed() {
   const std::size_t n = ps_.size();
   for (auto* v : {&bx_, &by_, &bz_, &ax_, &ay_, &az_, &drho_, &x0_, &y0_, &z0_, &vx0_, &vy0_, &vz0_, &rho0_, &pressure_term_, &inv_rho_})
     v->resize(n);
+  if (no_slip())
+    for (auto* v : {&wvx_, &wvy_, &wvz_}) v->resize(n);
   list_valid_ = false;
 }
 
@@ -223,11 +237,88 @@ void SphSolver::update_pressure() {
 void SphSolver::interact() {
   ensure_neighbors(false);
   update_pressure();
+  if (no_slip()) extrapolate_wall_velocity();
   interaction_pass();
 }
 
 void SphSolver::interaction_pass() {
-  std::visit([&](const auto& k) { interact_with(k); }, s_.kernel);
+  std::visit([&](const auto& k) {
+    if (no_slip()) interact_with<true>(k);
+    else interact_with<false>(k);
+  }, s_.kernel);
+}
+
+// The no-slip wall (core/no_slip_wall.hpp) with the kernel W over its support. Every
+// fluid-boundary pair sits in the fluid particle's row of the pair list, so the Shepard sums are
+// gathered there and scattered to the wall particle, into each thread's accumulators (the pass
+// overwrites them next), then added in thread order: the same sums at a given thread count.
+void SphSolver::extrapolate_wall_velocity() {
+  std::visit([&](const auto& kernel) {
+    const std::size_t n = ps_.size();
+    const Real* x = ps_.x.data();
+    const Real* y = ps_.y.data();
+    const Real* z = ps_.z.data();
+    const Real* vx = ps_.vx.data();
+    const Real* vy = ps_.vy.data();
+    const Real* vz = ps_.vz.data();
+    const std::uint8_t* kind = ps_.kind.data();
+    const std::int32_t* body = ps_.body.data();
+    const std::vector<BodyState>* states = has_bodies() ? body_states_ : nullptr;
+    const auto& nl = neighbors_;
+    const Real support2 = s_.support * s_.support;
+#pragma omp parallel
+    {
+      const int threads = omp_get_num_threads(), me = omp_get_thread_num();
+#pragma omp single
+      {
+        accumulators_.resize(static_cast<std::size_t>(threads));
+        partition_rows(threads);
+      }
+      std::vector<Real>& acc = accumulators_[static_cast<std::size_t>(me)];
+      acc.assign(4 * n, 0.0);
+      Real* sw = acc.data();
+      Real* sx = sw + n;
+      Real* sy = sx + n;
+      Real* sz = sy + n;
+      for (std::size_t i = partition_[static_cast<std::size_t>(me)]; i < partition_[static_cast<std::size_t>(me) + 1]; ++i) {
+        const Vec3 xi{x[i], y[i], z[i]};
+        for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+          const std::uint32_t j = nl.indices[s];
+          if (is_fluid(kind[j])) continue;
+          const Real dx = xi[0] - x[j], dy = xi[1] - y[j], dz = xi[2] - z[j];
+          const Real r2 = dx * dx + dy * dy + dz * dz;
+          if (r2 >= support2) continue;
+          const Real w = kernel.w(std::sqrt(r2));
+          // u_b at the fluid particle: the body's rigid motion there, or the wall's own velocity.
+          const std::int32_t b = states ? body[j] : -1;
+          const Vec3 ub = b >= 0 ? (*states)[static_cast<std::size_t>(b)].velocity_at(xi) : Vec3{vx[j], vy[j], vz[j]};
+          sw[j] += w;
+          sx[j] += w * (vx[i] - ub[0]);
+          sy[j] += w * (vy[i] - ub[1]);
+          sz[j] += w * (vz[i] - ub[2]);
+        }
+      }
+#pragma omp barrier
+#pragma omp for schedule(static)
+      for (std::size_t j = 0; j < n; ++j) {
+        wvx_[j] = vx[j];
+        wvy_[j] = vy[j];
+        wvz_[j] = vz[j];
+        if (is_fluid(kind[j])) continue;
+        Real w = 0.0, ux = 0.0, uy = 0.0, uz = 0.0;
+        for (const auto& other : accumulators_) {
+          w += other[j];
+          ux += other[n + j];
+          uy += other[2 * n + j];
+          uz += other[3 * n + j];
+        }
+        if (w <= 0.0) continue;  // no fluid in reach: its own velocity
+        wvx_[j] -= ux / w;
+        wvy_[j] -= uy / w;
+        wvz_[j] -= uz / w;
+      }
+    }
+  }, s_.kernel);
 }
 
 PairTerms SphSolver::pair_terms() const {
@@ -248,7 +339,7 @@ PairTerms SphSolver::pair_terms() const {
 // pair_terms() applied in turn; both particles' sums go to the thread's own accumulators
 // (density rate, acceleration), added up afterwards in thread order: no races, no atomics, and
 // the same sums at a given thread count.
-template <class K>
+template <bool NoSlip, class K>
 void SphSolver::interact_with(const K& kernel) {
   const std::size_t n = ps_.size();
   const Real* x = ps_.x.data();
@@ -257,6 +348,10 @@ void SphSolver::interact_with(const K& kernel) {
   const Real* vx = ps_.vx.data();
   const Real* vy = ps_.vy.data();
   const Real* vz = ps_.vz.data();
+  // What each particle shows the laminar term: its velocity, or a wall's no-slip u_w.
+  const Real* wvx = NoSlip ? wvx_.data() : vx;
+  const Real* wvy = NoSlip ? wvy_.data() : vy;
+  const Real* wvz = NoSlip ? wvz_.data() : vz;
   const Real* rho = ps_.rho.data();
   const Real* pt = pressure_term_.data();
   const Real* inv_rho = inv_rho_.data();
@@ -299,6 +394,11 @@ void SphSolver::interact_with(const K& kernel) {
         p.f = kernel.f(std::sqrt(p.r2));
         p.dvx = vxi - vx[j], p.dvy = vyi - vy[j], p.dvz = vzi - vz[j];
         p.vdotr = p.dvx * p.dx + p.dvy * p.dy + p.dvz * p.dz;
+        if constexpr (NoSlip) {
+          p.wdvx = vxi - wvx[j], p.wdvy = vyi - wvy[j], p.wdvz = vzi - wvz[j];
+        } else {
+          p.wdvx = p.dvx, p.wdvy = p.dvy, p.wdvz = p.dvz;
+        }
         p.inv_r2e = 1.0 / (p.r2 + eta2);
         p.rho_i = rhoi, p.rho_j = rho[j], p.inv_rho_i = inv_rhoi, p.inv_rho_j = inv_rho[j];
         p.fluid_j = is_fluid(kind[j]);
@@ -382,11 +482,14 @@ void SphSolver::body_loads_of_pass() {
   }
 }
 
-// The laminar term's load on a body, as in MPS (MpsSolver::add_viscous_body_loads): with the
-// velocity of the body's rigid motion at the fluid particle, u_b(x_i), in place of v_j, so that
-// the grad(u)^T part of the traction is there and a rigidly co-rotating fluid exerts none. It
-// replaces the laminar part of the pass's reaction: the body's load changes by
-// -m scale (v_j - u_b(x_i)) at x_j; each thread adds into its own sums, reduced in thread order.
+// The laminar term's load on a body, as in MPS (MpsSolver::add_viscous_body_loads). The pass gave
+// body particle j the exact reaction a (v_i - u'_j) of what fluid particle i received
+// (a = -m scale > 0, u'_j = v_j or the no-slip u_w); the grad(u)^T part of the traction, which a
+// rigid body also feels, adds a (v_j - u_b(x_i)), u_b(x_i) the body's rigid motion at the fluid
+// particle: for wall_velocity = body the load becomes a (v_i - u_b(x_i)), and a rigidly
+// co-rotating fluid exerts none. With the no-slip wall the whole laminar load acts at the pair's
+// midpoint, on the wall surface that Adami's extrapolation mirrors about: the moment
+// (x_i - x_j) / 2 x f_j is added. Each thread adds into its own sums, reduced in thread order.
 template <class K>
 void SphSolver::laminar_body_loads(const K& kernel, Real lam_coef, Real eta2) {
   const auto count = static_cast<std::int64_t>(ps_.size());
@@ -399,6 +502,7 @@ void SphSolver::laminar_body_loads(const K& kernel, Real lam_coef, Real eta2) {
   const Real m = s_.mass;
   const auto& nl = neighbors_;
   const auto& states = *body_states_;
+  const bool mid = no_slip();
 #pragma omp parallel
   {
     Real* sums = reactions_.thread_sums(omp_get_thread_num());
@@ -414,8 +518,15 @@ void SphSolver::laminar_body_loads(const K& kernel, Real lam_coef, Real eta2) {
         if (r2 >= support2 || r2 <= 0.0) continue;
         const Real scale = lam_coef * r2 * kernel.f(std::sqrt(r2)) / (r2 + eta2) / (rho[i] + rho[j]);
         const Vec3 ub = states[static_cast<std::size_t>(body[j])].velocity_at(xi);
-        add_reaction(sums, reactions_.slot(j), -m * scale * (ps_.vx[j] - ub[0]), -m * scale * (ps_.vy[j] - ub[1]),
-                     -m * scale * (ps_.vz[j] - ub[2]));
+        const Real a = -m * scale;
+        const std::int32_t k = reactions_.slot(j);
+        add_reaction(sums, k, a * (ps_.vx[j] - ub[0]), a * (ps_.vy[j] - ub[1]), a * (ps_.vz[j] - ub[2]));
+        if (mid) {
+          const Real fx = a * (ps_.vx[i] - wvx_[j] + ps_.vx[j] - ub[0]);
+          const Real fy = a * (ps_.vy[i] - wvy_[j] + ps_.vy[j] - ub[1]);
+          const Real fz = a * (ps_.vz[i] - wvz_[j] + ps_.vz[j] - ub[2]);
+          add_moment(sums, k, 0.5 * (dy * fz - dz * fy), 0.5 * (dz * fx - dx * fz), 0.5 * (dx * fy - dy * fx));
+        }
       }
     }
   }

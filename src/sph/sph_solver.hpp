@@ -5,11 +5,13 @@
 //   viscosity] and gravity -> integrator (symplectic: two passes a step; Verlet: one).
 // Boundaries: the MPS wall and dummy particles, as dynamic boundary particles (Crespo et al.
 // 2007): their density follows the continuity equation, their pressure the equation of state,
-// their positions are fixed.
+// their positions are fixed. In the laminar term they show their own velocity, or with
+// wall_velocity = NoSlip the no-slip extrapolation of Adami et al. 2012 (core/no_slip_wall.hpp).
 #include <string>
 #include <vector>
 
 #include "core/bodies.hpp"
+#include "core/no_slip_wall.hpp"
 #include "core/particles.hpp"
 #include "core/reactions.hpp"
 #include "core/stage.hpp"
@@ -30,6 +32,7 @@ struct SphSettings {
   Real spacing = 0.0;
   Real density = 1000.0;   // rho0
   Real viscosity = 0.0;    // laminar kinematic viscosity; 0 = no laminar term
+  WallVelocity wall_velocity = WallVelocity::Body;  // what boundary particles show the laminar term
   Vec3 gravity{};
   std::string kernel_name = "wendland-c2";
   kernels::SphKernel kernel = kernels::SphWendlandC2(1.0, 2);
@@ -101,8 +104,11 @@ class SphSolver {
   void symplectic_corrector(Real dt);
   void verlet_update(Real dt);
   void interaction_pass();
+  // The laminar term needs the no-slip wall velocity (wall_velocity = NoSlip with viscosity).
+  bool no_slip() const { return s_.wall_velocity == WallVelocity::NoSlip && s_.viscosity > 0.0; }
+  void extrapolate_wall_velocity();
   PairTerms pair_terms() const;
-  template <class K>
+  template <bool NoSlip, class K>
   void interact_with(const K& kernel);
   void reduce_accumulators(Real& a_max2);
   void body_loads_of_pass();
@@ -125,6 +131,7 @@ class SphSolver {
   std::vector<Real> x0_, y0_, z0_, vx0_, vy0_, vz0_, rho0_;  // symplectic: the state at the step start
   std::vector<Real> pressure_term_;  // p / rho^2
   std::vector<Real> inv_rho_;
+  std::vector<Real> wvx_, wvy_, wvz_;  // no-slip: the velocity each particle shows the laminar term
   Real a_max_ = 0.0, mu_max_ = 0.0;
   const std::vector<BodyState>* body_states_ = nullptr;
   ReactionBuffer reactions_;  // the fluid's force on each body particle (core/reactions.hpp)
