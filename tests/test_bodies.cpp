@@ -259,16 +259,13 @@ TEST(Bodies, NoSlipWallTaylorCouetteAtCoarseResolution) {
 }
 
 TEST(Bodies, SphNoSlipWallTaylorCouetteAtCoarseResolution) {
-  // The same with SPH ([sph] wall_velocity; the kernel as the Shepard weight): the dynamic
-  // boundary's walls slip as MPS's do (first ring at 0.80 of A r + B / r at this l0, measured);
-  // the no-slip wall removes the slip. The torque improves but stays short: the dynamic boundary
-  // particles hold the fluid off the wall, beyond the surface the extrapolation mirrors about
-  // (docs/bodies.md: Limitations).
-  const std::vector<std::string> sph{"simulation.method=\"sph\""};
+  // The same with SPH ([sph] wall_velocity; the kernel as the Shepard weight), at c0 = 10 m/s as
+  // cases/taylor_couette_2d.toml (Mach 0.02: at the automatic 1.9 m/s the water compresses and
+  // draws off the rotor, docs/bodies.md). The dynamic boundary's walls slip as MPS's do; the
+  // no-slip wall removes the slip, and the torque comes within 5 % (the rest is the Lo & Shao
+  // Laplacian's normalisation on the lattice at h = 1.3 l0, 1.925 for 2).
   auto with = [&](const std::string& wall) {
-    std::vector<std::string> o = sph;
-    o.push_back("sph.wall_velocity=\"" + wall + "\"");
-    return o;
+    return std::vector<std::string>{"simulation.method=\"sph\"", "sph.sound_speed=10", "sph.wall_velocity=\"" + wall + "\""};
   };
   const CouetteResult body = couette_at_3mm("sph_body", with("body"));
   const CouetteResult no_slip = couette_at_3mm("sph_no-slip", with("no-slip"));
@@ -276,8 +273,8 @@ TEST(Bodies, SphNoSlipWallTaylorCouetteAtCoarseResolution) {
   EXPECT_NEAR(no_slip.first_ring, 1.0, 0.03);
   EXPECT_LT(no_slip.profile, 0.5 * body.profile);
   EXPECT_LT(no_slip.profile, 0.02);
-  EXPECT_LT(body.torque, -0.2);
-  EXPECT_GT(no_slip.torque, body.torque + 0.1);
+  EXPECT_LT(body.torque, -0.15);
+  EXPECT_LT(std::abs(no_slip.torque), 0.05);
 }
 
 namespace {

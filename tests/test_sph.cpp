@@ -224,9 +224,9 @@ TEST(Sph, NoSlipWallVelocityIsAStageAndItsLoadIsTheFluidsReaction) {
   // extrapolated before each of the two passes.
   const Vec3 v_body{0.01, 0.0, 0.0};
   SphShearOverBody body("body", v_body), no_slip("no-slip", v_body);
-  EXPECT_EQ(std::count(body.stages.begin(), body.stages.end(), "wall_velocity"), 0);
-  EXPECT_EQ(no_slip.stages, (std::vector<std::string>{"neighbors", "wall_velocity", "interaction", "predictor", "neighbors",
-                                                      "wall_velocity", "interaction", "corrector"}));
+  EXPECT_EQ(std::count(body.stages.begin(), body.stages.end(), "walls"), 0);
+  EXPECT_EQ(no_slip.stages, (std::vector<std::string>{"neighbors", "walls", "interaction", "predictor", "neighbors",
+                                                      "walls", "interaction", "corrector"}));
   for (const SphShearOverBody* run : {&body, &no_slip})
     for (int a = 0; a < 2; ++a)
       EXPECT_NEAR(run->fluid_momentum_gain[a] + run->dt * run->body_force[a], 0.0,
@@ -236,6 +236,85 @@ TEST(Sph, NoSlipWallVelocityIsAStageAndItsLoadIsTheFluidsReaction) {
   std::printf("  body drag %.4e N/m (body), %.4e N/m (no-slip): x %.2f\n", body.body_force[0], no_slip.body_force[0], ratio);
   EXPECT_GT(ratio, 1.5);
   EXPECT_LT(ratio, 3.0);
+}
+
+namespace {
+// A 2D fluid block (10 x 8 particles, l0 = 1 cm) resting at hydrostatic density (prepare()) on a
+// wall block of 10 x 3 (the wall layer and two dummy rows), optionally a body turning at omega
+// about `center`; one interact() with [sph] boundary = "adami". Returns the wall pressures by
+// particle and the particles.
+struct AdamiWalls {
+  ParticleSet ps;
+  std::vector<BodyState> states{1};
+  sph::SphSettings settings;
+  AdamiWalls(bool turning, Vec3 center, Real omega) {
+    const Real l0 = 0.01;
+    for (int i = 0; i < 10; ++i) {
+      for (int k = 0; k < 3; ++k) {
+        ps.add({i * l0, -(k + 0.5) * l0, 0.0}, k == 0 ? ParticleKind::Wall : ParticleKind::Dummy);
+        if (turning) ps.body.back() = 0;
+      }
+      for (int k = 0; k < 8; ++k) ps.add({i * l0, (k + 0.5) * l0, 0.0}, ParticleKind::Fluid);
+    }
+    settings = pair_settings({"fluid.gravity=[0.0, -9.8]", "sph.boundary=\"adami\""});
+    sph::SphSolver solver(settings, ps);
+    states[0].center = center;
+    states[0].angular_velocity = {0.0, 0.0, omega};
+    if (turning) solver.set_body_states(states);
+    solver.prepare();
+    solver.interact();
+  }
+};
+}  // namespace
+
+TEST(Sph, AdamiWallPressureExtrapolatesTheFluidsWithGravityAndTheWallsAcceleration) {
+  // Adami, Hu & Adams (2012), Eq. 27: p_w = (sum_f p_f W + (g - a_w) . sum_f rho_f (x_w - x_f) W)
+  // / sum_f W. Under a fluid at rest in hydrostatic balance it is the hydrostatic pressure
+  // continued into the wall, rho0 g (H - y_w) (H = 8 l0; the fluid's Tait densities exceed rho0
+  // by up to 0.2 % at c0 = 20 m/s, which the gravity term carries: measured within 0.05 % of
+  // rho0 g H); a wall particle out of the fluid's reach (the third
+  // row, 3 l0 below the first fluid row, the support 2.6 l0) gets p = 0 and rho0.
+  const Real l0 = 0.01, rho0 = 1000.0, g = 9.8, depth = 0.08;
+  AdamiWalls rest(false, {}, 0.0);
+  int checked = 0;
+  for (std::size_t j = 0; j < rest.ps.size(); ++j) {
+    if (is_fluid(rest.ps.kind[j])) continue;
+    const Real y = rest.ps.y[j];
+    if (y < -2.0 * l0) {
+      EXPECT_EQ(rest.ps.p[j], 0.0);
+      EXPECT_EQ(rest.ps.rho[j], rho0);
+      continue;
+    }
+    EXPECT_NEAR(rest.ps.p[j], rho0 * g * (depth - y), 1e-3 * rho0 * g * depth) << "y = " << y;
+    // Its density follows from the Tait equation.
+    EXPECT_NEAR(rest.ps.p[j], rest.settings.tait_b * (std::pow(rest.ps.rho[j] / rho0, 7.0) - 1.0), 1e-9 * rho0 * g * depth);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 20);
+  // A turning body: a_w = omega x (omega x (x_w - c)), here omega^2 (c - x_w) (centre above the
+  // block: an extra 4-5 m/s^2 pressing the wall), against the sum evaluated directly.
+  const Vec3 c{0.05, 1.0, 0.0};
+  const Real omega = 2.0;
+  AdamiWalls turning(true, c, omega);
+  const auto kernel = rest.settings.kernel;
+  checked = 0;
+  for (std::size_t j = 0; j < turning.ps.size(); ++j) {
+    if (is_fluid(turning.ps.kind[j]) || turning.ps.y[j] < -2.0 * l0) continue;
+    const Real ax = omega * omega * (c[0] - turning.ps.x[j]), ay = omega * omega * (c[1] - turning.ps.y[j]);
+    Real sw = 0.0, sp = 0.0;
+    for (std::size_t f = 0; f < turning.ps.size(); ++f) {
+      if (!is_fluid(turning.ps.kind[f])) continue;
+      const Real dx = turning.ps.x[j] - turning.ps.x[f], dy = turning.ps.y[j] - turning.ps.y[f];
+      const Real w = std::visit([&](const auto& k) { return k.w(std::hypot(dx, dy)); }, kernel);
+      sw += w;
+      sp += w * (turning.ps.p[f] + turning.ps.rho[f] * ((0.0 - ax) * dx + (-g - ay) * dy));
+    }
+    ASSERT_GT(sw, 0.0);
+    EXPECT_NEAR(turning.ps.p[j], sp / sw, 1e-9 * rho0 * g * depth);
+    EXPECT_GT(turning.ps.p[j], rho0 * g * (depth - turning.ps.y[j]) * 1.001);  // pressed harder than at rest
+    ++checked;
+  }
+  EXPECT_EQ(checked, 20);
 }
 
 TEST(Sph, FourtakasDiffusionLeavesAHydrostaticDensityAlone) {
@@ -300,20 +379,42 @@ INSTANTIATE_TEST_SUITE_P(KernelsAndIntegrators, SphDamBreak,
                                             ::testing::Values("symplectic", "verlet")));
 
 TEST(Sph, RestingColumnStaysAtRestWithHydrostaticPressure) {
-  // 0.1 x 0.2 m at l0 = 0.01 m for 0.5 s, both diffusion terms: the bottom probe against
-  // rho g (H - y); the column neither drifts nor boils.
-  for (const char* term : {"fourtakas", "molteni"}) {
-    const std::string text = replace_once(
-        replace_once(replace_once(coarse_sph_dam_break(0.5, std::string("density_diffusion_term = \"") + term + "\"\n"),
-                                  "spacing = 0.02", "spacing = 0.01"),
-                     "max = [0.2, 0.4]", "max = [0.1, 0.2]"),
-        "max = [0.8, 1.0]", "max = [0.1, 0.3]");
-    CaseRun run(std::string("sph_rest_") + term, replace_once(text, "position = [0.1, 0.03]", "position = [0.05, 0.03]"));
+  // 0.1 x 0.2 m at l0 = 0.01 m for 0.5 s, both diffusion terms and both boundaries: the bottom
+  // probe against rho g (H - y); the column neither drifts nor boils.
+  for (const char* term : {"fourtakas", "molteni"})
+    for (const char* boundary : {"dynamic", "adami"}) {
+      const std::string sph = std::string("density_diffusion_term = \"") + term + "\"\nboundary = \"" + boundary + "\"\n";
+      const std::string text = replace_once(
+          replace_once(replace_once(coarse_sph_dam_break(0.5, sph), "spacing = 0.02", "spacing = 0.01"), "max = [0.2, 0.4]",
+                       "max = [0.1, 0.2]"),
+          "max = [0.8, 1.0]", "max = [0.1, 0.3]");
+      CaseRun run(std::string("sph_rest_") + term + "_" + boundary,
+                  replace_once(text, "position = [0.1, 0.03]", "position = [0.05, 0.03]"));
+      ASSERT_EQ(run.code, 0) << run.summary();
+      const auto s = run.series();
+      const double bottom = s.mean("pressure:bottom", 0.25, 0.5) / (1000 * 9.8 * (0.2 - 0.03)) - 1.0;
+      const double speed = s.mean("max_speed", 0.25, 0.5);
+      std::printf("  %s, %s: bottom probe %+.3f of rho g (H - y), largest speed %.4f m/s\n", term, boundary, bottom, speed);
+      EXPECT_NEAR(bottom, 0.0, 0.06) << term << " " << boundary;
+      EXPECT_LT(speed, 0.05 * std::sqrt(9.8 * 0.2)) << term << " " << boundary;
+    }
+}
+
+TEST(Sph, AdamiBoundaryDamBreakFollowsMartinMoyceAndWallsHold) {
+  // The coarse dam break of SphDamBreak with the extrapolated wall pressure, both integrators:
+  // the walls hold without the dynamic boundary's density rise.
+  for (const char* integrator : {"symplectic", "verlet"}) {
+    CaseRun run(std::string("sph_adami_") + integrator,
+                coarse_sph_dam_break(0.3, std::string("boundary = \"adami\"\nintegrator = \"") + integrator + "\"\n"));
     ASSERT_EQ(run.code, 0) << run.summary();
-    const auto s = run.series();
-    // Measured: +0.021 (Fourtakas) and +0.018 (Molteni) rho g H; largest speed 0.034 m/s.
-    EXPECT_NEAR(s.mean("pressure:bottom", 0.25, 0.5), 1000 * 9.8 * (0.2 - 0.03), 0.05 * 1000 * 9.8 * 0.2) << term;
-    EXPECT_LT(s.mean("max_speed", 0.25, 0.5), 0.05 * std::sqrt(9.8 * 0.2)) << term;
+    std::printf("  %s: front RMS %.3f against Martin & Moyce\n", integrator, run.summary_number("martin_moyce_rms"));
+    EXPECT_GE(run.summary_number("martin_moyce_points"), 12.0);
+    EXPECT_LT(run.summary_number("martin_moyce_rms"), 0.1) << run.summary();
+    EXPECT_EQ(run.summary_number("wall_penetrations"), 0.0);
+    EXPECT_EQ(run.summary_number("lost_particles"), 0.0);
+    const double bottom = run.series().mean("pressure:bottom", 0.0, 0.3);
+    EXPECT_GT(bottom, 0.0);
+    EXPECT_LT(bottom, 1000 * 9.8 * 0.4);
   }
 }
 
@@ -332,6 +433,19 @@ TEST(Sph, OptionsReachTheSolver) {
   // Verlet: one interaction a step; the symplectic scheme's two passes and half-step stages are
   // not built.
   EXPECT_EQ(solver.pipeline().names(), (std::vector<std::string>{"neighbors", "interaction", "verlet"}));
+  EXPECT_EQ(s.boundary, sph::Boundary::Dynamic);
+  EXPECT_EQ(s.wall_velocity, WallVelocity::Body);
+  // The extrapolated boundary adds the "walls" stage before the pass; so does the no-slip wall,
+  // with viscosity only (without, the laminar term it serves is not built).
+  const auto adami = sph_settings(parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml",
+                                                   {"sph.integrator=verlet", "sph.boundary=adami"}), 2.8);
+  EXPECT_EQ(adami.boundary, sph::Boundary::Adami);
+  EXPECT_EQ(sph::SphSolver(adami, ps).pipeline().names(), (std::vector<std::string>{"neighbors", "walls", "interaction", "verlet"}));
+  const auto inviscid = sph_settings(parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml",
+                                                      {"sph.integrator=verlet", "sph.wall_velocity=no-slip"}), 2.8);
+  EXPECT_EQ(inviscid.wall_velocity, WallVelocity::NoSlip);
+  EXPECT_EQ(sph::SphSolver(inviscid, ps).pipeline().names(), (std::vector<std::string>{"neighbors", "interaction", "verlet"}));
+  EXPECT_THROW(parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml", {"sph.boundary=mirror"}), InputError);
   // The automatic sound speed: 10 x the expected maximum speed.
   const auto automatic = sph_settings(parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml"), 2.8);
   EXPECT_DOUBLE_EQ(automatic.sound_speed, 28.0);

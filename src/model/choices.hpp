@@ -20,6 +20,7 @@ enum class IntegratorChoice { Symplectic, Verlet };
 enum class GradientChoice { Minimum, Corrected, CorrectedMinimum };
 enum class SurfacePressureChoice { Zero, Extrapolated };
 enum class WallVelocityChoice { Body, NoSlip };
+enum class SphBoundaryChoice { Dynamic, Adami };
 enum class LengthUnit { Metre, Centimetre, Millimetre, Inch };
 
 template <class E>
@@ -62,6 +63,12 @@ template <>
 struct ChoiceNames<WallVelocityChoice> {
   static constexpr std::array names{std::pair{WallVelocityChoice::Body, "body"},
                                     std::pair{WallVelocityChoice::NoSlip, "no-slip"}};
+};
+
+template <>
+struct ChoiceNames<SphBoundaryChoice> {
+  static constexpr std::array names{std::pair{SphBoundaryChoice::Dynamic, "dynamic"},
+                                    std::pair{SphBoundaryChoice::Adami, "adami"}};
 };
 
 template <>

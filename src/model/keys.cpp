@@ -365,6 +365,11 @@ const std::vector<KeySpec<SphParams>>& sph_keys() {
                               "{choices}: the velocity wall and body particles carry in the laminar term (with "
                               "`kinematic_viscosity` > 0), as in `[mps]`: their own, or the no-slip wall of Adami, Hu & "
                               "Adams 2012 with the kernel as weight (docs/bodies.md: Loads)"));
+    k.push_back(choice_key<S>("boundary", &S::boundary,
+                              "{choices}: the pressure of the wall, dummy and body particles: from their own density, "
+                              "which follows the continuity equation (dynamic boundary particles, Crespo et al. 2007; "
+                              "they hold the fluid about 1–1.5 l0 off the wall), or extrapolated from the fluid with "
+                              "gravity and the wall's acceleration (Adami, Hu & Adams 2012, Eq. 27; docs/theory.md)"));
     return k;
   }();
   return keys;

@@ -95,6 +95,7 @@ struct SphParams {
   int verlet_steps = 40;          // Verlet: a first-order step every verlet_steps steps
   // The velocity boundary particles show the laminar term, as [mps] wall_velocity.
   WallVelocityChoice wall_velocity = WallVelocityChoice::Body;
+  SphBoundaryChoice boundary = SphBoundaryChoice::Dynamic;  // the boundary particles' pressure
   // Kernel support in units of l0 (the depth the dummy layers must reach).
   Real support_radius() const;
 };

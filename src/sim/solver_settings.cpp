@@ -61,6 +61,7 @@ sph::SphSettings sph_settings(const Scene& scene, Real expected_max_speed) {
                                                                          : sph::DiffusionTerm::Fourtakas;
   s.integrator = sp.integrator == IntegratorChoice::Verlet ? sph::Integrator::Verlet : sph::Integrator::Symplectic;
   s.wall_velocity = sp.wall_velocity == WallVelocityChoice::NoSlip ? WallVelocity::NoSlip : WallVelocity::Body;
+  s.boundary = sp.boundary == SphBoundaryChoice::Adami ? sph::Boundary::Adami : sph::Boundary::Dynamic;
   s.verlet_steps = sp.verlet_steps;
   s.mass = s.density * std::pow(s.spacing, s.dimension);
   s.skin = sph::kSkinFraction * s.support;

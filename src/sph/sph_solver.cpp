@@ -38,26 +38,32 @@ void SphSolver::build_pipeline() {
   os << "; momentum: Tait pressure (c0 = " << s_.sound_speed << " m/s), artificial viscosity alpha = " << s_.alpha;
   os << (s_.viscosity > 0.0 ? ", laminar viscosity (Lo & Shao)" : ", no laminar viscosity") << ", gravity";
   if (no_slip()) os << "; the laminar term's walls show the no-slip velocity";
-  os << "; boundaries: wall and dummy particles as dynamic boundary particles (continuity + equation of state, "
-        "fixed positions, density >= rho0)";
+  if (adami())
+    os << "; boundaries: wall and dummy particles with the pressure extrapolated from the fluid (Adami et al. 2012), "
+          "fixed positions";
+  else
+    os << "; boundaries: wall and dummy particles as dynamic boundary particles (continuity + equation of state, "
+          "fixed positions, density >= rho0)";
   const std::string interaction = os.str();
   os.str("");
-  os << "no-slip wall velocity u_b - (Shepard mean of u - u_b over the fluid within the support, kernel "
-     << s_.kernel_name << "), Adami, Hu & Adams 2012 (core/no_slip_wall.hpp)";
-  const std::string wall_velocity = os.str();
-  // The laminar term reads the wall velocity of the state it is evaluated at.
-  const auto add_wall_velocity = [&](const std::string& text) {
-    if (no_slip()) pipeline_.add("wall_velocity", text, [this](Real) { extrapolate_wall_velocity(); });
+  os << "from the fluid within the kernel support (Shepard weights W, Adami, Hu & Adams 2012):";
+  if (adami()) os << " the pressure (Eq. 27, p >= 0) and its density by the equation of state";
+  if (adami() && no_slip()) os << ";";
+  if (no_slip()) os << " the no-slip velocity u_b - (mean of u - u_b) for the laminar term (core/no_slip_wall.hpp)";
+  const std::string walls = os.str();
+  // The pass reads the wall values of the state it is evaluated at.
+  const auto add_walls = [&](const std::string& text) {
+    if (no_slip() || adami()) pipeline_.add("walls", text, [this](Real) { extrapolate_walls(); });
   };
   if (s_.integrator == Integrator::Symplectic) {
     pipeline_.add("neighbors", neighbours, [this](Real) { ensure_neighbors(true); });
-    add_wall_velocity(wall_velocity);
+    add_walls(walls);
     pipeline_.add("interaction", interaction, [this](Real) { interaction_pass(); });
     pipeline_.add("predictor", "symplectic: half step of positions, velocities and densities",
                   [this](Real dt) { symplectic_predictor(dt); });
     pipeline_.add("neighbors", "at the half step (rebuilt only if a particle moved half the skin)",
                   [this](Real) { ensure_neighbors(false); });
-    add_wall_velocity("the same at the half step");
+    add_walls("the same at the half step");
     pipeline_.add("interaction", "the same pass at the half step", [this](Real) { interaction_pass(); });
     pipeline_.add("corrector", "symplectic: rho^{n+1} = rho^n (2 - eps) / (2 + eps), positions and velocities",
                   [this](Real dt) { symplectic_corrector(dt); });
@@ -65,7 +71,7 @@ void SphSolver::build_pipeline() {
     os.str("");
     os << "leapfrog over two steps, a first-order step every " << s_.verlet_steps << " steps";
     pipeline_.add("neighbors", neighbours, [this](Real) { ensure_neighbors(true); });
-    add_wall_velocity(wall_velocity);
+    add_walls(walls);
     pipeline_.add("interaction", interaction, [this](Real) { interaction_pass(); });
     pipeline_.add("verlet", os.str(), [this](Real dt) { verlet_update(dt); });
   }
@@ -237,7 +243,7 @@ void SphSolver::update_pressure() {
 void SphSolver::interact() {
   ensure_neighbors(false);
   update_pressure();
-  if (no_slip()) extrapolate_wall_velocity();
+  if (no_slip() || adami()) extrapolate_walls();
   interaction_pass();
 }
 
@@ -248,11 +254,21 @@ void SphSolver::interaction_pass() {
   }, s_.kernel);
 }
 
-// The no-slip wall (core/no_slip_wall.hpp) with the kernel W over its support. Every
-// fluid-boundary pair sits in the fluid particle's row of the pair list, so the Shepard sums are
-// gathered there and scattered to the wall particle, into each thread's accumulators (the pass
-// overwrites them next), then added in thread order: the same sums at a given thread count.
-void SphSolver::extrapolate_wall_velocity() {
+// The boundary particles' values from the fluid, with the kernel W as the Shepard weight over
+// its support (Adami, Hu & Adams 2012):
+//   no-slip velocity (core/no_slip_wall.hpp):  u_w = u_b(x_w) - sum_f W_wf (u_f - u_b(x_f)) / sum_f W_wf;
+//   pressure (their Eq. 27):  p_w = (sum_f p_f W_wf + (g - a_w) . sum_f rho_f (x_w - x_f) W_wf) / sum_f W_wf,
+// a_w the wall particle's acceleration (a body's centripetal omega x (omega x (x_w - c)); the
+// angular and linear accelerations of a body are left out), and rho_w from p_w by the Tait
+// equation. The wall keeps p_w >= 0 as the dynamic boundary keeps rho >= rho0: a wall never pulls
+// the fluid towards itself. A boundary particle without fluid in reach keeps its velocity and
+// gets p = 0, rho = rho0. Every fluid-boundary pair sits in the fluid particle's row of the pair
+// list, so the sums are gathered there and scattered to the wall particle, into each thread's
+// accumulators (the pass overwrites them next), then added in thread order: the same sums at a
+// given thread count.
+void SphSolver::extrapolate_walls() {
+  constexpr std::size_t kSums = 8;  // W, W (u - u_b) [3], W p, W rho (x_w - x_f) [3]
+  const bool velocity = no_slip(), pressure = adami();
   std::visit([&](const auto& kernel) {
     const std::size_t n = ps_.size();
     const Real* x = ps_.x.data();
@@ -275,13 +291,12 @@ void SphSolver::extrapolate_wall_velocity() {
         partition_rows(threads);
       }
       std::vector<Real>& acc = accumulators_[static_cast<std::size_t>(me)];
-      acc.assign(4 * n, 0.0);
-      Real* sw = acc.data();
-      Real* sx = sw + n;
-      Real* sy = sx + n;
-      Real* sz = sy + n;
+      acc.assign(kSums * n, 0.0);
+      Real* sum[kSums];
+      for (std::size_t k = 0; k < kSums; ++k) sum[k] = acc.data() + k * n;
       for (std::size_t i = partition_[static_cast<std::size_t>(me)]; i < partition_[static_cast<std::size_t>(me) + 1]; ++i) {
         const Vec3 xi{x[i], y[i], z[i]};
+        const Real pi = ps_.p[i], rhoi = ps_.rho[i];
         for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
           const std::uint32_t j = nl.indices[s];
           if (is_fluid(kind[j])) continue;
@@ -289,33 +304,64 @@ void SphSolver::extrapolate_wall_velocity() {
           const Real r2 = dx * dx + dy * dy + dz * dz;
           if (r2 >= support2) continue;
           const Real w = kernel.w(std::sqrt(r2));
-          // u_b at the fluid particle: the body's rigid motion there, or the wall's own velocity.
-          const std::int32_t b = states ? body[j] : -1;
-          const Vec3 ub = b >= 0 ? (*states)[static_cast<std::size_t>(b)].velocity_at(xi) : Vec3{vx[j], vy[j], vz[j]};
-          sw[j] += w;
-          sx[j] += w * (vx[i] - ub[0]);
-          sy[j] += w * (vy[i] - ub[1]);
-          sz[j] += w * (vz[i] - ub[2]);
+          sum[0][j] += w;
+          if (velocity) {
+            // u_b at the fluid particle: the body's rigid motion there, or the wall's own velocity.
+            const std::int32_t b = states ? body[j] : -1;
+            const Vec3 ub = b >= 0 ? (*states)[static_cast<std::size_t>(b)].velocity_at(xi) : Vec3{vx[j], vy[j], vz[j]};
+            sum[1][j] += w * (vx[i] - ub[0]);
+            sum[2][j] += w * (vy[i] - ub[1]);
+            sum[3][j] += w * (vz[i] - ub[2]);
+          }
+          if (pressure) {
+            sum[4][j] += w * pi;
+            const Real wr = -w * rhoi;  // x_w - x_f = -(dx, dy, dz)
+            sum[5][j] += wr * dx;
+            sum[6][j] += wr * dy;
+            sum[7][j] += wr * dz;
+          }
         }
       }
 #pragma omp barrier
+      const Real rho0 = s_.density, inv_b = 1.0 / s_.tait_b;
+      const Vec3 g = s_.gravity;
 #pragma omp for schedule(static)
       for (std::size_t j = 0; j < n; ++j) {
-        wvx_[j] = vx[j];
-        wvy_[j] = vy[j];
-        wvz_[j] = vz[j];
-        if (is_fluid(kind[j])) continue;
-        Real w = 0.0, ux = 0.0, uy = 0.0, uz = 0.0;
-        for (const auto& other : accumulators_) {
-          w += other[j];
-          ux += other[n + j];
-          uy += other[2 * n + j];
-          uz += other[3 * n + j];
+        if (velocity) {
+          wvx_[j] = vx[j];
+          wvy_[j] = vy[j];
+          wvz_[j] = vz[j];
         }
-        if (w <= 0.0) continue;  // no fluid in reach: its own velocity
-        wvx_[j] -= ux / w;
-        wvy_[j] -= uy / w;
-        wvz_[j] -= uz / w;
+        if (is_fluid(kind[j])) continue;
+        Real t[kSums] = {};
+        for (const auto& other : accumulators_)
+          for (std::size_t k = 0; k < kSums; ++k) t[k] += other[k * n + j];
+        if (pressure) {
+          Real p = 0.0;
+          if (t[0] > 0.0) {
+            Vec3 a{};  // the wall particle's acceleration: a body's centripetal one
+            const std::int32_t b = states ? body[j] : -1;
+            if (b >= 0) {
+              const BodyState& st = (*states)[static_cast<std::size_t>(b)];
+              const Vec3 u = st.velocity_at({x[j], y[j], z[j]});
+              const Vec3 rel{u[0] - st.velocity[0], u[1] - st.velocity[1], u[2] - st.velocity[2]};  // omega x r
+              const Vec3& om = st.angular_velocity;
+              a = {om[1] * rel[2] - om[2] * rel[1], om[2] * rel[0] - om[0] * rel[2], om[0] * rel[1] - om[1] * rel[0]};
+            }
+            p = (t[4] + (g[0] - a[0]) * t[5] + (g[1] - a[1]) * t[6] + (g[2] - a[2]) * t[7]) / t[0];
+            p = std::max(p, Real(0.0));
+          }
+          const Real rho = rho0 * std::pow(1.0 + p * inv_b, 1.0 / 7.0);
+          ps_.p[j] = p;
+          ps_.rho[j] = rho;
+          inv_rho_[j] = 1.0 / rho;
+          pressure_term_[j] = p / (rho * rho);
+        }
+        if (velocity && t[0] > 0.0) {  // no fluid in reach: its own velocity
+          wvx_[j] -= t[1] / t[0];
+          wvy_[j] -= t[2] / t[0];
+          wvz_[j] -= t[3] / t[0];
+        }
       }
     }
   }, s_.kernel);
@@ -591,8 +637,10 @@ void SphSolver::verlet_update(Real dt) {
   const Real* ay = ay_.data();
   const Real* az = az_.data();
   const std::uint8_t* kind = ps_.kind.data();
+  const bool walls_extrapolated = adami();  // their density is not integrated (extrapolate_walls)
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
+    if (walls_extrapolated && !is_fluid(kind[i])) continue;
     const Real rho_now = rho[i];
     rho[i] = (first_order ? rho_now : rho_prev[i]) + rho_dt * drho[i];
     rho_prev[i] = rho_now;
@@ -618,8 +666,10 @@ void SphSolver::symplectic_predictor(Real dt) {
   // Monaghan's form rho^{n+1} = rho^n (2 - eps) / (2 + eps), eps = -(D^{n+1/2} / rho^{n+1/2}) dt.
   const std::size_t n = ps_.size();
   const Real half = 0.5 * dt;
+  const bool walls_extrapolated = adami();  // their density is not integrated (extrapolate_walls)
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
+    if (walls_extrapolated && !is_fluid(ps_.kind[i])) continue;
     rho0_[i] = ps_.rho[i];
     ps_.rho[i] += half * drho_[i];
     if (!is_fluid(ps_.kind[i])) continue;
@@ -644,8 +694,10 @@ void SphSolver::symplectic_predictor(Real dt) {
 void SphSolver::symplectic_corrector(Real dt) {
   const std::size_t n = ps_.size();
   const Real half = 0.5 * dt;
+  const bool walls_extrapolated = adami();
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
+    if (walls_extrapolated && !is_fluid(ps_.kind[i])) continue;
     const Real eps = -drho_[i] / ps_.rho[i] * dt;
     ps_.rho[i] = rho0_[i] * (2.0 - eps) / (2.0 + eps);
     if (!is_fluid(ps_.kind[i])) continue;

@@ -25,6 +25,10 @@ namespace ringflow::sph {
 inline constexpr Real kSkinFraction = 0.1;  // neighbour-list skin, a fraction of the kernel support
 
 enum class Integrator { Symplectic, Verlet };
+// The pressure of the wall, dummy and body particles: their own density through the equation of
+// state, the density following the continuity equation (dynamic boundary particles, Crespo et
+// al. 2007), or extrapolated from the fluid (Adami, Hu & Adams 2012, Eq. 27).
+enum class Boundary { Dynamic, Adami };
 enum class DiffusionTerm { Molteni, Fourtakas };
 
 struct SphSettings {
@@ -33,6 +37,7 @@ struct SphSettings {
   Real density = 1000.0;   // rho0
   Real viscosity = 0.0;    // laminar kinematic viscosity; 0 = no laminar term
   WallVelocity wall_velocity = WallVelocity::Body;  // what boundary particles show the laminar term
+  Boundary boundary = Boundary::Dynamic;
   Vec3 gravity{};
   std::string kernel_name = "wendland-c2";
   kernels::SphKernel kernel = kernels::SphWendlandC2(1.0, 2);
@@ -106,7 +111,10 @@ class SphSolver {
   void interaction_pass();
   // The laminar term needs the no-slip wall velocity (wall_velocity = NoSlip with viscosity).
   bool no_slip() const { return s_.wall_velocity == WallVelocity::NoSlip && s_.viscosity > 0.0; }
-  void extrapolate_wall_velocity();
+  bool adami() const { return s_.boundary == Boundary::Adami; }
+  // The boundary particles' values from the fluid around them, before each interaction pass:
+  // the no-slip velocity and/or the pressure (and density) of Adami et al.
+  void extrapolate_walls();
   PairTerms pair_terms() const;
   template <bool NoSlip, class K>
   void interact_with(const K& kernel);
