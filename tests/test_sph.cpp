@@ -337,6 +337,43 @@ TEST(Sph, FourtakasDiffusionLeavesAHydrostaticDensityAlone) {
   EXPECT_NEAR(rate("fourtakas"), 0.0, 1e-9);
 }
 
+TEST(Sph, AntuonoDiffusionLeavesALinearDensityFieldAlone) {
+  // A block of 8 x 8 (x 8) particles at rest, no walls, no gravity, with a density linear in x, y
+  // (and z). Molteni's term (and Fourtakas's, whose hydrostatic part is 0 without gravity) diffuses
+  // it at the block's edges, where the neighbourhood is one-sided; Antuono's, with the
+  // renormalised gradients taken out, leaves it alone everywhere, and still diffuses a curved field.
+  for (const int d : {2, 3}) {
+    SCOPED_TRACE(d);
+    auto largest_rate = [&](const std::string& term, bool curved) {
+      std::vector<std::string> o{"sph.density_diffusion=0.1", "sph.density_diffusion_term=" + term};
+      if (d == 3) o.push_back("simulation.dimension=3"), o.push_back("fluid.gravity=[0.0, 0.0, 0.0]"),
+                  o.push_back("fluid_region[0].min=[0.0, 0.0, 0.0]"), o.push_back("fluid_region[0].max=[0.1, 0.1, 0.1]");
+      ParticleSet ps;
+      sph::SphSolver solver(pair_settings(o), ps);
+      const Real l0 = 0.01;
+      for (int i = 0; i < 8; ++i)
+        for (int j = 0; j < 8; ++j)
+          for (int k = 0; k < (d == 3 ? 8 : 1); ++k) {
+            ps.add({i * l0, j * l0, k * l0}, ParticleKind::Fluid);
+            ps.rho.back() = curved ? 1000.0 * (1.0 + 1e-3 * i * i) : 1000.0 * (1.0 + 1e-3 * i + 2e-3 * j + 0.5e-3 * k);
+          }
+      solver.prepare();
+      solver.interact();
+      Real worst = 0.0;
+      for (std::size_t i = 0; i < ps.size(); ++i) worst = std::max(worst, std::abs(solver.density_rate()[i]));
+      return worst;
+    };
+    const Real molteni = largest_rate("molteni", false), fourtakas = largest_rate("fourtakas", false);
+    const Real antuono = largest_rate("antuono", false), curved = largest_rate("antuono", true);
+    std::printf("  %dD: largest density rate %.3e (molteni), %.3e (fourtakas), %.3e (antuono); curved field %.3e\n", d,
+                molteni, fourtakas, antuono, curved);
+    EXPECT_GT(molteni, 0.0);
+    EXPECT_NEAR(fourtakas, molteni, 1e-12 * molteni);
+    EXPECT_LT(antuono, 1e-9 * molteni);
+    EXPECT_GT(curved, 0.1 * molteni);
+  }
+}
+
 namespace {
 std::string coarse_sph_dam_break(double end_time, const std::string& extra_sph = "") {
   std::ostringstream os;
@@ -379,9 +416,9 @@ INSTANTIATE_TEST_SUITE_P(KernelsAndIntegrators, SphDamBreak,
                                             ::testing::Values("symplectic", "verlet")));
 
 TEST(Sph, RestingColumnStaysAtRestWithHydrostaticPressure) {
-  // 0.1 x 0.2 m at l0 = 0.01 m for 0.5 s, both diffusion terms and both boundaries: the bottom
+  // 0.1 x 0.2 m at l0 = 0.01 m for 0.5 s, every diffusion term and both boundaries: the bottom
   // probe against rho g (H - y); the column neither drifts nor boils.
-  for (const char* term : {"fourtakas", "molteni"})
+  for (const char* term : {"fourtakas", "molteni", "antuono"})
     for (const char* boundary : {"dynamic", "adami"}) {
       const std::string sph = std::string("density_diffusion_term = \"") + term + "\"\nboundary = \"" + boundary + "\"\n";
       const std::string text = replace_once(
@@ -446,6 +483,16 @@ TEST(Sph, OptionsReachTheSolver) {
   EXPECT_EQ(inviscid.wall_velocity, WallVelocity::NoSlip);
   EXPECT_EQ(sph::SphSolver(inviscid, ps).pipeline().names(), (std::vector<std::string>{"neighbors", "interaction", "verlet"}));
   EXPECT_THROW(parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml", {"sph.boundary=mirror"}), InputError);
+  // Antuono's diffusion computes the renormalised density gradients before each pass; with
+  // delta = 0 there is no diffusion and no such stage.
+  const auto antuono = sph_settings(parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml",
+                                                     {"sph.integrator=verlet", "sph.density_diffusion_term=antuono"}), 2.8);
+  EXPECT_EQ(antuono.diffusion, sph::DiffusionTerm::Antuono);
+  EXPECT_EQ(sph::SphSolver(antuono, ps).pipeline().names(),
+            (std::vector<std::string>{"neighbors", "density_gradient", "interaction", "verlet"}));
+  auto off = antuono;
+  off.delta = 0.0;
+  EXPECT_EQ(sph::SphSolver(off, ps).pipeline().names(), (std::vector<std::string>{"neighbors", "interaction", "verlet"}));
   // The automatic sound speed: 10 x the expected maximum speed.
   const auto automatic = sph_settings(parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml"), 2.8);
   EXPECT_DOUBLE_EQ(automatic.sound_speed, 28.0);

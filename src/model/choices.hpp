@@ -15,7 +15,7 @@ namespace ringflow {
 
 enum class Method { Mps, Sph };
 enum class PreconditionerChoice { Jacobi, IncompleteCholesky };
-enum class DiffusionTermChoice { Fourtakas, Molteni };
+enum class DiffusionTermChoice { Fourtakas, Molteni, Antuono };
 enum class IntegratorChoice { Symplectic, Verlet };
 enum class GradientChoice { Minimum, Corrected, CorrectedMinimum };
 enum class SurfacePressureChoice { Zero, Extrapolated };
@@ -38,7 +38,8 @@ struct ChoiceNames<PreconditionerChoice> {
 template <>
 struct ChoiceNames<DiffusionTermChoice> {
   static constexpr std::array names{std::pair{DiffusionTermChoice::Fourtakas, "fourtakas"},
-                                    std::pair{DiffusionTermChoice::Molteni, "molteni"}};
+                                    std::pair{DiffusionTermChoice::Molteni, "molteni"},
+                                    std::pair{DiffusionTermChoice::Antuono, "antuono"}};
 };
 template <>
 struct ChoiceNames<IntegratorChoice> {

@@ -354,8 +354,10 @@ const std::vector<KeySpec<SphParams>>& sph_keys() {
                             "Monaghan's α (the paper's 0.3 in its Table 1 is this α)"));
     k.push_back(real_key<S>("density_diffusion", &S::density_diffusion, non_negative(), "δ of the δ-SPH term; 0 = off"));
     k.push_back(choice_key<S>("density_diffusion_term", &S::density_diffusion_term,
-                              "{choices}: Fourtakas et al. 2019 (the hydrostatic part taken out) or Molteni & "
-                              "Colagrossi 2009"));
+                              "{choices}: Fourtakas et al. 2019 (the hydrostatic part taken out), Molteni & "
+                              "Colagrossi 2009, or Antuono et al. 2010 (the linear part taken out with renormalised "
+                              "density gradients, an extra pass over the pairs: any steady pressure field that is "
+                              "linear over a kernel support, also a centrifugal one, is left alone)"));
     k.push_back(choice_key<S>("integrator", &S::integrator,
                               "{choices}: two interaction passes a step, or one; with `kernel = \"hyperbolic\"` use "
                               "`\"symplectic\"` or `cfl` ≤ 0.1 (Verlet at CFL 0.2 blows up in the dam break, "

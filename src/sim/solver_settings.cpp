@@ -57,8 +57,9 @@ sph::SphSettings sph_settings(const Scene& scene, Real expected_max_speed) {
   s.tait_b = s.sound_speed * s.sound_speed * s.density / 7.0;
   s.alpha = sp.artificial_viscosity;
   s.delta = sp.density_diffusion;
-  s.diffusion = sp.density_diffusion_term == DiffusionTermChoice::Molteni ? sph::DiffusionTerm::Molteni
-                                                                         : sph::DiffusionTerm::Fourtakas;
+  s.diffusion = sp.density_diffusion_term == DiffusionTermChoice::Molteni   ? sph::DiffusionTerm::Molteni
+                : sp.density_diffusion_term == DiffusionTermChoice::Antuono ? sph::DiffusionTerm::Antuono
+                                                                            : sph::DiffusionTerm::Fourtakas;
   s.integrator = sp.integrator == IntegratorChoice::Verlet ? sph::Integrator::Verlet : sph::Integrator::Symplectic;
   s.wall_velocity = sp.wall_velocity == WallVelocityChoice::NoSlip ? WallVelocity::NoSlip : WallVelocity::Body;
   s.boundary = sp.boundary == SphBoundaryChoice::Adami ? sph::Boundary::Adami : sph::Boundary::Dynamic;

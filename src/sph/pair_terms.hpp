@@ -21,6 +21,7 @@ struct Pair {
   Real vdotr;              // (v_i - v_j) . (r_i - r_j)
   Real inv_r2e;            // 1 / (r^2 + eta^2), eta^2 = 0.01 h^2
   Real rho_i, rho_j, inv_rho_i, inv_rho_j;
+  Real linear;             // renormalised diffusion: (<grad rho>_i + <grad rho>_j) / 2 . (r_i - r_j)
   bool fluid_j;
 };
 
@@ -31,18 +32,22 @@ struct Continuity {
   Real rate(const Pair& p) const { return m * p.vdotr * p.f; }
 };
 
-// delta-SPH density diffusion between fluid particles: Molteni & Colagrossi 2009, or Fourtakas
+// delta-SPH density diffusion between fluid particles: Molteni & Colagrossi 2009; Fourtakas
 // et al. 2019 with the hydrostatic part of the density difference, rho0 g . (r_j - r_i) / c0^2
-// (the Tait equation linearised about rho0), taken out. Adds to the rates of i and of j.
+// (the Tait equation linearised about rho0), taken out; or Antuono et al. 2010 with the linear
+// part from the renormalised density gradients of the pair, (<grad rho>_i + <grad rho>_j) / 2
+// . (r_j - r_i), taken out (p.linear, computed by the pass). Adds to the rates of i and of j.
 struct DensityDiffusion {
   bool on;
   bool fourtakas;
   Real coef;        // 2 delta h c0 m
   Real hx, hy, hz;  // rho0 g / c0^2
+  bool renormalised = false;  // Antuono: p.linear holds the linear part
   void add(const Pair& p, Real& rate_i, Real& rate_j) const {
     if (!on || !p.fluid_j) return;
     Real d_rho = p.rho_j - p.rho_i;
     if (fourtakas) d_rho += hx * p.dx + hy * p.dy + hz * p.dz;
+    if (renormalised) d_rho += p.linear;
     const Real w = -coef * p.r2 * p.f * p.inv_r2e;  // > 0
     rate_i += w * d_rho * p.inv_rho_j;
     rate_j -= w * d_rho * p.inv_rho_i;

@@ -31,7 +31,10 @@ void SphSolver::build_pipeline() {
   os << "one pass: kernel " << s_.kernel_name << " (h = " << s_.h / l0 << " l0, support "
      << s_.support / l0 << " l0); continuity";
   if (s_.delta > 0.0)
-    os << " + density diffusion (" << (s_.diffusion == DiffusionTerm::Fourtakas ? "Fourtakas 2019" : "Molteni & Colagrossi 2009")
+    os << " + density diffusion ("
+       << (s_.diffusion == DiffusionTerm::Fourtakas ? "Fourtakas 2019"
+           : s_.diffusion == DiffusionTerm::Antuono ? "Antuono 2010, renormalised gradients"
+                                                    : "Molteni & Colagrossi 2009")
        << ", delta = " << s_.delta << ")";
   else
     os << " (no density diffusion)";
@@ -52,8 +55,14 @@ void SphSolver::build_pipeline() {
   if (no_slip()) os << " the no-slip velocity u_b - (mean of u - u_b) for the laminar term (core/no_slip_wall.hpp)";
   const std::string walls = os.str();
   // The pass reads the wall values of the state it is evaluated at.
+  const std::string gradient =
+      "the renormalised density gradient L_i sum_j V_j (rho_j - rho_i) grad W of each fluid particle over its fluid "
+      "neighbours (Antuono et al. 2010), for the density diffusion";
   const auto add_walls = [&](const std::string& text) {
     if (no_slip() || adami()) pipeline_.add("walls", text, [this](Real) { extrapolate_walls(); });
+    if (renormalised_diffusion())
+      pipeline_.add("density_gradient", text == walls ? gradient : "the same at the half step",
+                    [this](Real) { density_gradient(); });
   };
   if (s_.integrator == Integrator::Symplectic) {
     pipeline_.add("neighbors", neighbours, [this](Real) { ensure_neighbors(true); });
@@ -109,6 +118,8 @@ void SphSolver::particles_changed() {
     v->resize(n);
   if (no_slip())
     for (auto* v : {&wvx_, &wvy_, &wvz_}) v->resize(n);
+  if (renormalised_diffusion())
+    for (auto* v : {&grx_, &gry_, &grz_}) v->resize(n);
   list_valid_ = false;
 }
 
@@ -244,6 +255,7 @@ void SphSolver::interact() {
   ensure_neighbors(false);
   update_pressure();
   if (no_slip() || adami()) extrapolate_walls();
+  if (renormalised_diffusion()) density_gradient();
   interaction_pass();
 }
 
@@ -284,17 +296,9 @@ void SphSolver::extrapolate_walls() {
     const Real support2 = s_.support * s_.support;
 #pragma omp parallel
     {
-      const int threads = omp_get_num_threads(), me = omp_get_thread_num();
-#pragma omp single
-      {
-        accumulators_.resize(static_cast<std::size_t>(threads));
-        partition_rows(threads);
-      }
-      std::vector<Real>& acc = accumulators_[static_cast<std::size_t>(me)];
-      acc.assign(kSums * n, 0.0);
       Real* sum[kSums];
-      for (std::size_t k = 0; k < kSums; ++k) sum[k] = acc.data() + k * n;
-      for (std::size_t i = partition_[static_cast<std::size_t>(me)]; i < partition_[static_cast<std::size_t>(me) + 1]; ++i) {
+      const std::pair<std::size_t, std::size_t> rows = thread_scatter(kSums, sum);
+      for (std::size_t i = rows.first; i < rows.second; ++i) {
         const Vec3 xi{x[i], y[i], z[i]};
         const Real pi = ps_.p[i], rhoi = ps_.rho[i];
         for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
@@ -367,6 +371,88 @@ void SphSolver::extrapolate_walls() {
   }, s_.kernel);
 }
 
+// The renormalised density gradient (Antuono et al. 2010; Randles & Libersky 1996's correction):
+//   <grad rho>_i = L_i sum_j V_j (rho_j - rho_i) grad_i W_ij,  L_i = [sum_j V_j (r_j - r_i) (x) grad_i W_ij]^-1,
+// over the fluid neighbours (V_j = m / rho_j), exact for a linear density field whatever the
+// neighbourhood: at a free surface or a wall the truncated sums are corrected by L_i. Each pair is
+// evaluated once and both ends get their share, in each thread's accumulators (the pass
+// overwrites them next), added in thread order. A particle whose matrix is near singular (fewer
+// than d independent directions among its neighbours: a drop, a thin jet) gets 0, and the
+// diffusion is Molteni's there.
+void SphSolver::density_gradient() {
+  constexpr std::size_t kSums = 9;  // M: xx, xy, xz, yy, yz, zz; b: x, y, z
+  std::visit([&](const auto& kernel) {
+    const std::size_t n = ps_.size();
+    const Real* x = ps_.x.data();
+    const Real* y = ps_.y.data();
+    const Real* z = ps_.z.data();
+    const Real* rho = ps_.rho.data();
+    const Real* inv_rho = inv_rho_.data();
+    const std::uint8_t* kind = ps_.kind.data();
+    const auto& nl = neighbors_;
+    const Real support2 = s_.support * s_.support;
+    const Real m = s_.mass;
+    const bool three_d = s_.dimension == 3;
+#pragma omp parallel
+    {
+      Real* sum[kSums];
+      const std::pair<std::size_t, std::size_t> rows = thread_scatter(kSums, sum);
+      for (std::size_t i = rows.first; i < rows.second; ++i) {
+        const Real xi = x[i], yi = y[i], zi = z[i], rhoi = rho[i], vi = m * inv_rho[i];
+        for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+          const std::uint32_t j = nl.indices[s];
+          if (!is_fluid(kind[j])) continue;
+          const Real dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
+          const Real r2 = dx * dx + dy * dy + dz * dz;
+          if (r2 >= support2 || r2 <= 0.0) continue;
+          // (r_j - r_i) (x) grad_i W_ij = -f d (x) d, d = r_i - r_j, at both ends; V_j at i, V_i at j.
+          const Real f = kernel.f(std::sqrt(r2));
+          const Real vj = m * inv_rho[j];
+          const Real mi = -f * vj, mj = -f * vi;
+          const Real mxx = dx * dx, mxy = dx * dy, mxz = dx * dz, myy = dy * dy, myz = dy * dz, mzz = dz * dz;
+          sum[0][i] += mi * mxx, sum[1][i] += mi * mxy, sum[2][i] += mi * mxz;
+          sum[3][i] += mi * myy, sum[4][i] += mi * myz, sum[5][i] += mi * mzz;
+          sum[0][j] += mj * mxx, sum[1][j] += mj * mxy, sum[2][j] += mj * mxz;
+          sum[3][j] += mj * myy, sum[4][j] += mj * myz, sum[5][j] += mj * mzz;
+          // (rho_j - rho_i) grad_i W_ij at i; (rho_i - rho_j) grad_j W_ji, the same vector, at j.
+          const Real drho = (rho[j] - rhoi) * f;
+          sum[6][i] += vj * drho * dx, sum[7][i] += vj * drho * dy, sum[8][i] += vj * drho * dz;
+          sum[6][j] += vi * drho * dx, sum[7][j] += vi * drho * dy, sum[8][j] += vi * drho * dz;
+        }
+      }
+#pragma omp barrier
+#pragma omp for schedule(static)
+      for (std::size_t i = 0; i < n; ++i) {
+        grx_[i] = gry_[i] = grz_[i] = 0.0;
+        if (!is_fluid(kind[i])) continue;
+        Real t[kSums] = {};
+        for (const auto& other : accumulators_)
+          for (std::size_t k = 0; k < kSums; ++k) t[k] += other[k * n + i];
+        // M is symmetric positive semi-definite; solve M g = b (L = M^-1). A full neighbourhood on
+        // the lattice gives M = I: "near singular" is det M below 1e-3 of that scale.
+        if (three_d) {
+          const Real c00 = t[3] * t[5] - t[4] * t[4], c01 = t[2] * t[4] - t[1] * t[5], c02 = t[1] * t[4] - t[2] * t[3];
+          const Real det = t[0] * c00 + t[1] * c01 + t[2] * c02;
+          const Real scale = (t[0] + t[3] + t[5]) / 3.0;
+          if (!(det > 1e-3 * scale * scale * scale)) continue;
+          const Real c11 = t[0] * t[5] - t[2] * t[2], c12 = t[1] * t[2] - t[0] * t[4], c22 = t[0] * t[3] - t[1] * t[1];
+          const Real inv = 1.0 / det;
+          grx_[i] = inv * (c00 * t[6] + c01 * t[7] + c02 * t[8]);
+          gry_[i] = inv * (c01 * t[6] + c11 * t[7] + c12 * t[8]);
+          grz_[i] = inv * (c02 * t[6] + c12 * t[7] + c22 * t[8]);
+        } else {
+          const Real det = t[0] * t[3] - t[1] * t[1];
+          const Real scale = 0.5 * (t[0] + t[3]);
+          if (!(det > 1e-3 * scale * scale)) continue;
+          const Real inv = 1.0 / det;
+          grx_[i] = inv * (t[3] * t[6] - t[1] * t[7]);
+          gry_[i] = inv * (t[0] * t[7] - t[1] * t[6]);
+        }
+      }
+    }
+  }, s_.kernel);
+}
+
 PairTerms SphSolver::pair_terms() const {
   const Real m = s_.mass, h = s_.h, c0 = s_.sound_speed;
   PairTerms t;
@@ -375,7 +461,7 @@ PairTerms SphSolver::pair_terms() const {
   // delta h c0 x 2 (psi) x m (V_b = m / rho_b); the hydrostatic density gradient rho0 g / c0^2.
   t.diffusion = {s_.delta > 0.0, s_.diffusion == DiffusionTerm::Fourtakas, 2.0 * s_.delta * h * c0 * m,
                  s_.density * s_.gravity[0] / (c0 * c0), s_.density * s_.gravity[1] / (c0 * c0),
-                 s_.density * s_.gravity[2] / (c0 * c0)};
+                 s_.density * s_.gravity[2] / (c0 * c0), renormalised_diffusion()};
   t.artificial_viscosity = {s_.alpha * c0, h};
   t.laminar = {s_.viscosity > 0.0, 4.0 * s_.viscosity * m};
   return t;
@@ -387,7 +473,6 @@ PairTerms SphSolver::pair_terms() const {
 // the same sums at a given thread count.
 template <bool NoSlip, class K>
 void SphSolver::interact_with(const K& kernel) {
-  const std::size_t n = ps_.size();
   const Real* x = ps_.x.data();
   const Real* y = ps_.y.data();
   const Real* z = ps_.z.data();
@@ -400,6 +485,10 @@ void SphSolver::interact_with(const K& kernel) {
   const Real* wvz = NoSlip ? wvz_.data() : vz;
   const Real* rho = ps_.rho.data();
   const Real* pt = pressure_term_.data();
+  const bool renormalised = renormalised_diffusion();
+  const Real* grx = renormalised ? grx_.data() : nullptr;
+  const Real* gry = renormalised ? gry_.data() : nullptr;
+  const Real* grz = renormalised ? grz_.data() : nullptr;
   const Real* inv_rho = inv_rho_.data();
   const std::uint8_t* kind = ps_.kind.data();
   const auto& nl = neighbors_;
@@ -410,23 +499,15 @@ void SphSolver::interact_with(const K& kernel) {
   Real a_max2 = 0.0, mu_max = 0.0;
 #pragma omp parallel reduction(max : a_max2, mu_max)
   {
-    const int threads = omp_get_num_threads(), me = omp_get_thread_num();
-#pragma omp single
-    {
-      accumulators_.resize(static_cast<std::size_t>(threads));
-      partition_rows(threads);
-    }
-    std::vector<Real>& acc = accumulators_[static_cast<std::size_t>(me)];
-    acc.assign(4 * n, 0.0);
-    Real* a_rho = acc.data();
-    Real* a_x = a_rho + n;
-    Real* a_y = a_x + n;
-    Real* a_z = a_y + n;
     // A static partition balanced by pair count: each thread sums its rows in a fixed order,
     // so that a run is bit-reproducible at a given thread count.
-    const std::size_t row_begin = partition_[static_cast<std::size_t>(me)];
-    const std::size_t row_end = partition_[static_cast<std::size_t>(me) + 1];
-    for (std::size_t i = row_begin; i < row_end; ++i) {
+    Real* sums[4];
+    const std::pair<std::size_t, std::size_t> rows = thread_scatter(4, sums);
+    Real* a_rho = sums[0];
+    Real* a_x = sums[1];
+    Real* a_y = sums[2];
+    Real* a_z = sums[3];
+    for (std::size_t i = rows.first; i < rows.second; ++i) {
       const Real xi = x[i], yi = y[i], zi = z[i];
       const Real vxi = vx[i], vyi = vy[i], vzi = vz[i];
       const Real rhoi = rho[i], pti = pt[i], inv_rhoi = inv_rho[i];
@@ -448,6 +529,9 @@ void SphSolver::interact_with(const K& kernel) {
         p.inv_r2e = 1.0 / (p.r2 + eta2);
         p.rho_i = rhoi, p.rho_j = rho[j], p.inv_rho_i = inv_rhoi, p.inv_rho_j = inv_rho[j];
         p.fluid_j = is_fluid(kind[j]);
+        p.linear = renormalised && p.fluid_j
+                       ? 0.5 * ((grx[i] + grx[j]) * p.dx + (gry[i] + gry[j]) * p.dy + (grz[i] + grz[j]) * p.dz)
+                       : 0.0;
         const Real continuity = terms.continuity.rate(p);
         drho += continuity;
         a_rho[j] += continuity;
@@ -577,6 +661,23 @@ void SphSolver::laminar_body_loads(const K& kernel, Real lam_coef, Real eta2) {
     }
   }
   reactions_.reduce();
+}
+
+// Called by every thread of a parallel region that scatters pair sums: sizes the accumulators and
+// the row partition (once, for the region), zeroes this thread's `columns` columns of n sums
+// each, points sum[k] at them, and returns the thread's rows [first, second).
+std::pair<std::size_t, std::size_t> SphSolver::thread_scatter(std::size_t columns, Real** sum) {
+  const int threads = omp_get_num_threads(), me = omp_get_thread_num();
+#pragma omp single
+  {
+    accumulators_.resize(static_cast<std::size_t>(threads));
+    partition_rows(threads);
+  }  // (the single's barrier: the partition is ready for all)
+  const std::size_t n = ps_.size();
+  std::vector<Real>& acc = accumulators_[static_cast<std::size_t>(me)];
+  acc.assign(columns * n, 0.0);
+  for (std::size_t k = 0; k < columns; ++k) sum[k] = acc.data() + k * n;
+  return {partition_[static_cast<std::size_t>(me)], partition_[static_cast<std::size_t>(me) + 1]};
 }
 
 void SphSolver::partition_rows(int threads) {

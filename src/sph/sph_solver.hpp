@@ -8,6 +8,7 @@
 // their positions are fixed. In the laminar term they show their own velocity, or with
 // wall_velocity = NoSlip the no-slip extrapolation of Adami et al. 2012 (core/no_slip_wall.hpp).
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/bodies.hpp"
@@ -29,7 +30,7 @@ enum class Integrator { Symplectic, Verlet };
 // state, the density following the continuity equation (dynamic boundary particles, Crespo et
 // al. 2007), or extrapolated from the fluid (Adami, Hu & Adams 2012, Eq. 27).
 enum class Boundary { Dynamic, Adami };
-enum class DiffusionTerm { Molteni, Fourtakas };
+enum class DiffusionTerm { Molteni, Fourtakas, Antuono };
 
 struct SphSettings {
   int dimension = 2;
@@ -115,6 +116,10 @@ class SphSolver {
   // The boundary particles' values from the fluid around them, before each interaction pass:
   // the no-slip velocity and/or the pressure (and density) of Adami et al.
   void extrapolate_walls();
+  // Antuono et al. 2010: the renormalised density gradient of each fluid particle, before each
+  // interaction pass (the density diffusion takes the pair's linear part out).
+  bool renormalised_diffusion() const { return s_.delta > 0.0 && s_.diffusion == DiffusionTerm::Antuono; }
+  void density_gradient();
   PairTerms pair_terms() const;
   template <bool NoSlip, class K>
   void interact_with(const K& kernel);
@@ -124,6 +129,7 @@ class SphSolver {
   void laminar_body_loads(const K& kernel, Real lam_coef, Real eta2);
   bool has_bodies() const { return body_states_ && !body_states_->empty(); }
   void partition_rows(int threads);
+  std::pair<std::size_t, std::size_t> thread_scatter(std::size_t columns, Real** sum);
 
   SphSettings s_;
   ParticleSet& ps_;
@@ -140,6 +146,7 @@ class SphSolver {
   std::vector<Real> pressure_term_;  // p / rho^2
   std::vector<Real> inv_rho_;
   std::vector<Real> wvx_, wvy_, wvz_;  // no-slip: the velocity each particle shows the laminar term
+  std::vector<Real> grx_, gry_, grz_;  // Antuono diffusion: <grad rho>^L of each fluid particle
   Real a_max_ = 0.0, mu_max_ = 0.0;
   const std::vector<BodyState>* body_states_ = nullptr;
   ReactionBuffer reactions_;  // the fluid's force on each body particle (core/reactions.hpp)
