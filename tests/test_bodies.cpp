@@ -617,26 +617,33 @@ body = "block"
 // body: the inner free surface at r_i with pi (R^2 - r_i^2) = water + blades beyond r_i, and
 // p(r) = rho omega^2 (r^2 - r_i^2) / 2. The targets are r_i within 2 %, the wall pressure
 // within 3 % and its noise (about a moving average over a blade-passing period) within 5 % of
-// rho omega^2 (R^2 - r_i^2) / 2. Measured here: r_i +2.3 %, the wall pressure -5.3 to -5.7 %,
-// the noise 3.2-3.4 %. The default pump at the same spacing (cases/liquid_ring_pump_centred_2d.toml,
-// a ring 14 l0 thick, 0.5 s) meets all three: +0.6 %, -1.9 %, 3.9 %. The bounds below hold this
+// rho omega^2 (R^2 - r_i^2) / 2. Measured here with MPS: r_i +2.3 %, the wall pressure -5.3 to
+// -5.7 %, the noise 3.2-3.4 %; with SPH (the extrapolated boundary and Antuono's diffusion, as the
+// SPH pump case; 55 s): r_i +3.9 %, the wall pressure -6.2 to -6.9 %, the noise 1.5-1.6 %. The
+// default pump at the same spacing (cases/liquid_ring_pump_centred_2d.toml, a ring 14 l0 thick,
+// 0.5 s) meets all three with MPS: +0.6 %, -1.9 %, 3.9 %. The bounds below hold this
 // coarse ring (7 l0 thick) to what it measures (docs/pump.md: the pressure of a thin ring is low by
 // the minimum-pressure gradient's share, which shrinks with l0 / thickness); they fail if the ring
 // does not form, lags the casing or its pressure drifts.
-TEST(Pump, CentredImpellerTurnsTheRingAsASolidBody) {
+class CentredPump : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(CentredPump, CentredImpellerTurnsTheRingAsASolidBody) {
+  const std::string method = GetParam();
   const double l0 = 0.0015, R = 0.03, omega = 2400.0 * 2.0 * kPi / 60.0, rho = 1000.0;
   const double probe_r = R - 0.5 * l0;
   std::ostringstream scene;
-  scene << "[simulation]\nmethod = \"mps\"\ndimension = 2\nspacing = " << l0
+  scene << "[simulation]\nmethod = \"" << method << "\"\ndimension = 2\nspacing = " << l0
         << "\nend_time = 0.25\noutput_interval = 0.25\ntimeseries_interval = 0.0\n"
            "[fluid]\nkinematic_viscosity = 1.0e-6\ngravity = [0.0, -9.81]\n"
            "[mps]\nwall_velocity = \"no-slip\"\nsolver_tolerance = 1.0e-6\n"
+           // SPH as cases/liquid_ring_pump_2d_sph.toml: c0 = 10 x the fastest fluid (about 8 m/s here)
+           "[sph]\nsound_speed = 80.0\nboundary = \"adami\"\ndensity_diffusion_term = \"antuono\"\n"
            "[pump]\nblades = 6\neccentricity = 0.0\nimpeller_radius = 0.025\nhub_radius = 0.01\ncasing_radius = 0.03\n"
            "blade_thickness = 0.0045\nfill = 0.7\nrpm = 2400.0\ncasing_rpm = 2400.0\nramp_time = 0.02\n";
   for (const char* side : {"east", "west"})
     scene << "[[probe]]\ntype = \"pressure\"\nname = \"" << side << "\"\nposition = [" << (side[0] == 'e' ? probe_r : -probe_r)
           << ", 0.0]\n";
-  CaseRun run("pump_centred", scene.str());
+  CaseRun run("pump_centred_" + method, scene.str());
   ASSERT_EQ(run.code, 0) << run.summary();
   // r_i: analytic from the water's area; measured as the median over 36 angular bins of the
   // innermost fluid particle, less l0/2 (a surface particle's centre lies l0/2 inside the surface).
@@ -655,7 +662,9 @@ TEST(Pump, CentredImpellerTurnsTheRingAsASolidBody) {
   const double r_measured = innermost[18] - 0.5 * l0;
   const Scene parsed = parse_scene_text(scene.str(), "pump.toml");
   const double r_i = solid_body_inner_radius(parsed.pump->design, static_cast<double>(fluid) * l0 * l0);
-  EXPECT_NEAR(r_measured, r_i, 0.03 * r_i) << "r_i analytic " << r_i << ", measured " << r_measured;
+  // SPH's ring sits farther in (docs/pump.md: with Antuono's diffusion the inner radius is about
+  // 2 % large on the default pump, 3.9 % on this thin one).
+  EXPECT_NEAR(r_measured, r_i, (method == "sph" ? 0.05 : 0.03) * r_i) << "r_i analytic " << r_i << ", measured " << r_measured;
   // The wall pressure over the last 0.1 s against rho omega^2 (r^2 - r_i^2) / 2, and its noise.
   const Series s = run.series();
   const double scale = 0.5 * rho * omega * omega * (R * R - r_i * r_i);
@@ -682,10 +691,15 @@ TEST(Pump, CentredImpellerTurnsTheRingAsASolidBody) {
     noise = std::sqrt(noise / static_cast<double>(tt.size()));
     EXPECT_NEAR(mean, expected, 0.08 * expected) << side << ": mean " << mean << " Pa, solid body " << expected << " Pa";
     EXPECT_LT(noise, 0.05 * scale) << side << ": noise " << noise << " Pa of " << scale;
-    std::printf("  %s: r_i %.3f mm (analytic %.3f), wall pressure %.0f Pa (solid body %.0f, %+.1f %%), noise %.1f %%\n", side,
-                1e3 * r_measured, 1e3 * r_i, mean, expected, 100.0 * (mean / expected - 1.0), 100.0 * noise / scale);
+    std::printf("  %s, %s: r_i %.3f mm (analytic %.3f), wall pressure %.0f Pa (solid body %.0f, %+.1f %%), noise %.1f %%\n",
+                method.c_str(), side, 1e3 * r_measured, 1e3 * r_i, mean, expected, 100.0 * (mean / expected - 1.0),
+                100.0 * noise / scale);
   }
   // A solid body: no shear left between the water and the impeller (torque against the spin-up's).
   const double spin_up = std::abs(s.mean("torque_z:impeller", 0.005, 0.02));
-  EXPECT_LT(std::abs(s.mean("torque_z:impeller", 0.15, 0.25)), 0.05 * spin_up);
+  const double late = std::abs(s.mean("torque_z:impeller", 0.15, 0.25));
+  std::printf("  %s: impeller torque %.3g during the spin-up, %.3g after\n", method.c_str(), spin_up, late);
+  EXPECT_LT(late, 0.05 * spin_up);
 }
+
+INSTANTIATE_TEST_SUITE_P(Methods, CentredPump, ::testing::Values("mps", "sph"));
