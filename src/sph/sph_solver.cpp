@@ -210,6 +210,41 @@ void SphSolver::build_pair_list() {
       if (j > i || !is_fluid(ps_.kind[j])) neighbors_.indices[out++] = j;
     }
   }
+  if (no_slip() || adami() || renormalised_diffusion()) number_slots();
+}
+
+// Compact indices for the passes that scatter sums to one kind of particle: a fluid particle's
+// slot among the fluid, a boundary particle's among the boundary particles in some fluid row (the
+// only ones a fluid particle can reach before the next build). Their accumulators then hold a
+// few columns per fluid particle or wall particle near the fluid, not per particle: a 3D tank's
+// walls far outnumber its fluid. Vectors keep their capacity: no allocation once sized.
+void SphSolver::number_slots() {
+  const std::size_t n = ps_.size();
+  slot_.assign(n, -1);
+  fluid_of_slot_.clear();
+  wall_of_slot_.clear();
+  for (std::size_t i = 0; i < n; ++i)
+    if (is_fluid(ps_.kind[i])) {
+      slot_[i] = static_cast<std::int32_t>(fluid_of_slot_.size());
+      fluid_of_slot_.push_back(static_cast<std::uint32_t>(i));
+    }
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t s = neighbors_.offsets[i]; s < neighbors_.offsets[i + 1]; ++s) {
+      const std::uint32_t j = neighbors_.indices[s];
+      if (is_fluid(ps_.kind[j]) || slot_[j] >= 0) continue;
+      slot_[j] = static_cast<std::int32_t>(wall_of_slot_.size());
+      wall_of_slot_.push_back(j);
+    }
+  if (!adami()) return;
+  // Until the next build no fluid particle reaches the boundary particles out of every row:
+  // p = 0, rho0 (they may have been near the fluid before), which extrapolate_walls() leaves alone.
+  for (std::size_t j = 0; j < n; ++j) {
+    if (is_fluid(ps_.kind[j]) || slot_[j] >= 0) continue;
+    ps_.p[j] = 0.0;
+    ps_.rho[j] = s_.density;
+    inv_rho_[j] = 1.0 / s_.density;
+    pressure_term_[j] = 0.0;
+  }
 }
 
 void SphSolver::ensure_neighbors(bool may_reorder) {
@@ -282,7 +317,6 @@ void SphSolver::extrapolate_walls() {
   constexpr std::size_t kSums = 8;  // W, W (u - u_b) [3], W p, W rho (x_w - x_f) [3]
   const bool velocity = no_slip(), pressure = adami();
   std::visit([&](const auto& kernel) {
-    const std::size_t n = ps_.size();
     const Real* x = ps_.x.data();
     const Real* y = ps_.y.data();
     const Real* z = ps_.z.data();
@@ -294,10 +328,12 @@ void SphSolver::extrapolate_walls() {
     const std::vector<BodyState>* states = has_bodies() ? body_states_ : nullptr;
     const auto& nl = neighbors_;
     const Real support2 = s_.support * s_.support;
+    const std::int32_t* slot = slot_.data();
+    const std::size_t slots = wall_of_slot_.size();
 #pragma omp parallel
     {
       Real* sum[kSums];
-      const std::pair<std::size_t, std::size_t> rows = thread_scatter(kSums, sum);
+      const std::pair<std::size_t, std::size_t> rows = thread_scatter(kSums, slots, sum);
       for (std::size_t i = rows.first; i < rows.second; ++i) {
         const Vec3 xi{x[i], y[i], z[i]};
         const Real pi = ps_.p[i], rhoi = ps_.rho[i];
@@ -308,38 +344,51 @@ void SphSolver::extrapolate_walls() {
           const Real r2 = dx * dx + dy * dy + dz * dz;
           if (r2 >= support2) continue;
           const Real w = kernel.w(std::sqrt(r2));
-          sum[0][j] += w;
+          const auto k = static_cast<std::size_t>(slot[j]);  // every boundary particle in a row has one
+          sum[0][k] += w;
           if (velocity) {
             // u_b at the fluid particle: the body's rigid motion there, or the wall's own velocity.
             const std::int32_t b = states ? body[j] : -1;
             const Vec3 ub = b >= 0 ? (*states)[static_cast<std::size_t>(b)].velocity_at(xi) : Vec3{vx[j], vy[j], vz[j]};
-            sum[1][j] += w * (vx[i] - ub[0]);
-            sum[2][j] += w * (vy[i] - ub[1]);
-            sum[3][j] += w * (vz[i] - ub[2]);
+            sum[1][k] += w * (vx[i] - ub[0]);
+            sum[2][k] += w * (vy[i] - ub[1]);
+            sum[3][k] += w * (vz[i] - ub[2]);
           }
           if (pressure) {
-            sum[4][j] += w * pi;
+            sum[4][k] += w * pi;
             const Real wr = -w * rhoi;  // x_w - x_f = -(dx, dy, dz)
-            sum[5][j] += wr * dx;
-            sum[6][j] += wr * dy;
-            sum[7][j] += wr * dz;
+            sum[5][k] += wr * dx;
+            sum[6][k] += wr * dy;
+            sum[7][k] += wr * dz;
           }
         }
       }
 #pragma omp barrier
       const Real rho0 = s_.density, inv_b = 1.0 / s_.tait_b;
       const Vec3 g = s_.gravity;
+      // The fluid shows the laminar term its own velocity. (The pass reads no other particle:
+      // the boundary particles out of every fluid row were given p = 0, rho0 by number_slots().)
+      if (velocity) {
+        const std::size_t fluid = fluid_of_slot_.size();
+#pragma omp for schedule(static) nowait
+        for (std::size_t k = 0; k < fluid; ++k) {
+          const std::uint32_t i = fluid_of_slot_[k];
+          wvx_[i] = vx[i];
+          wvy_[i] = vy[i];
+          wvz_[i] = vz[i];
+        }
+      }
 #pragma omp for schedule(static)
-      for (std::size_t j = 0; j < n; ++j) {
+      for (std::size_t k = 0; k < slots; ++k) {
+        const std::uint32_t j = wall_of_slot_[k];
         if (velocity) {
           wvx_[j] = vx[j];
           wvy_[j] = vy[j];
           wvz_[j] = vz[j];
         }
-        if (is_fluid(kind[j])) continue;
         Real t[kSums] = {};
         for (const auto& other : accumulators_)
-          for (std::size_t k = 0; k < kSums; ++k) t[k] += other[k * n + j];
+          for (std::size_t c = 0; c < kSums; ++c) t[c] += other[c * slots + k];
         if (pressure) {
           Real p = 0.0;
           if (t[0] > 0.0) {
@@ -382,7 +431,6 @@ void SphSolver::extrapolate_walls() {
 void SphSolver::density_gradient() {
   constexpr std::size_t kSums = 9;  // M: xx, xy, xz, yy, yz, zz; b: x, y, z
   std::visit([&](const auto& kernel) {
-    const std::size_t n = ps_.size();
     const Real* x = ps_.x.data();
     const Real* y = ps_.y.data();
     const Real* z = ps_.z.data();
@@ -393,10 +441,12 @@ void SphSolver::density_gradient() {
     const Real support2 = s_.support * s_.support;
     const Real m = s_.mass;
     const bool three_d = s_.dimension == 3;
+    const std::int32_t* slot = slot_.data();
+    const std::size_t slots = fluid_of_slot_.size();
 #pragma omp parallel
     {
       Real* sum[kSums];
-      const std::pair<std::size_t, std::size_t> rows = thread_scatter(kSums, sum);
+      const std::pair<std::size_t, std::size_t> rows = thread_scatter(kSums, slots, sum);
       for (std::size_t i = rows.first; i < rows.second; ++i) {
         const Real xi = x[i], yi = y[i], zi = z[i], rhoi = rho[i], vi = m * inv_rho[i];
         for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
@@ -409,25 +459,26 @@ void SphSolver::density_gradient() {
           const Real f = kernel.f(std::sqrt(r2));
           const Real vj = m * inv_rho[j];
           const Real mi = -f * vj, mj = -f * vi;
+          const auto a = static_cast<std::size_t>(slot[i]), b = static_cast<std::size_t>(slot[j]);
           const Real mxx = dx * dx, mxy = dx * dy, mxz = dx * dz, myy = dy * dy, myz = dy * dz, mzz = dz * dz;
-          sum[0][i] += mi * mxx, sum[1][i] += mi * mxy, sum[2][i] += mi * mxz;
-          sum[3][i] += mi * myy, sum[4][i] += mi * myz, sum[5][i] += mi * mzz;
-          sum[0][j] += mj * mxx, sum[1][j] += mj * mxy, sum[2][j] += mj * mxz;
-          sum[3][j] += mj * myy, sum[4][j] += mj * myz, sum[5][j] += mj * mzz;
+          sum[0][a] += mi * mxx, sum[1][a] += mi * mxy, sum[2][a] += mi * mxz;
+          sum[3][a] += mi * myy, sum[4][a] += mi * myz, sum[5][a] += mi * mzz;
+          sum[0][b] += mj * mxx, sum[1][b] += mj * mxy, sum[2][b] += mj * mxz;
+          sum[3][b] += mj * myy, sum[4][b] += mj * myz, sum[5][b] += mj * mzz;
           // (rho_j - rho_i) grad_i W_ij at i; (rho_i - rho_j) grad_j W_ji, the same vector, at j.
           const Real drho = (rho[j] - rhoi) * f;
-          sum[6][i] += vj * drho * dx, sum[7][i] += vj * drho * dy, sum[8][i] += vj * drho * dz;
-          sum[6][j] += vi * drho * dx, sum[7][j] += vi * drho * dy, sum[8][j] += vi * drho * dz;
+          sum[6][a] += vj * drho * dx, sum[7][a] += vj * drho * dy, sum[8][a] += vj * drho * dz;
+          sum[6][b] += vi * drho * dx, sum[7][b] += vi * drho * dy, sum[8][b] += vi * drho * dz;
         }
       }
 #pragma omp barrier
 #pragma omp for schedule(static)
-      for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t k = 0; k < slots; ++k) {
+        const std::uint32_t i = fluid_of_slot_[k];
         grx_[i] = gry_[i] = grz_[i] = 0.0;
-        if (!is_fluid(kind[i])) continue;
         Real t[kSums] = {};
         for (const auto& other : accumulators_)
-          for (std::size_t k = 0; k < kSums; ++k) t[k] += other[k * n + i];
+          for (std::size_t c = 0; c < kSums; ++c) t[c] += other[c * slots + k];
         // M is symmetric positive semi-definite; solve M g = b (L = M^-1). A full neighbourhood on
         // the lattice gives M = I: "near singular" is det M below 1e-3 of that scale.
         if (three_d) {
@@ -502,7 +553,7 @@ void SphSolver::interact_with(const K& kernel) {
     // A static partition balanced by pair count: each thread sums its rows in a fixed order,
     // so that a run is bit-reproducible at a given thread count.
     Real* sums[4];
-    const std::pair<std::size_t, std::size_t> rows = thread_scatter(4, sums);
+    const std::pair<std::size_t, std::size_t> rows = thread_scatter(4, ps_.size(), sums);
     Real* a_rho = sums[0];
     Real* a_x = sums[1];
     Real* a_y = sums[2];
@@ -665,15 +716,15 @@ void SphSolver::laminar_body_loads(const K& kernel, Real lam_coef, Real eta2) {
 
 // Called by every thread of a parallel region that scatters pair sums: sizes the accumulators and
 // the row partition (once, for the region), zeroes this thread's `columns` columns of n sums
-// each, points sum[k] at them, and returns the thread's rows [first, second).
-std::pair<std::size_t, std::size_t> SphSolver::thread_scatter(std::size_t columns, Real** sum) {
+// each (n: the particles, or the slots of number_slots()), points sum[k] at them, and returns the
+// thread's rows [first, second).
+std::pair<std::size_t, std::size_t> SphSolver::thread_scatter(std::size_t columns, std::size_t n, Real** sum) {
   const int threads = omp_get_num_threads(), me = omp_get_thread_num();
 #pragma omp single
   {
     accumulators_.resize(static_cast<std::size_t>(threads));
     partition_rows(threads);
   }  // (the single's barrier: the partition is ready for all)
-  const std::size_t n = ps_.size();
   std::vector<Real>& acc = accumulators_[static_cast<std::size_t>(me)];
   acc.assign(columns * n, 0.0);
   for (std::size_t k = 0; k < columns; ++k) sum[k] = acc.data() + k * n;

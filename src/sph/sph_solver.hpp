@@ -129,7 +129,8 @@ class SphSolver {
   void laminar_body_loads(const K& kernel, Real lam_coef, Real eta2);
   bool has_bodies() const { return body_states_ && !body_states_->empty(); }
   void partition_rows(int threads);
-  std::pair<std::size_t, std::size_t> thread_scatter(std::size_t columns, Real** sum);
+  std::pair<std::size_t, std::size_t> thread_scatter(std::size_t columns, std::size_t n, Real** sum);
+  void number_slots();
 
   SphSettings s_;
   ParticleSet& ps_;
@@ -147,6 +148,9 @@ class SphSolver {
   std::vector<Real> inv_rho_;
   std::vector<Real> wvx_, wvy_, wvz_;  // no-slip: the velocity each particle shows the laminar term
   std::vector<Real> grx_, gry_, grz_;  // Antuono diffusion: <grad rho>^L of each fluid particle
+  // number_slots(): compact indices of the fluid, and of the boundary particles in fluid rows.
+  std::vector<std::int32_t> slot_;
+  std::vector<std::uint32_t> fluid_of_slot_, wall_of_slot_;
   Real a_max_ = 0.0, mu_max_ = 0.0;
   const std::vector<BodyState>* body_states_ = nullptr;
   ReactionBuffer reactions_;  // the fluid's force on each body particle (core/reactions.hpp)
