@@ -369,8 +369,9 @@ const std::vector<KeySpec<SphParams>>& sph_keys() {
                               "Adams 2012 with the kernel as weight (docs/bodies.md: Loads)"));
     k.push_back(choice_key<S>("boundary", &S::boundary,
                               "{choices}: the pressure of the wall, dummy and body particles: from their own density, "
-                              "which follows the continuity equation (dynamic boundary particles, Crespo et al. 2007; "
-                              "they hold the fluid about 1–1.5 l0 off the wall), or extrapolated from the fluid with "
+                              "which follows the continuity equation (dynamic boundary particles, Crespo et al. 2007: they "
+                              "push only once the fluid has compressed them, so in an impact or at several hundred g "
+                              "they hold it off the wall, docs/pump.md), or extrapolated from the fluid with "
                               "gravity and the wall's acceleration (Adami, Hu & Adams 2012, Eq. 27; docs/theory.md)"));
     return k;
   }();
