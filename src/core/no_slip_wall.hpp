@@ -30,7 +30,7 @@ namespace ringflow {
 enum class WallVelocity { Body, NoSlip };
 
 // The sums gathered over a cell list (MPS, whose dummies have no neighbour row; SPH scatters them
-// over its pair list instead, SphSolver::extrapolate_wall_velocity).
+// over its pair list instead, SphSolver::extrapolate_walls).
 // Writes u_w into (wvx, wvy, wvz) for every wall, dummy and body particle, and the particle's own
 // velocity for fluid particles, so that the viscous term reads one array for either kind.
 // `cells` must be binned at positions no particle has moved from by more than (cell size -

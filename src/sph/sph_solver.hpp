@@ -89,7 +89,8 @@ class SphSolver {
   const BodyReactions& body_reactions() const { return reactions_.reactions(); }
 
   // The right-hand side at the current state without advancing it (prepare() first): the
-  // pressure from the current densities, then one interaction pass giving the acceleration of
+  // pressure from the current densities, the walls' extrapolated values and the density
+  // gradients where the scene uses them, then one interaction pass giving the acceleration of
   // the fluid particles and the density rate of all (what a step integrates; the benchmark
   // times the pass with it).
   void interact();
