@@ -165,7 +165,12 @@ ProgressReport::ProgressReport(Real end_time) : tty_(isatty(STDOUT_FILENO) == 1)
   start_ = last_ = Clock::now();
 }
 
-void ProgressReport::start(const Simulation&) { start_ = last_ = Clock::now(); }
+void ProgressReport::start(const Simulation& sim) {
+  start_ = last_ = window_start_ = Clock::now();
+  window_time_ = sim.time();
+  window_steps_ = sim.step_count();
+  have_rates_ = false;
+}
 void ProgressReport::step(const Simulation& sim) { update(sim, false); }
 void ProgressReport::finish(const Simulation& sim) {
   update(sim, true);
@@ -181,11 +186,24 @@ void ProgressReport::update(const Simulation& sim, bool force) {
   const Real t = sim.time();
   const long steps = sim.step_count();
   const double elapsed = std::chrono::duration<double>(now - start_).count();
-  const double rate = elapsed > 0 ? static_cast<double>(steps) / elapsed : 0.0;
-  const double eta = t > 0 ? elapsed * (end_ - t) / t : 0.0;
+  // The rates of the last 10 s window (of the current one until a window is complete), so that
+  // the time left follows a step that shrinks or grows.
+  constexpr double kWindow = 10.0;
+  const double span = std::chrono::duration<double>(now - window_start_).count();
+  if ((span >= kWindow || !have_rates_) && span > 0 && steps > window_steps_) {
+    step_rate_ = static_cast<double>(steps - window_steps_) / span;
+    sim_rate_ = (t - window_time_) / span;
+    if (span >= kWindow) {
+      have_rates_ = true;
+      window_start_ = now;
+      window_time_ = t;
+      window_steps_ = steps;
+    }
+  }
+  const double eta = sim_rate_ > 0 ? (end_ - t) / sim_rate_ : 0.0;
   char line[160];
-  std::snprintf(line, sizeof line, "t = %.4f / %.4f s  step %ld  %.0f steps/s  elapsed %.1f s  ETA %.1f s", t, end_,
-                steps, rate, elapsed, std::max(0.0, eta));
+  std::snprintf(line, sizeof line, "t = %.4f / %.4f s  step %ld  %.3g steps/s  elapsed %.1f s  ETA %.0f s", t, end_,
+                steps, step_rate_, elapsed, std::max(0.0, eta));
   if (tty_) {
     std::printf("\r%-100s", line);
   } else {

@@ -112,6 +112,14 @@ class ProgressReport final : public Observer {
   Real end_;
   bool dirty_ = false;
   Clock::time_point start_, last_;
+  // Rates over a recent window of wall time, not since the start: the step of a spinning-up
+  // pump shrinks thirtyfold, and a restarted run begins with the steps of the run it continues.
+  Clock::time_point window_start_;
+  Real window_time_ = 0.0;
+  long window_steps_ = 0;
+  bool have_rates_ = false;
+  double step_rate_ = 0.0;  // steps per wall second
+  double sim_rate_ = 0.0;   // simulated seconds per wall second
 };
 
 // A run without --threads: every `period` seconds of wall time, the OpenMP team is sized to the
