@@ -481,7 +481,8 @@ class BodyGuard final : public PenetrationGuard {
                                     std::to_string(b.index) + " (\"" + b.name + "\")");
     const auto n = static_cast<std::ptrdiff_t>(ps.size());
     std::size_t corrected = 0;
-#pragma omp parallel for schedule(dynamic, 512) reduction(+ : corrected)
+    Real deepest2 = 0.0;
+#pragma omp parallel for schedule(dynamic, 512) reduction(+ : corrected) reduction(max : deepest2)
     for (std::ptrdiff_t i = 0; i < n; ++i) {
       const auto u = static_cast<std::size_t>(i);
       if (!is_fluid(ps.kind[u])) continue;
@@ -495,6 +496,7 @@ class BodyGuard final : public PenetrationGuard {
         if (!b.shape->penetration(q, c, nr)) continue;
         const Vec3 depth = q - c;
         if (dot(depth, depth) <= tolerance2_) continue;  // not yet past the wall layer's mid-line
+        deepest2 = std::max(deepest2, dot(depth, depth));
         // Back along the normal to the tolerance depth, no further: the least move that stops
         // the particle going deeper. Putting it out at the surface + l0/2 moved particles that
         // sat in the notches of a turning lattice body (0.5-0.6 l0 below the mesh surface) by
@@ -522,8 +524,10 @@ class BodyGuard final : public PenetrationGuard {
         ++corrected;
       }
     }
+    deepest_ = std::sqrt(deepest2);
     return corrected;
   }
+  Real deepest() const override { return deepest_; }
 
   std::vector<std::string> describe() const override {
     std::vector<std::string> lines;
@@ -536,6 +540,7 @@ class BodyGuard final : public PenetrationGuard {
   Real tolerance_;   // depth below the surface that a particle is held at
   Real tolerance2_;  // squared depth below the surface that counts as a penetration
   int d_;
+  Real deepest_ = 0.0;  // of the last correct()
 };
 
 }  // namespace

@@ -498,32 +498,45 @@ max = [0.6, 0.36]
 }
 
 namespace {
-// A guard that reports `burst` corrections in its third call and none otherwise (the guard's
-// geometry is tested in test_body_guard.cpp; this checks the run's accounting of it).
+// A guard that reports `burst` corrections `depth` below the surface in its third call and none
+// otherwise (the guard's geometry is tested in test_body_guard.cpp; this checks the run's
+// accounting of it).
 class ScriptedGuard final : public PenetrationGuard {
  public:
-  explicit ScriptedGuard(std::size_t burst) : burst_(burst) {}
+  ScriptedGuard(std::size_t burst, Real depth) : burst_(burst), depth_(depth) {}
   std::size_t correct(ParticleSet&, const std::vector<BodyState>& states) override {
     EXPECT_EQ(states.size(), 1u);
     return ++calls_ == 3 ? burst_ : 0;
   }
+  Real deepest() const override { return calls_ == 3 ? depth_ : 0.01; }
   std::vector<std::string> describe() const override { return {"scripted"}; }
 
  private:
   std::size_t burst_, calls_ = 0;
+  Real depth_;
 };
 }  // namespace
 
 TEST(Bodies, PenetrationCorrectionsAreCountedAndABurstIsAWarning) {
   const std::string scene = closed_header(0.004, 0.01, 2.0e-3, 1.0e-3) + kDrum;
-  for (const std::size_t burst : {std::size_t{3}, std::size_t{40}}) {
-    case_modules().guard = [burst](const Scene&) { return std::make_unique<ScriptedGuard>(burst); };
-    CaseRun run("guard_" + std::to_string(burst), scene);
-    ASSERT_EQ(run.code, 0) << run.summary();
-    EXPECT_EQ(run.summary_number("penetration_corrections"), static_cast<double>(burst));
-    // The threshold is 0.1 % of the fluid particles, at least 10 (here 10): 3 passes, 40 warns.
-    EXPECT_EQ(run.summary().find("\"warnings\"") != std::string::npos, burst > 10) << run.summary();
-  }
+  // l0 = 4 mm: 0.6 l0 (a particle in a notch of a lattice face) and 0.9 l0 deep.
+  for (const std::size_t burst : {std::size_t{3}, std::size_t{40}})
+    for (const Real depth : {0.0024, 0.0036}) {
+      case_modules().guard = [burst, depth](const Scene&) { return std::make_unique<ScriptedGuard>(burst, depth); };
+      CaseRun run("guard_" + std::to_string(burst), scene);
+      ASSERT_EQ(run.code, 0) << run.summary();
+      EXPECT_EQ(run.summary_number("penetration_corrections"), static_cast<double>(burst));
+      // The depth of the steps with corrections only (the guard's 0.01 m of its other calls is not read).
+      EXPECT_DOUBLE_EQ(run.summary_number("penetration_depth_most"), depth);
+      // The threshold is 0.1 % of the fluid particles, at least 10 (here 10): 3 passes, 40 warns,
+      // with advice by the depth.
+      const std::string summary = run.summary();
+      EXPECT_EQ(summary.find("\"warnings\"") != std::string::npos, burst > 10) << summary;
+      if (burst > 10) {
+        EXPECT_EQ(summary.find("a smaller time step is advised") != std::string::npos, depth > 0.003) << summary;
+        EXPECT_EQ(summary.find("in the notches of its lattice surface") != std::string::npos, depth < 0.003) << summary;
+      }
+    }
   case_modules() = executable_modules();
 }
 

@@ -500,15 +500,21 @@ void impeller_lattice(int d, double l0, double angle) {
   const BodyState st = state_of({0.008, 0, 0}, {0.008, 0.001, 0}, {0, 0, 1}, angle, {}, {0, 0, 200.0});
   ParticleSet ps;
   std::size_t n_inside = 0, n_deep = 0;
+  double deepest = 0.0;
   for (std::size_t i = 0; i < points.size(); ++i) {
     ps.add(st.place(points[i]), ParticleKind::Fluid);
     n_inside += inside[i];
     n_deep += inside[i] && dist.distance(points[i]) > 0.5 * l0;
+    if (inside[i]) deepest = std::max(deepest, dist.distance(points[i]));
   }
   ParticleSet ps_held = ps;
   const ParticleSet before = ps;
   EXPECT_EQ(guard->correct(ps, {st}), n_inside);
   EXPECT_EQ(held->correct(ps_held, {st}), n_deep);
+  // The depth of the deepest corrected point, as the distance to the mesh says (the guard reads
+  // the 3D mesh's grid of signed distances, hence the tolerance).
+  EXPECT_NEAR(held->deepest(), deepest, 0.02 * l0);
+  EXPECT_GT(held->deepest(), 0.5 * l0);
   ASSERT_GT(n_inside, 100u);
   ASSERT_GT(n_deep, 50u);
   std::size_t at_half = 0;

@@ -103,11 +103,13 @@ inline BodyState unflatten_body_state(const Real* v) {
 constexpr std::size_t kBodyStateValues = 22;
 
 // Puts back fluid particles that ended a step inside a moving body: onto its surface (plus a
-// small offset), with the normal velocity of the body there. Returns the number corrected.
+// small offset), with the normal velocity of the body there. Returns the number corrected;
+// deepest() is how far below the body's surface the deepest of them was [m] (0 when none).
 class PenetrationGuard {
  public:
   virtual ~PenetrationGuard() = default;
   virtual std::size_t correct(ParticleSet& particles, const std::vector<BodyState>& states) = 0;
+  virtual Real deepest() const { return 0.0; }
   virtual std::vector<std::string> describe() const = 0;
 };
 

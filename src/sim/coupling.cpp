@@ -135,6 +135,7 @@ void BodyCoupling::collect_loads(Real dt) {
 void BodyCoupling::guard_step() {
   const std::size_t corrected = guard_->correct(*particles_, states_);
   corrections_ += corrected;
+  if (corrected > 0) deepest_correction_ = std::max(deepest_correction_, guard_->deepest());
   if (corrected > most_corrections_) {
     most_corrections_ = corrected;
     most_corrections_step_ = step_;
@@ -159,6 +160,7 @@ void BodyCoupling::save_state(StateArchive& archive) const {
   archive.put("bodies/corrections", std::vector<std::int64_t>{static_cast<std::int64_t>(corrections_),
                                                               static_cast<std::int64_t>(most_corrections_),
                                                               most_corrections_step_, step_});
+  archive.put("bodies/deepest_correction", std::vector<Real>{deepest_correction_});
 }
 
 void BodyCoupling::restore_state(const StateArchive& archive) {
@@ -183,6 +185,9 @@ void BodyCoupling::restore_state(const StateArchive& archive) {
   most_corrections_ = static_cast<std::size_t>(counters[1]);
   most_corrections_step_ = counters[2];
   step_ = counters[3];
+  // (A checkpoint written before 2026-12-18 has no depth: 0 until the next correction.)
+  deepest_correction_ =
+      archive.has("bodies/deepest_correction") ? archive.array<Real>("bodies/deepest_correction", 1)[0] : 0.0;
 }
 
 }  // namespace ringflow

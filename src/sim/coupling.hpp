@@ -49,6 +49,8 @@ class BodyCoupling {
   std::size_t penetration_corrections() const { return corrections_; }
   std::size_t most_corrections() const { return most_corrections_; }
   long most_corrections_step() const { return most_corrections_step_; }
+  // The deepest below a body's surface that a corrected fluid particle was [m].
+  Real deepest_correction() const { return deepest_correction_; }
   void set_step_index(long step) { step_ = step; }
 
   // A checkpoint: the bodies' states and dynamics, the last step's loads (a free body's next
@@ -75,6 +77,7 @@ class BodyCoupling {
   std::vector<Real> work_sum_;
   std::size_t corrections_ = 0, most_corrections_ = 0;
   long most_corrections_step_ = 0, step_ = 0;
+  Real deepest_correction_ = 0.0;
   ParticleSet* particles_ = nullptr;
   MethodSolver* solver_ = nullptr;
   const Real* time_ = nullptr;

@@ -145,15 +145,24 @@ Json summary_json(const Simulation& sim, const FrameOutput& frames, const Checkp
         .set("penetration_corrections_most", static_cast<unsigned long>(r.most_corrections))
         .set("penetration_corrections_most_step", r.most_corrections_step)
         .set("penetration_corrections_per_step",
-             r.steps > 0 ? static_cast<double>(r.penetration_corrections) / static_cast<double>(r.steps) : 0.0);
-    // More than 0.1 % of the fluid (at least 10 particles) put back in one step: the bodies move
-    // too far per step for the fluid to follow (a smaller cfl or dt_max helps).
+             r.steps > 0 ? static_cast<double>(r.penetration_corrections) / static_cast<double>(r.steps) : 0.0)
+        .set("penetration_depth_most", r.deepest_correction);
+    // More than 0.1 % of the fluid (at least 10 particles) put back in one step. Deeper than
+    // 0.75 l0 below the surface, the bodies move too far per step for the fluid to follow (a
+    // smaller cfl or dt_max helps). Shallower, they are fluid particles settling into the
+    // staircase notches of a lattice body's oblique faces, 0.50-0.63 l0 below the mesh's surface
+    // (measured on the pump, docs/pump.md), put back to l0/2 step after step.
     const std::size_t threshold = std::max<std::size_t>(10, r.fluid / 1000);
     if (r.most_corrections > threshold) {
-      const std::string warning = "penetration guard: " + std::to_string(r.most_corrections) +
-                                  " fluid particles held at a moving body's surface in step " +
-                                  std::to_string(r.most_corrections_step) + " (threshold " + std::to_string(threshold) +
-                                  "): a smaller time step is advised";
+      const Real depth = r.deepest_correction / scene.simulation.spacing;
+      char deepest[64];
+      std::snprintf(deepest, sizeof deepest, "%.2f", depth);
+      const std::string warning =
+          "penetration guard: " + std::to_string(r.most_corrections) +
+          " fluid particles held at a moving body's surface in step " + std::to_string(r.most_corrections_step) +
+          " (threshold " + std::to_string(threshold) + "), the deepest " + deepest + " l0 below it: " +
+          (depth > 0.75 ? "a smaller time step is advised"
+                        : "in the notches of its lattice surface, not through it (docs/bodies.md)");
       warnings.push(warning);
       any_warning = true;
       std::fprintf(stderr, "%s: warning: %s\n", scene.file_label().c_str(), warning.c_str());

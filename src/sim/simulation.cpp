@@ -368,6 +368,7 @@ const RunResult& Simulation::run(const std::vector<Observer*>& observers) {
   result_.penetration_corrections = coupling_.penetration_corrections();
   result_.most_corrections = coupling_.most_corrections();
   result_.most_corrections_step = coupling_.most_corrections_step();
+  result_.deepest_correction = coupling_.deepest_correction();
   result_.bodies.clear();
   for (std::size_t b = 0; b < scene_.bodies.size(); ++b) {
     BodyResult r;

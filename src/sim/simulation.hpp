@@ -70,6 +70,7 @@ struct RunResult {
   bool has_bodies = false;
   std::size_t penetration_corrections = 0, most_corrections = 0;
   long most_corrections_step = 0;
+  Real deepest_correction = 0.0;  // [m] below the body's surface
   std::vector<BodyResult> bodies;
 };
 
