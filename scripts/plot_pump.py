@@ -101,7 +101,7 @@ def main():
     if "cell_volume_min:ring" in d.dtype.names:
         ax[1, 0].plot(t, d["cell_volume_min:ring"] * 1e6, lw=0.6, label="smallest gas cell")
         ax[1, 0].plot(t, d["cell_volume_max:ring"] * 1e6, lw=0.6, label="largest gas cell")
-        ax[1, 0].set_ylabel("gas cell [mm$^2$ per mm of depth]" if summary["dimension"] == 2 else "gas cell [mm$^3$]")
+        ax[1, 0].set_ylabel("gas cell [mm$^2$ per mm of depth]" if summary["dimension"] == 2 else "gas cell [cm$^3$]")
         ax[1, 0].legend(fontsize=8)
     ax[1, 1].plot(t, d["torque_z:impeller"], lw=0.4)
     ax[1, 1].set_ylabel("impeller torque [N m/m]" if summary["dimension"] == 2 else "impeller torque [N m]")
@@ -123,7 +123,7 @@ def main():
             ax[1].axhline(0.0, color="0.5", lw=0.8)
             ax[1].set_ylabel("blade-tip immersion [mm]")
             ax[2].plot(ang, np.array(ring["cell_volume_by_angle"], dtype=float) * 1e6, "o-", ms=3)
-            ax[2].set_ylabel("gas cell [mm$^2$ per mm]" if summary["dimension"] == 2 else "gas cell [mm$^3$]")
+            ax[2].set_ylabel("gas cell [mm$^2$ per mm]" if summary["dimension"] == 2 else "gas cell [cm$^3$]")
         for x in ax:
             x.set_xlabel("angle about the casing axis [deg]")
             x.set_xticks(range(0, 361, 90))
