@@ -151,7 +151,7 @@ Json summary_json(const Simulation& sim, const FrameOutput& frames, const Checkp
     // 0.75 l0 below the surface, the bodies move too far per step for the fluid to follow (a
     // smaller cfl or dt_max helps). Shallower, they are fluid particles settling into the
     // staircase notches of a lattice body's oblique faces, 0.50-0.63 l0 below the mesh's surface
-    // (measured on the pump, docs/pump.md), put back to l0/2 step after step.
+    // (measured on the pump, docs/bodies.md), put back to l0/2 step after step.
     const std::size_t threshold = std::max<std::size_t>(10, r.fluid / 1000);
     if (r.most_corrections > threshold) {
       const Real depth = r.deepest_correction / scene.simulation.spacing;
