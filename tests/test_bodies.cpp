@@ -631,13 +631,14 @@ body = "block"
 // p(r) = rho omega^2 (r^2 - r_i^2) / 2. The targets are r_i within 2 %, the wall pressure
 // within 3 % and its noise (about a moving average over a blade-passing period) within 5 % of
 // rho omega^2 (R^2 - r_i^2) / 2. Measured here with MPS: r_i +2.3 %, the wall pressure -5.3 to
-// -5.7 %, the noise 3.2-3.4 %; with SPH (the extrapolated boundary and Antuono's diffusion, as the
-// SPH pump case; 55 s): r_i +3.9 %, the wall pressure -6.2 to -6.9 %, the noise 1.5-1.6 %. The
-// default pump at the same spacing (cases/liquid_ring_pump_centred_2d.toml, a ring 14 l0 thick,
-// 0.5 s) meets all three with MPS: +0.6 %, -1.9 %, 3.9 %. The bounds below hold this
-// coarse ring (7 l0 thick) to what it measures (docs/pump.md: the pressure of a thin ring is low by
-// the minimum-pressure gradient's share, which shrinks with l0 / thickness); they fail if the ring
-// does not form, lags the casing or its pressure drifts.
+// -6.3 %, the noise 2.7-3.4 %; with SPH (the extrapolated boundary and Antuono's diffusion, as the
+// SPH pump case, its probes taking the wall particles' extrapolated pressure; 55 s): r_i +3.4 %,
+// the wall pressure -1.1 / -0.4 %, the noise 1.5-1.6 %. The default pump at the same spacing
+// (cases/liquid_ring_pump_centred_2d.toml, a ring 14 l0 thick, 0.5 s) meets all three with MPS
+// (+0.6 %, -1.9 %, 3.9 %) and SPH (docs/pump.md). The MPS bound holds this coarse ring (7 l0
+// thick) to what it measures (docs/pump.md: the pressure of a thin ring is low by the
+// minimum-pressure gradient's share, which shrinks with l0 / thickness); SPH's is the 3 %.
+// They fail if the ring does not form, lags the casing or its pressure drifts.
 class CentredPump : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(CentredPump, CentredImpellerTurnsTheRingAsASolidBody) {
@@ -675,8 +676,8 @@ TEST_P(CentredPump, CentredImpellerTurnsTheRingAsASolidBody) {
   const double r_measured = innermost[18] - 0.5 * l0;
   const Scene parsed = parse_scene_text(scene.str(), "pump.toml");
   const double r_i = solid_body_inner_radius(parsed.pump->design, static_cast<double>(fluid) * l0 * l0);
-  // SPH's ring sits farther in (docs/pump.md: with Antuono's diffusion the inner radius is about
-  // 2 % large on the default pump, 3.9 % on this thin one).
+  // SPH's inner surface lies farther out (docs/pump.md: with Antuono's diffusion the inner radius
+  // is about 2 % large on the default pump, 3.4-3.9 % on this thin one).
   EXPECT_NEAR(r_measured, r_i, (method == "sph" ? 0.05 : 0.03) * r_i) << "r_i analytic " << r_i << ", measured " << r_measured;
   // The wall pressure over the last 0.1 s against rho omega^2 (r^2 - r_i^2) / 2, and its noise.
   const Series s = run.series();
@@ -702,7 +703,7 @@ TEST_P(CentredPump, CentredImpellerTurnsTheRingAsASolidBody) {
       noise += (pp[k] - avg) * (pp[k] - avg);
     }
     noise = std::sqrt(noise / static_cast<double>(tt.size()));
-    EXPECT_NEAR(mean, expected, 0.08 * expected) << side << ": mean " << mean << " Pa, solid body " << expected << " Pa";
+    EXPECT_NEAR(mean, expected, (method == "sph" ? 0.03 : 0.08) * expected) << side << ": mean " << mean << " Pa, solid body " << expected << " Pa";
     EXPECT_LT(noise, 0.05 * scale) << side << ": noise " << noise << " Pa of " << scale;
     std::printf("  %s, %s: r_i %.3f mm (analytic %.3f), wall pressure %.0f Pa (solid body %.0f, %+.1f %%), noise %.1f %%\n",
                 method.c_str(), side, 1e3 * r_measured, 1e3 * r_i, mean, expected, 100.0 * (mean / expected - 1.0),

@@ -593,7 +593,8 @@ TEST(Scene, WaterHeightLevelAndPressureSampleKeys) {
   expect_error(gauge, "probe[0].level", "is not one of", {"probe[0].level=\"highest\""});
   expect_error(gauge + "level = \"water_fraction\"\n", "probe[0].radius", "at least the spacing",
                {"probe[0].radius=0.001"});
-  // A pressure probe averages fluid and wall under MPS, the fluid alone under SPH, unless told.
+  // A pressure probe averages fluid and wall under MPS and under SPH's extrapolated boundary, the
+  // fluid alone under SPH's dynamic boundary, unless told.
   const std::string probe = "\n[[probe]]\ntype = \"pressure\"\nposition = [0.1, 0.05]\n";
   const std::string mps = std::string(kMinimal) + probe;
   EXPECT_FALSE(parse(mps).probes[0].fluid_only);
@@ -602,5 +603,9 @@ TEST(Scene, WaterHeightLevelAndPressureSampleKeys) {
   EXPECT_TRUE(sph.probes[0].fluid_only);
   EXPECT_TRUE(parse_scene_text(resolved_scene_toml(sph), "again.toml").probes[0].fluid_only);
   EXPECT_FALSE(parse(mps + "sample = \"fluid_and_wall\"\n", {"simulation.method=\"sph\""}).probes[0].fluid_only);
+  const Scene adami = parse(mps, {"simulation.method=\"sph\"", "sph.boundary=\"adami\""});
+  EXPECT_FALSE(adami.probes[0].fluid_only);
+  EXPECT_FALSE(parse_scene_text(resolved_scene_toml(adami), "again.toml").probes[0].fluid_only);
+  EXPECT_TRUE(parse(mps + "sample = \"fluid\"\n", {"simulation.method=\"sph\"", "sph.boundary=\"adami\""}).probes[0].fluid_only);
   expect_error(mps, "probe[0].sample", "is not one of", {"probe[0].sample=\"wall\""});
 }

@@ -410,10 +410,13 @@ ProbeSpec parse_probe(Reader& r, const Scene& s, const std::filesystem::path& fi
     if (p.radius) require(*p.radius > 0.0, r, "radius", "must be positive");
     const std::string expected = r.choice("expected", {"none", "hydrostatic"}, "none");
     p.hydrostatic = expected == "hydrostatic";
-    // SPH's boundary particles carry the pressure of their own density, not the wall's: an SPH
-    // probe averages the fluid by default; MPS solves its wall pressure, so its probes take it.
-    const bool sph = s.simulation.method == Method::Sph;
-    p.fluid_only = r.choice("sample", {"fluid_and_wall", "fluid"}, sph ? "fluid" : "fluid_and_wall") == "fluid";
+    // The wall particles count where they carry the wall's pressure: MPS solves it, and SPH's
+    // extrapolated boundary (adami, Eq. 27) sets it from the fluid. A dynamic boundary's particles
+    // carry the pressure of their own density instead, so such an SPH probe averages the fluid.
+    // Against a wall, the fluid alone is a one-sided average whose centroid lies inside the fluid
+    // (0.42 l0 at the pump's casing: 3.4 % low in its 3.7 MPa/m gradient; docs/pump.md).
+    const bool dynamic_wall = s.simulation.method == Method::Sph && s.sph.boundary == SphBoundaryChoice::Dynamic;
+    p.fluid_only = r.choice("sample", {"fluid_and_wall", "fluid"}, dynamic_wall ? "fluid" : "fluid_and_wall") == "fluid";
     read_settle_time();
     p.noise_window = r.real("noise_window", 0.05);
     require(p.noise_window > 0.0, r, "noise_window", "must be positive");
