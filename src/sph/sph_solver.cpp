@@ -6,6 +6,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 
 namespace ringflow::sph {
 
@@ -295,9 +296,10 @@ void SphSolver::interact() {
 }
 
 void SphSolver::interaction_pass() {
+  const bool three_d = s_.dimension == 3;
   std::visit([&](const auto& k) {
-    if (no_slip()) interact_with<true>(k);
-    else interact_with<false>(k);
+    if (no_slip()) three_d ? interact_with<true, true>(k) : interact_with<true, false>(k);
+    else three_d ? interact_with<false, true>(k) : interact_with<false, false>(k);
   }, s_.kernel);
 }
 
@@ -447,30 +449,41 @@ void SphSolver::density_gradient() {
     {
       Real* sum[kSums];
       const std::pair<std::size_t, std::size_t> rows = thread_scatter(kSums, slots, sum);
-      for (std::size_t i = rows.first; i < rows.second; ++i) {
-        const Real xi = x[i], yi = y[i], zi = z[i], rhoi = rho[i], vi = m * inv_rho[i];
-        for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
-          const std::uint32_t j = nl.indices[s];
-          if (!is_fluid(kind[j])) continue;
-          const Real dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
-          const Real r2 = dx * dx + dy * dy + dz * dz;
-          if (r2 >= support2 || r2 <= 0.0) continue;
-          // (r_j - r_i) (x) grad_i W_ij = -f d (x) d, d = r_i - r_j, at both ends; V_j at i, V_i at j.
-          const Real f = kernel.f(std::sqrt(r2));
-          const Real vj = m * inv_rho[j];
-          const Real mi = -f * vj, mj = -f * vi;
-          const auto a = static_cast<std::size_t>(slot[i]), b = static_cast<std::size_t>(slot[j]);
-          const Real mxx = dx * dx, mxy = dx * dy, mxz = dx * dz, myy = dy * dy, myz = dy * dz, mzz = dz * dz;
-          sum[0][a] += mi * mxx, sum[1][a] += mi * mxy, sum[2][a] += mi * mxz;
-          sum[3][a] += mi * myy, sum[4][a] += mi * myz, sum[5][a] += mi * mzz;
-          sum[0][b] += mj * mxx, sum[1][b] += mj * mxy, sum[2][b] += mj * mxz;
-          sum[3][b] += mj * myy, sum[4][b] += mj * myz, sum[5][b] += mj * mzz;
-          // (rho_j - rho_i) grad_i W_ij at i; (rho_i - rho_j) grad_j W_ji, the same vector, at j.
-          const Real drho = (rho[j] - rhoi) * f;
-          sum[6][a] += vj * drho * dx, sum[7][a] += vj * drho * dy, sum[8][a] += vj * drho * dz;
-          sum[6][b] += vi * drho * dx, sum[7][b] += vi * drho * dy, sum[8][b] += vi * drho * dz;
+      // In 2D the z sums (columns 2, 4, 5, 8) stay 0 and are not read: the rows skip them.
+      auto gather_rows = [&](auto three_d_tag) {
+        constexpr bool ThreeD = decltype(three_d_tag)::value;
+        for (std::size_t i = rows.first; i < rows.second; ++i) {
+          const Real xi = x[i], yi = y[i], zi = ThreeD ? z[i] : 0.0, rhoi = rho[i], vi = m * inv_rho[i];
+          for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+            const std::uint32_t j = nl.indices[s];
+            if (!is_fluid(kind[j])) continue;
+            const Real dx = xi - x[j], dy = yi - y[j], dz = ThreeD ? zi - z[j] : 0.0;
+            const Real r2 = dx * dx + dy * dy + dz * dz;
+            if (r2 >= support2 || r2 <= 0.0) continue;
+            // (r_j - r_i) (x) grad_i W_ij = -f d (x) d, d = r_i - r_j, at both ends; V_j at i, V_i at j.
+            const Real f = kernel.f(std::sqrt(r2));
+            const Real vj = m * inv_rho[j];
+            const Real mi = -f * vj, mj = -f * vi;
+            const auto a = static_cast<std::size_t>(slot[i]), b = static_cast<std::size_t>(slot[j]);
+            const Real mxx = dx * dx, mxy = dx * dy, myy = dy * dy;
+            sum[0][a] += mi * mxx, sum[1][a] += mi * mxy, sum[3][a] += mi * myy;
+            sum[0][b] += mj * mxx, sum[1][b] += mj * mxy, sum[3][b] += mj * myy;
+            // (rho_j - rho_i) grad_i W_ij at i; (rho_i - rho_j) grad_j W_ji, the same vector, at j.
+            const Real drho = (rho[j] - rhoi) * f;
+            sum[6][a] += vj * drho * dx, sum[7][a] += vj * drho * dy;
+            sum[6][b] += vi * drho * dx, sum[7][b] += vi * drho * dy;
+            if constexpr (ThreeD) {
+              const Real mxz = dx * dz, myz = dy * dz, mzz = dz * dz;
+              sum[2][a] += mi * mxz, sum[4][a] += mi * myz, sum[5][a] += mi * mzz;
+              sum[2][b] += mj * mxz, sum[4][b] += mj * myz, sum[5][b] += mj * mzz;
+              sum[8][a] += vj * drho * dz;
+              sum[8][b] += vi * drho * dz;
+            }
+          }
         }
-      }
+      };
+      if (three_d) gather_rows(std::true_type{});
+      else gather_rows(std::false_type{});
 #pragma omp barrier
 #pragma omp for schedule(static)
       for (std::size_t k = 0; k < slots; ++k) {
@@ -521,8 +534,10 @@ PairTerms SphSolver::pair_terms() const {
 // The interaction pass: each pair (i < j, or fluid i and boundary j) once, the terms of
 // pair_terms() applied in turn; both particles' sums go to the thread's own accumulators
 // (density rate, acceleration), added up afterwards in thread order: no races, no atomics, and
-// the same sums at a given thread count.
-template <bool NoSlip, class K>
+// the same sums at a given thread count. In 2D (ThreeD false) every z is 0: the pass reads no z
+// component of j and adds none into j, and the pair's z differences are the constant 0, so that
+// the sums are the 3D pass's to the bit (each z term it added was 0 x 0).
+template <bool NoSlip, bool ThreeD, class K>
 void SphSolver::interact_with(const K& kernel) {
   const Real* x = ps_.x.data();
   const Real* y = ps_.y.data();
@@ -566,14 +581,14 @@ void SphSolver::interact_with(const K& kernel) {
       for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
         const std::uint32_t j = nl.indices[s];  // i is fluid; j a fluid particle after it or a boundary one
         Pair p;
-        p.dx = xi - x[j], p.dy = yi - y[j], p.dz = zi - z[j];
+        p.dx = xi - x[j], p.dy = yi - y[j], p.dz = ThreeD ? zi - z[j] : 0.0;
         p.r2 = p.dx * p.dx + p.dy * p.dy + p.dz * p.dz;
         if (p.r2 >= support2 || p.r2 <= 0.0) continue;
         p.f = kernel.f(std::sqrt(p.r2));
-        p.dvx = vxi - vx[j], p.dvy = vyi - vy[j], p.dvz = vzi - vz[j];
+        p.dvx = vxi - vx[j], p.dvy = vyi - vy[j], p.dvz = ThreeD ? vzi - vz[j] : 0.0;
         p.vdotr = p.dvx * p.dx + p.dvy * p.dy + p.dvz * p.dz;
         if constexpr (NoSlip) {
-          p.wdvx = vxi - wvx[j], p.wdvy = vyi - wvy[j], p.wdvz = vzi - wvz[j];
+          p.wdvx = vxi - wvx[j], p.wdvy = vyi - wvy[j], p.wdvz = ThreeD ? vzi - wvz[j] : 0.0;
         } else {
           p.wdvx = p.dvx, p.wdvy = p.dvy, p.wdvz = p.dvz;
         }
@@ -581,7 +596,8 @@ void SphSolver::interact_with(const K& kernel) {
         p.rho_i = rhoi, p.rho_j = rho[j], p.inv_rho_i = inv_rhoi, p.inv_rho_j = inv_rho[j];
         p.fluid_j = is_fluid(kind[j]);
         p.linear = renormalised && p.fluid_j
-                       ? 0.5 * ((grx[i] + grx[j]) * p.dx + (gry[i] + gry[j]) * p.dy + (grz[i] + grz[j]) * p.dz)
+                       ? 0.5 * ((grx[i] + grx[j]) * p.dx + (gry[i] + gry[j]) * p.dy +
+                                (ThreeD ? (grz[i] + grz[j]) * p.dz : 0.0))
                        : 0.0;
         const Real continuity = terms.continuity.rate(p);
         drho += continuity;
@@ -596,12 +612,12 @@ void SphSolver::interact_with(const K& kernel) {
         azi += fz;
         a_x[j] -= fx;
         a_y[j] -= fy;
-        a_z[j] -= fz;
+        if constexpr (ThreeD) a_z[j] -= fz;
       }
       a_rho[i] += drho;
       a_x[i] += axi;
       a_y[i] += ayi;
-      a_z[i] += azi;
+      if constexpr (ThreeD) a_z[i] += azi;
     }
 #pragma omp barrier
     reduce_accumulators(a_max2);

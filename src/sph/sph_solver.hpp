@@ -122,7 +122,7 @@ class SphSolver {
   bool renormalised_diffusion() const { return s_.delta > 0.0 && s_.diffusion == DiffusionTerm::Antuono; }
   void density_gradient();
   PairTerms pair_terms() const;
-  template <bool NoSlip, class K>
+  template <bool NoSlip, bool ThreeD, class K>
   void interact_with(const K& kernel);
   void reduce_accumulators(Real& a_max2);
   void body_loads_of_pass();
