@@ -122,6 +122,49 @@ TEST(NeighborSearch, QueryMaskLeavesRowsEmpty) {
   }
 }
 
+// The half list of the SPH pair passes: a neighbour j marked `once` appears in row i only when
+// j > i, any other neighbour always, in the order of the full list; in 2D and in 3D.
+TEST(NeighborSearch, HalfListKeepsEachMarkedPairOnceInTheRowOfItsLowerIndex) {
+  for (int dimension : {2, 3}) {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<Real> u(0.0, 1.0);
+    Cloud c;
+    for (int i = 0; i < 600; ++i) c.add(u(rng), u(rng), dimension == 3 ? u(rng) : 0.0);
+    std::vector<std::uint8_t> query(c.size()), once(c.size());
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      once[i] = i % 4 != 0;  // "fluid"
+      query[i] = once[i];    // only fluid rows, as SPH asks
+    }
+    const Real radius = dimension == 3 ? 0.2 : 0.1;
+    CellList cells;
+    cells.build(c.x.data(), c.y.data(), c.z.data(), c.size(), radius, dimension);
+    NeighborList full, half;
+    cells.neighbor_list(c.x.data(), c.y.data(), c.z.data(), radius, query.data(), full);
+    cells.neighbor_list(c.x.data(), c.y.data(), c.z.data(), radius, query.data(), half, 0.0, once.data());
+    std::size_t marked_pairs = 0, listed_marked = 0;
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      std::vector<std::uint32_t> expected;
+      for (std::uint32_t s = full.offsets[i]; s < full.offsets[i + 1]; ++s) {
+        const std::uint32_t j = full.indices[s];
+        if (j > i || !once[j]) expected.push_back(j);
+        if (once[j]) ++marked_pairs;
+      }
+      const std::vector<std::uint32_t> got(half.indices.begin() + half.offsets[i], half.indices.begin() + half.offsets[i + 1]);
+      EXPECT_EQ(got, expected) << "row " << i << ", " << dimension << "D";
+      for (std::uint32_t j : got) listed_marked += once[j];
+    }
+    ASSERT_GT(marked_pairs, 1000u);
+    EXPECT_EQ(2 * listed_marked, marked_pairs);  // each marked pair once out of its two directions
+  }
+  CellList cells;
+  Cloud c;
+  c.add(0.0, 0.0, 0.0);
+  cells.build(c.x.data(), c.y.data(), c.z.data(), c.size(), 0.1, 2);
+  NeighborList nl;
+  const std::uint8_t mark = 1;
+  EXPECT_THROW(cells.neighbor_list(c.x.data(), c.y.data(), c.z.data(), 0.1, &mark, nl, 0.05, &mark), std::invalid_argument);
+}
+
 TEST(NeighborSearch, RejectsRadiusLargerThanCell) {
   Cloud c;
   c.add(0, 0, 0);

@@ -131,9 +131,10 @@ bool CellList::source_near(const Vec3& p) const {
 }
 
 void CellList::neighbor_list(const Real* x, const Real* y, const Real* z, Real radius, const std::uint8_t* query,
-                             NeighborList& out, Real near_radius) {
+                             NeighborList& out, Real near_radius, const std::uint8_t* once) {
   if (radius > cell_size_ * (1.0 + 1e-12))
     throw std::invalid_argument("CellList: query radius larger than the cell size");
+  if (once && near_radius > 0.0) throw std::invalid_argument("CellList: a half list has no near part");
   out.radius = radius;
   out.offsets.resize(count_ + 1);
   out.offsets[0] = 0;
@@ -175,6 +176,20 @@ void CellList::neighbor_list(const Real* x, const Real* y, const Real* z, Real r
           // Row-local for now: converted to an absolute position once the offsets are known.
           out.near_end[i] = static_cast<std::uint32_t>(buf.size() - before);
           buf.insert(buf.end(), far.begin(), far.end());
+        } else if (once) {
+          // The index test before the distance: half of the fluid candidates need no distance.
+          const auto self = static_cast<std::uint32_t>(i);
+          const Real xi = x[i], yi = y[i], zi = z[i], r2 = radius * radius;
+          const bool three_d = dimension_ == 3;
+          any_cell_around({xi, yi, zi}, [&](std::size_t cell) {
+            for (std::uint32_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) {
+              const std::uint32_t j = sorted_[s];
+              if (j == self || (j < self && once[j])) continue;
+              const Real ex = x[j] - xi, ey = y[j] - yi, ez = three_d ? z[j] - zi : 0.0;
+              if (ex * ex + ey * ey + ez * ez < r2) buf.push_back(j);
+            }
+            return false;
+          });
         } else {
           for_each_within({x[i], y[i], z[i]}, radius, x, y, z, [&](std::uint32_t j) {
             if (j != i) buf.push_back(j);

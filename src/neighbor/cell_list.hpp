@@ -34,9 +34,12 @@ class CellList {
   // All j != i with |r_j - r_i| < radius (radius <= cell size), in CSR form.
   void neighbor_list(const Real* x, const Real* y, const Real* z, Real radius, NeighborList& out);
   // Same, but only particles with query[i] != 0 get neighbours (the others get an empty row), and
-  // with near_radius > 0 each row is partitioned as by partition_near() in the same pass.
+  // with near_radius > 0 each row is partitioned as by partition_near() in the same pass. With
+  // `once`, a neighbour j with once[j] != 0 is listed in row i only if j > i: a pair of such
+  // particles appears once, in the row of its lower index (a half list for the symmetric pair
+  // passes), in the order the full list would give it. Not with near_radius.
   void neighbor_list(const Real* x, const Real* y, const Real* z, Real radius, const std::uint8_t* query,
-                     NeighborList& out, Real near_radius = 0.0);
+                     NeighborList& out, Real near_radius = 0.0, const std::uint8_t* once = nullptr);
 
   // near[i] = 1 where a point with source[j] != 0 lies in point i's cell or one next to it (so
   // every source point within one cell size of i is among them), else 0.
@@ -107,10 +110,11 @@ void CellList::for_each_within(const Vec3& p, Real radius, const Real* x, const 
                                F&& f) const {
   if (count_ == 0) return;
   const Real r2 = radius * radius;
+  const bool three_d = dimension_ == 3;  // in 2D every z is 0: not read
   any_cell_around(p, [&](std::size_t cell) {
     for (std::uint32_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) {
       const std::uint32_t j = sorted_[s];
-      const Real ex = x[j] - p[0], ey = y[j] - p[1], ez = z[j] - p[2];
+      const Real ex = x[j] - p[0], ey = y[j] - p[1], ez = three_d ? z[j] - p[2] : 0.0;
       if (ex * ex + ey * ey + ez * ez < r2) f(j);
     }
     return false;

@@ -144,13 +144,16 @@ void SphSolver::build_neighbors(bool reorder) {
   ++list_builds_;
 }
 
+// Each pair once, and only pairs with a fluid end (boundary pairs do not move relative to each
+// other, so a wall far from the fluid costs nothing): a fluid pair in the row of its lower index,
+// a fluid-boundary pair in the fluid particle's row. Boundary rows stay empty. The cell search
+// writes this half list directly (`once`: the fluid).
 void SphSolver::list_at(const Real* x, const Real* y, const Real* z) {
   const std::size_t n = ps_.size();
-  // Only fluid particles get a row: every pair with a fluid end is found from its fluid side.
   query_.resize(n);
   for (std::size_t i = 0; i < n; ++i) query_[i] = is_fluid(ps_.kind[i]);
-  cells_.neighbor_list(x, y, z, s_.support + s_.skin, query_.data(), full_list_);
-  build_pair_list();
+  cells_.neighbor_list(x, y, z, s_.support + s_.skin, query_.data(), neighbors_, 0.0, query_.data());
+  if (no_slip() || adami() || renormalised_diffusion()) number_slots();
 }
 
 void SphSolver::save_state(StateArchive& archive, const std::string& prefix) const {
@@ -180,38 +183,6 @@ void SphSolver::restore_state(const StateArchive& archive, const std::string& pr
   // The list of the last build, from the positions it was built at.
   cells_.build(bx_.data(), by_.data(), bz_.data(), n, s_.support + s_.skin, s_.dimension);
   list_at(bx_.data(), by_.data(), bz_.data());
-}
-
-void SphSolver::build_pair_list() {
-  // Each pair once, and only pairs with a fluid end (boundary pairs do not move relative to each
-  // other, so a wall far from the fluid costs nothing): a fluid pair in the row of its lower
-  // index, a fluid-boundary pair in the fluid particle's row. Boundary rows stay empty.
-  const std::size_t n = ps_.size();
-  const auto& full = full_list_;
-  row_count_.resize(n);
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    std::uint32_t k = 0;
-    for (std::uint32_t s = full.offsets[i]; s < full.offsets[i + 1]; ++s) {
-      const std::uint32_t j = full.indices[s];
-      k += j > i || !is_fluid(ps_.kind[j]);
-    }
-    row_count_[i] = k;  // 0 for a boundary particle: its row in the full list is empty
-  }
-  neighbors_.offsets.resize(n + 1);
-  neighbors_.offsets[0] = 0;
-  for (std::size_t i = 0; i < n; ++i) neighbors_.offsets[i + 1] = neighbors_.offsets[i] + row_count_[i];
-  neighbors_.indices.resize(neighbors_.offsets[n]);
-  neighbors_.radius = full.radius;
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    std::uint32_t out = neighbors_.offsets[i];
-    for (std::uint32_t s = full.offsets[i]; s < full.offsets[i + 1]; ++s) {
-      const std::uint32_t j = full.indices[s];
-      if (j > i || !is_fluid(ps_.kind[j])) neighbors_.indices[out++] = j;
-    }
-  }
-  if (no_slip() || adami() || renormalised_diffusion()) number_slots();
 }
 
 // Compact indices for the passes that scatter sums to one kind of particle: a fluid particle's

@@ -104,7 +104,6 @@ class SphSolver {
   void build_neighbors(bool reorder);
   // The Verlet and pair lists from the binned positions x, y, z (a build's, or a checkpoint's).
   void list_at(const Real* x, const Real* y, const Real* z);
-  void build_pair_list();
   void update_pressure();
   void build_pipeline();
   void symplectic_predictor(Real dt);
@@ -136,10 +135,8 @@ class SphSolver {
   SphSettings s_;
   ParticleSet& ps_;
   CellList cells_;
-  NeighborList full_list_;   // every pair within support + skin
   NeighborList neighbors_;   // each pair with a fluid end once, in the row of its lower index
   std::vector<std::vector<Real>> accumulators_;  // per thread: density rate, acceleration x, y, z
-  std::vector<std::uint32_t> row_count_;
   std::vector<std::size_t> partition_;  // per thread: its first row of the interaction pass (+ the end)
   std::vector<std::uint8_t> query_;
   std::vector<Real> bx_, by_, bz_;  // positions at the last list build
