@@ -165,6 +165,38 @@ TEST(NeighborSearch, HalfListKeepsEachMarkedPairOnceInTheRowOfItsLowerIndex) {
   EXPECT_THROW(cells.neighbor_list(c.x.data(), c.y.data(), c.z.data(), 0.1, &mark, nl, 0.05, &mark), std::invalid_argument);
 }
 
+// bin_sources: the searches over the source points alone visit what a full search would keep of
+// them, in its order (the no-slip wall's sums are then the same to the bit), and source_near agrees.
+TEST(NeighborSearch, SourceSearchVisitsTheSourcePointsAFullSearchFindsInItsOrder) {
+  for (int dimension : {2, 3}) {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<Real> u(0.0, 1.0);
+    Cloud c;
+    for (int i = 0; i < 800; ++i) c.add(u(rng), dimension == 3 ? u(rng) : 0.5 * u(rng), dimension == 3 ? u(rng) : 0.0);
+    std::vector<std::uint8_t> source(c.size());
+    for (std::size_t i = 0; i < c.size(); ++i) source[i] = c.x[i] < 0.6 && i % 3 != 0;
+    const Real radius = 0.15;
+    CellList cells;
+    cells.build(c.x.data(), c.y.data(), c.z.data(), c.size(), 0.16, dimension);
+    cells.bin_sources(source.data());
+    std::size_t visited = 0, near = 0;
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      const Vec3 p{c.x[i], c.y[i], c.z[i]};
+      std::vector<std::uint32_t> full, only;
+      cells.for_each_within(p, radius, c.x.data(), c.y.data(), c.z.data(), [&](std::uint32_t j) {
+        if (source[j]) full.push_back(j);
+      });
+      cells.for_each_source_within(p, radius, c.x.data(), c.y.data(), c.z.data(), [&](std::uint32_t j) { only.push_back(j); });
+      EXPECT_EQ(only, full) << "point " << i << ", " << dimension << "D";
+      if (!full.empty()) EXPECT_TRUE(cells.source_near(p));
+      visited += only.size();
+      near += cells.source_near(p);
+    }
+    EXPECT_GT(visited, 2000u);
+    EXPECT_LT(near, c.size());  // points beyond x = 0.6 + two cells have no source near
+  }
+}
+
 TEST(NeighborSearch, RejectsRadiusLargerThanCell) {
   Cloud c;
   c.add(0, 0, 0);

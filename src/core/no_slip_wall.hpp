@@ -45,7 +45,7 @@ void extrapolate_no_slip_velocity(const ParticleSet& ps, CellList& cells, Real r
   // above the water) skips it, with the same result.
   scratch.resize(n);
   for (std::size_t j = 0; j < n; ++j) scratch[j] = is_fluid(ps.kind[j]);
-  cells.flag_source_cells(scratch.data());
+  cells.bin_sources(scratch.data());  // the searches below read the fluid alone, in the same order
   const Real* x = ps.x.data();
   const Real* y = ps.y.data();
   const Real* z = ps.z.data();
@@ -60,8 +60,7 @@ void extrapolate_no_slip_velocity(const ParticleSet& ps, CellList& cells, Real r
     const std::int32_t b = states ? ps.body[j] : -1;
     const BodyState* body = b >= 0 ? &(*states)[static_cast<std::size_t>(b)] : nullptr;
     Real sw = 0.0, sx = 0.0, sy = 0.0, sz = 0.0;
-    cells.for_each_within(xj, radius, x, y, z, [&](std::uint32_t f) {
-      if (!is_fluid(ps.kind[f])) return;
+    cells.for_each_source_within(xj, radius, x, y, z, [&](std::uint32_t f) {
       const Real dx = x[f] - xj[0], dy = y[f] - xj[1], dz = z[f] - xj[2];
       const Real wf = weight(std::sqrt(dx * dx + dy * dy + dz * dz));
       // u_b at the fluid particle: the body's rigid motion there, or the wall's own velocity.

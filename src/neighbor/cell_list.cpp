@@ -125,6 +125,21 @@ void CellList::flag_source_cells(const std::uint8_t* source) {
     if (source[i]) source_cell_[cell_of_[i]] = 1;
 }
 
+void CellList::bin_sources(const std::uint8_t* source) {
+  const std::size_t cells = cell_count();
+  source_cell_.assign(cells, 0);
+  source_start_.resize(cells + 1);
+  source_sorted_.clear();
+  source_sorted_.reserve(count_);
+  source_start_[0] = 0;
+  for (std::size_t c = 0; c < cells; ++c) {
+    for (std::uint32_t s = cell_start_[c]; s < cell_start_[c + 1]; ++s)
+      if (source[sorted_[s]]) source_sorted_.push_back(sorted_[s]);
+    source_start_[c + 1] = static_cast<std::uint32_t>(source_sorted_.size());
+    source_cell_[c] = source_start_[c + 1] > source_start_[c];
+  }
+}
+
 bool CellList::source_near(const Vec3& p) const {
   if (count_ == 0) return false;
   return any_cell_around(p, [&](std::size_t cell) { return source_cell_[cell] != 0; });

@@ -50,6 +50,12 @@ class CellList {
   // no, for_each_within finds no source point at all.
   void flag_source_cells(const std::uint8_t* source);
   bool source_near(const Vec3& p) const;
+  // The same, and also keeps, cell by cell in the binned order, the source points alone:
+  // for_each_source_within(p, ...) then visits the source points that for_each_within(p, ...)
+  // would, in the same order, without reading the others (the no-slip wall's sums over the fluid).
+  void bin_sources(const std::uint8_t* source);
+  template <class F>
+  void for_each_source_within(const Vec3& p, Real radius, const Real* x, const Real* y, const Real* z, F&& f) const;
 
   // Calls f(j) for every binned point within `radius` of the point p (radius <= cell size).
   template <class F>
@@ -81,6 +87,7 @@ class CellList {
   std::vector<std::uint32_t> cursor_;      // counting-sort scratch
   std::vector<std::uint8_t> cell_flag_;    // mark_near scratch: cells that hold a source point
   std::vector<std::uint8_t> source_cell_;  // flag_source_cells: cells that hold a source point
+  std::vector<std::uint32_t> source_start_, source_sorted_;  // bin_sources: CSR of the source points
   std::size_t count_ = 0;
   std::vector<std::vector<std::uint32_t>> thread_buffers_;  // one per OpenMP thread
   std::vector<std::vector<std::uint32_t>> thread_far_;      // far part of the current row
@@ -114,6 +121,22 @@ void CellList::for_each_within(const Vec3& p, Real radius, const Real* x, const 
   any_cell_around(p, [&](std::size_t cell) {
     for (std::uint32_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) {
       const std::uint32_t j = sorted_[s];
+      const Real ex = x[j] - p[0], ey = y[j] - p[1], ez = three_d ? z[j] - p[2] : 0.0;
+      if (ex * ex + ey * ey + ez * ez < r2) f(j);
+    }
+    return false;
+  });
+}
+
+template <class F>
+void CellList::for_each_source_within(const Vec3& p, Real radius, const Real* x, const Real* y, const Real* z,
+                                      F&& f) const {
+  if (count_ == 0 || source_start_.size() != cell_count() + 1) return;
+  const Real r2 = radius * radius;
+  const bool three_d = dimension_ == 3;
+  any_cell_around(p, [&](std::size_t cell) {
+    for (std::uint32_t s = source_start_[cell]; s < source_start_[cell + 1]; ++s) {
+      const std::uint32_t j = source_sorted_[s];
       const Real ex = x[j] - p[0], ey = y[j] - p[1], ez = three_d ? z[j] - p[2] : 0.0;
       if (ex * ex + ey * ey + ez * ez < r2) f(j);
     }
