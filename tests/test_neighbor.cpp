@@ -194,6 +194,11 @@ TEST(NeighborSearch, SourceSearchVisitsTheSourcePointsAFullSearchFindsInItsOrder
     }
     EXPECT_GT(visited, 2000u);
     EXPECT_LT(near, c.size());  // points beyond x = 0.6 + two cells have no source near
+    // A new build drops the binning: a search over stale sources is refused.
+    cells.build(c.x.data(), c.y.data(), c.z.data(), c.size(), 0.16, dimension);
+    EXPECT_THROW(cells.for_each_source_within({0.5, 0.25, 0.0}, radius, c.x.data(), c.y.data(), c.z.data(),
+                                              [](std::uint32_t) {}),
+                 std::logic_error);
   }
 }
 

@@ -51,6 +51,7 @@ void CellList::build(const Real* x, const Real* y, const Real* z, std::size_t co
 
   cell_of_.resize(count);
   cell_start_.assign(cells + 1, 0);
+  source_start_.clear();  // a source binning belongs to one build
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < count; ++i) {
     const std::int64_t cz = dimension == 3 ? cell_coord(z[i], 2) : 0;

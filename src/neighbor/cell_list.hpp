@@ -2,6 +2,7 @@
 // Cell-linked list with a counting sort of the particles by cell, radius queries in 2D and 3D,
 // and neighbour lists in compressed-sparse-row form. Buffers keep their capacity between builds.
 #include <cstdint>
+#include <stdexcept>
 #include <vector>
 
 #include "core/types.hpp"
@@ -72,6 +73,10 @@ class CellList {
   // says whether it did.
   template <class F>
   bool any_cell_around(const Vec3& p, F&& f) const;
+  // Calls f(j) for the points j of the cells around p (CSR `start`, `points`) within `radius`.
+  template <class F>
+  void scan_within(const Vec3& p, Real radius, const Real* x, const Real* y, const Real* z,
+                   const std::uint32_t* start, const std::uint32_t* points, F&& f) const;
   std::size_t cell_index(std::int64_t cx, std::int64_t cy, std::int64_t cz) const {
     return static_cast<std::size_t>((cz * dims_[1] + cy) * dims_[0] + cx);
   }
@@ -113,14 +118,13 @@ bool CellList::any_cell_around(const Vec3& p, F&& f) const {
 }
 
 template <class F>
-void CellList::for_each_within(const Vec3& p, Real radius, const Real* x, const Real* y, const Real* z,
-                               F&& f) const {
-  if (count_ == 0) return;
+void CellList::scan_within(const Vec3& p, Real radius, const Real* x, const Real* y, const Real* z,
+                           const std::uint32_t* start, const std::uint32_t* points, F&& f) const {
   const Real r2 = radius * radius;
   const bool three_d = dimension_ == 3;  // in 2D every z is 0: not read
   any_cell_around(p, [&](std::size_t cell) {
-    for (std::uint32_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) {
-      const std::uint32_t j = sorted_[s];
+    for (std::uint32_t s = start[cell]; s < start[cell + 1]; ++s) {
+      const std::uint32_t j = points[s];
       const Real ex = x[j] - p[0], ey = y[j] - p[1], ez = three_d ? z[j] - p[2] : 0.0;
       if (ex * ex + ey * ey + ez * ez < r2) f(j);
     }
@@ -129,19 +133,19 @@ void CellList::for_each_within(const Vec3& p, Real radius, const Real* x, const 
 }
 
 template <class F>
+void CellList::for_each_within(const Vec3& p, Real radius, const Real* x, const Real* y, const Real* z,
+                               F&& f) const {
+  if (count_ == 0) return;
+  scan_within(p, radius, x, y, z, cell_start_.data(), sorted_.data(), f);
+}
+
+template <class F>
 void CellList::for_each_source_within(const Vec3& p, Real radius, const Real* x, const Real* y, const Real* z,
                                       F&& f) const {
-  if (count_ == 0 || source_start_.size() != cell_count() + 1) return;
-  const Real r2 = radius * radius;
-  const bool three_d = dimension_ == 3;
-  any_cell_around(p, [&](std::size_t cell) {
-    for (std::uint32_t s = source_start_[cell]; s < source_start_[cell + 1]; ++s) {
-      const std::uint32_t j = source_sorted_[s];
-      const Real ex = x[j] - p[0], ey = y[j] - p[1], ez = three_d ? z[j] - p[2] : 0.0;
-      if (ex * ex + ey * ey + ez * ez < r2) f(j);
-    }
-    return false;
-  });
+  if (count_ == 0) return;
+  if (source_start_.size() != cell_count() + 1)
+    throw std::logic_error("CellList: for_each_source_within without bin_sources since the last build");
+  scan_within(p, radius, x, y, z, source_start_.data(), source_sorted_.data(), f);
 }
 
 }  // namespace ringflow
