@@ -195,17 +195,9 @@ void CellList::neighbor_list(const Real* x, const Real* y, const Real* z, Real r
         } else if (once) {
           // The index test before the distance: half of the fluid candidates need no distance.
           const auto self = static_cast<std::uint32_t>(i);
-          const Real xi = x[i], yi = y[i], zi = z[i], r2 = radius * radius;
-          const bool three_d = dimension_ == 3;
-          any_cell_around({xi, yi, zi}, [&](std::size_t cell) {
-            for (std::uint32_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) {
-              const std::uint32_t j = sorted_[s];
-              if (j == self || (j < self && once[j])) continue;
-              const Real ex = x[j] - xi, ey = y[j] - yi, ez = three_d ? z[j] - zi : 0.0;
-              if (ex * ex + ey * ey + ez * ez < r2) buf.push_back(j);
-            }
-            return false;
-          });
+          scan_within({x[i], y[i], z[i]}, radius, x, y, z, cell_start_.data(), sorted_.data(),
+                      [&](std::uint32_t j) { return j != self && !(j < self && once[j]); },
+                      [&](std::uint32_t j) { buf.push_back(j); });
         } else {
           for_each_within({x[i], y[i], z[i]}, radius, x, y, z, [&](std::uint32_t j) {
             if (j != i) buf.push_back(j);

@@ -73,10 +73,11 @@ class CellList {
   // says whether it did.
   template <class F>
   bool any_cell_around(const Vec3& p, F&& f) const;
-  // Calls f(j) for the points j of the cells around p (CSR `start`, `points`) within `radius`.
-  template <class F>
+  // Calls f(j) for the points j of the cells around p (CSR `start`, `points`) with keep(j) (tested
+  // first: it can spare the distance) and within `radius`.
+  template <class Keep, class F>
   void scan_within(const Vec3& p, Real radius, const Real* x, const Real* y, const Real* z,
-                   const std::uint32_t* start, const std::uint32_t* points, F&& f) const;
+                   const std::uint32_t* start, const std::uint32_t* points, Keep&& keep, F&& f) const;
   std::size_t cell_index(std::int64_t cx, std::int64_t cy, std::int64_t cz) const {
     return static_cast<std::size_t>((cz * dims_[1] + cy) * dims_[0] + cx);
   }
@@ -117,14 +118,15 @@ bool CellList::any_cell_around(const Vec3& p, F&& f) const {
   return false;
 }
 
-template <class F>
+template <class Keep, class F>
 void CellList::scan_within(const Vec3& p, Real radius, const Real* x, const Real* y, const Real* z,
-                           const std::uint32_t* start, const std::uint32_t* points, F&& f) const {
+                           const std::uint32_t* start, const std::uint32_t* points, Keep&& keep, F&& f) const {
   const Real r2 = radius * radius;
   const bool three_d = dimension_ == 3;  // in 2D every z is 0: not read
   any_cell_around(p, [&](std::size_t cell) {
     for (std::uint32_t s = start[cell]; s < start[cell + 1]; ++s) {
       const std::uint32_t j = points[s];
+      if (!keep(j)) continue;
       const Real ex = x[j] - p[0], ey = y[j] - p[1], ez = three_d ? z[j] - p[2] : 0.0;
       if (ex * ex + ey * ey + ez * ez < r2) f(j);
     }
@@ -136,7 +138,7 @@ template <class F>
 void CellList::for_each_within(const Vec3& p, Real radius, const Real* x, const Real* y, const Real* z,
                                F&& f) const {
   if (count_ == 0) return;
-  scan_within(p, radius, x, y, z, cell_start_.data(), sorted_.data(), f);
+  scan_within(p, radius, x, y, z, cell_start_.data(), sorted_.data(), [](std::uint32_t) { return true; }, f);
 }
 
 template <class F>
@@ -145,7 +147,7 @@ void CellList::for_each_source_within(const Vec3& p, Real radius, const Real* x,
   if (count_ == 0) return;
   if (source_start_.size() != cell_count() + 1)
     throw std::logic_error("CellList: for_each_source_within without bin_sources since the last build");
-  scan_within(p, radius, x, y, z, source_start_.data(), source_sorted_.data(), f);
+  scan_within(p, radius, x, y, z, source_start_.data(), source_sorted_.data(), [](std::uint32_t) { return true; }, f);
 }
 
 }  // namespace ringflow
