@@ -635,9 +635,10 @@ body = "block"
 // SPH pump case, its probes taking the wall particles' extrapolated pressure; 55 s): r_i +3.4 %,
 // the wall pressure -1.1 / -0.4 %, the noise 1.5-1.6 %. The default pump at the same spacing
 // (cases/liquid_ring_pump_centred_2d.toml, a ring 14 l0 thick, 0.5 s) meets all three with MPS
-// (+0.8 %, -0.9 %, 4.6 %) and SPH (+1.95 %, -0.5 %, 0.5 %; docs/pump.md). The MPS bound holds this coarse ring (7 l0
-// thick) to what it measures (docs/pump.md: the pressure of a thin ring is low by the
-// minimum-pressure gradient's share, which shrinks with l0 / thickness); SPH's is the 3 %.
+// (+0.8 %, -0.9 %, 4.6 %) and SPH (+1.95 %, -0.5 %, 0.5 %; docs/pump.md). The MPS bound holds
+// this coarse ring (7 l0 thick) to what it measures (docs/pump.md: the pressure of a thin ring is
+// low by the minimum-pressure gradient's share, which shrinks with l0 / thickness); SPH's is the
+// issue's 3 %.
 // They fail if the ring does not form, lags the casing or its pressure drifts.
 class CentredPump : public ::testing::TestWithParam<std::string> {};
 
