@@ -173,20 +173,25 @@ SolveStats PcgSolver::solve(const CsrMatrix& a, const std::vector<Real>& b, std:
 #pragma omp for schedule(static)
         for (std::int64_t i = 0; i < m; ++i) z[i] = inv_diag[i] * r[i];
       }
+      Real rr_prev_own = rr;  // read before the barrier below: the loop's master zeroes rr after it
 #pragma omp for simd schedule(static) reduction(+ : rz)
       for (std::int64_t i = 0; i < m; ++i) {
         p[i] = z[i];
         rz += r[i] * z[i];
       }
+      // Three barriers an iteration, those of its three loops: the shared reduction targets are
+      // zeroed by the master thread in a loop whose barrier orders the reset after every thread's
+      // last read of them and before the next loop adds into them, and each thread keeps its own
+      // copies of rz and rr_prev (every thread computes the same values from the shared sums).
+      Real rz_own = rz;
       for (int it = 0; it < max_iterations; ++it) {
-#pragma omp single
+        // q = A p and p.q; rr and rz_new, last read before the barrier that closed the previous
+        // iteration's p update, are zeroed for this iteration's update loop.
+#pragma omp master
         {
-          pq = 0.0;
-          rr_prev = rr;
           rr = 0.0;
           rz_new = 0.0;
         }
-        // q = A p and p.q
 #pragma omp for schedule(static) reduction(+ : pq)
         for (std::int64_t i = 0; i < m; ++i) {
           const Real ap = row_times(row_ptr, col, val, i, p);
@@ -194,11 +199,14 @@ SolveStats PcgSolver::solve(const CsrMatrix& a, const std::vector<Real>& b, std:
           pq += p[i] * ap;
         }
         if (!(pq > 0.0)) {  // loss of positive definiteness or a NaN: identical on every thread
-#pragma omp single
-          breakdown = true;
+#pragma omp master
+          {
+            breakdown = true;
+            rr_prev = rr_prev_own;
+          }
           break;
         }
-        const Real alpha = rz / pq;
+        const Real alpha = rz_own / pq;
         if (serial_preconditioner) {
 #pragma omp for simd schedule(static) reduction(+ : rr)
           for (std::int64_t i = 0; i < m; ++i) {
@@ -222,21 +230,24 @@ SolveStats PcgSolver::solve(const CsrMatrix& a, const std::vector<Real>& b, std:
           }
         }
         if (!std::isfinite(rr) || rr <= target2) {
-#pragma omp single
+#pragma omp master
           {
             iterations = it + 1;
             converged = std::isfinite(rr);
           }
           break;
         }
-        const Real beta = rz_new / rz;
-#pragma omp for simd schedule(static)
-        for (std::int64_t i = 0; i < m; ++i) p[i] = z[i] + beta * p[i];
-#pragma omp single
+        const Real beta = rz_new / rz_own;
+        rz_own = rz_new;
+        rr_prev_own = rr;
+        // pq, read by every thread before the update loop's barrier, is zeroed for the next q = A p.
+#pragma omp master
         {
-          rz = rz_new;
+          pq = 0.0;
           iterations = it + 1;
         }
+#pragma omp for simd schedule(static)
+        for (std::int64_t i = 0; i < m; ++i) p[i] = z[i] + beta * p[i];
       }
     }
   }

@@ -146,6 +146,92 @@ bool CellList::source_near(const Vec3& p) const {
   return any_cell_around(p, [&](std::size_t cell) { return source_cell_[cell] != 0; });
 }
 
+void CellList::gather_candidates(const Vec3& p, const Real* x, const Real* y, const Real* z, const std::uint8_t* once,
+                                 Candidates& c) const {
+  const std::size_t centre =
+      cell_index(cell_coord(p[0], 0), cell_coord(p[1], 1), dimension_ == 3 ? cell_coord(p[2], 2) : 0);
+  if (centre == c.cell) return;
+  c.cell = centre;
+  std::size_t total = 0;
+  any_cell_around(p, [&](std::size_t cell) {
+    total += cell_start_[cell + 1] - cell_start_[cell];
+    return false;
+  });
+  if (c.index.size() < total) {
+    c.x.resize(total);
+    c.y.resize(total);
+    c.z.resize(total);
+    c.index.resize(total);
+    c.once.resize(total);
+  }
+  std::size_t k = 0;
+  any_cell_around(p, [&](std::size_t cell) {
+    for (std::uint32_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s, ++k) {
+      const std::uint32_t j = sorted_[s];
+      c.x[k] = x[j];
+      c.y[k] = y[j];
+      if (dimension_ == 3) c.z[k] = z[j];
+      c.index[k] = j;
+      if (once) c.once[k] = once[j];
+    }
+    return false;
+  });
+  c.count = k;
+}
+
+namespace {
+// Makes room for `more` entries after the first `used` of v (growing geometrically, so that the
+// buffers stop growing after the first steps).
+inline std::uint32_t* room(std::vector<std::uint32_t>& v, std::size_t used, std::size_t more) {
+  if (v.size() < used + more) v.resize(std::max(used + more, 2 * v.size()));
+  return v.data() + used;
+}
+
+// The squared distances of the candidates from p, as scan_within computes them (in 2D every z is 0
+// and is not read).
+template <bool ThreeD>
+inline Real distance2(const Real* cx, const Real* cy, const Real* cz, std::size_t s, Real px, Real py, Real pz) {
+  const Real ex = cx[s] - px, ey = cy[s] - py;
+  if constexpr (ThreeD) {
+    const Real ez = cz[s] - pz;
+    return ex * ex + ey * ey + ez * ez;
+  } else {
+    return ex * ex + ey * ey;
+  }
+}
+
+// Row i's neighbours among the candidates, in their order: each candidate is written and the
+// write position moves on only if it is kept, so the loop has no branch on the outcome (which,
+// for points at random distances, the processor cannot predict). With near2 > 0 the neighbours
+// closer than sqrt(near2) go to `near`, the others to `far`; with `once` a marked neighbour below
+// i is left out. Returns the number written to `near` (and sets far_count).
+template <bool ThreeD, bool Split, bool Once>
+std::size_t scan_candidates(const Real* cx, const Real* cy, const Real* cz, const std::uint32_t* cj,
+                            const std::uint8_t* conce, std::size_t count, Real px, Real py, Real pz,
+                            std::uint32_t self, Real r2, Real near2, std::uint32_t* near, std::uint32_t* far,
+                            std::size_t& far_count) {
+  std::size_t nn = 0, nf = 0;
+  for (std::size_t s = 0; s < count; ++s) {
+    const std::uint32_t j = cj[s];
+    bool keep = j != self;
+    if constexpr (Once) keep = keep & !((j < self) & (conce[s] != 0));
+    const Real d2 = distance2<ThreeD>(cx, cy, cz, s, px, py, pz);
+    const bool within = keep & (d2 < r2);
+    near[nn] = j;
+    if constexpr (Split) {
+      const bool close = d2 < near2;
+      far[nf] = j;
+      nn += within & close;
+      nf += within & !close;
+    } else {
+      nn += within;
+    }
+  }
+  far_count = nf;
+  return nn;
+}
+}  // namespace
+
 void CellList::neighbor_list(const Real* x, const Real* y, const Real* z, Real radius, const std::uint8_t* query,
                              NeighborList& out, Real near_radius, const std::uint8_t* once) {
   if (radius > cell_size_ * (1.0 + 1e-12))
@@ -160,53 +246,61 @@ void CellList::neighbor_list(const Real* x, const Real* y, const Real* z, Real r
   if (static_cast<int>(thread_buffers_.size()) < threads) {
     thread_buffers_.resize(static_cast<std::size_t>(threads));
     thread_far_.resize(static_cast<std::size_t>(threads));
+    thread_candidates_.resize(static_cast<std::size_t>(threads));
   }
   const bool split = near_radius > 0.0;
-  const Real near2 = near_radius * near_radius;
+  const Real r2 = radius * radius, near2 = near_radius * near_radius;
   out.near_radius = split ? near_radius : 0.0;
   if (split) out.near_end.resize(count_);
   else out.near_end.clear();
+  const bool three_d = dimension_ == 3;
+  using Scan = std::size_t (*)(const Real*, const Real*, const Real*, const std::uint32_t*, const std::uint8_t*,
+                               std::size_t, Real, Real, Real, std::uint32_t, Real, Real, std::uint32_t*,
+                               std::uint32_t*, std::size_t&);
+  const Scan scan = three_d ? (split ? scan_candidates<true, true, false>
+                                     : once ? scan_candidates<true, false, true> : scan_candidates<true, false, false>)
+                            : (split ? scan_candidates<false, true, false>
+                                     : once ? scan_candidates<false, false, true> : scan_candidates<false, false, false>);
+  row_at_.resize(count_);
+  // The rows are found in the binned order, cell by cell, so that the particles of a cell share
+  // one gathering of their candidates whatever the particles' order; each thread takes a
+  // contiguous block of that order, keeps its rows in its own buffer (kept between calls), and
+  // copies them to their places in the index-ordered list once the offsets are known.
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
     const std::size_t begin = count_ * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt);
     const std::size_t end = count_ * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
-    // Work on local vectors (swapped in and out, no allocation): push_back on vectors whose
-    // headers share a cache line with another thread's would make the threads fight over it.
+    // Work on local vectors (swapped in and out, no allocation): vectors whose headers share a
+    // cache line with another thread's would make the threads fight over it.
     std::vector<std::uint32_t> buf, far;
     buf.swap(thread_buffers_[static_cast<std::size_t>(t)]);
     far.swap(thread_far_[static_cast<std::size_t>(t)]);
-    buf.clear();
-    for (std::size_t i = begin; i < end; ++i) {
-      const std::size_t before = buf.size();
+    Candidates& cand = thread_candidates_[static_cast<std::size_t>(t)];
+    cand.cell = static_cast<std::size_t>(-1);  // gathered from another build's bins
+    std::size_t used = 0;
+    for (std::size_t s = begin; s < end; ++s) {
+      const std::uint32_t i = sorted_[s];
+      row_at_[i] = static_cast<std::uint32_t>(used);
+      std::size_t length = 0;
       if (!query || query[i]) {
-        if (split) {
-          far.clear();
-          const Real xi = x[i], yi = y[i], zi = z[i];
-          for_each_within({xi, yi, zi}, radius, x, y, z, [&](std::uint32_t j) {
-            if (j == i) return;
-            const Real dx = x[j] - xi, dy = y[j] - yi, dz = z[j] - zi;
-            if (dx * dx + dy * dy + dz * dz < near2) buf.push_back(j);
-            else far.push_back(j);
-          });
-          // Row-local for now: converted to an absolute position once the offsets are known.
-          out.near_end[i] = static_cast<std::uint32_t>(buf.size() - before);
-          buf.insert(buf.end(), far.begin(), far.end());
-        } else if (once) {
-          // The index test before the distance: half of the fluid candidates need no distance.
-          const auto self = static_cast<std::uint32_t>(i);
-          scan_within({x[i], y[i], z[i]}, radius, x, y, z, cell_start_.data(), sorted_.data(),
-                      [&](std::uint32_t j) { return j != self && !(j < self && once[j]); },
-                      [&](std::uint32_t j) { buf.push_back(j); });
-        } else {
-          for_each_within({x[i], y[i], z[i]}, radius, x, y, z, [&](std::uint32_t j) {
-            if (j != i) buf.push_back(j);
-          });
-        }
+        const Real xi = x[i], yi = y[i], zi = three_d ? z[i] : 0.0;
+        gather_candidates({xi, yi, zi}, x, y, z, once, cand);
+        std::uint32_t* near_out = room(buf, used, cand.count);
+        std::uint32_t* far_out = split ? room(far, 0, cand.count) : nullptr;
+        std::size_t far_count = 0;
+        const std::size_t near_count = scan(cand.x.data(), cand.y.data(), cand.z.data(), cand.index.data(),
+                                            cand.once.data(), cand.count, xi, yi, zi, i, r2, near2, near_out,
+                                            far_out, far_count);
+        // Row-local for now: converted to an absolute position once the offsets are known.
+        if (split) out.near_end[i] = static_cast<std::uint32_t>(near_count);
+        std::copy(far_out, far_out + far_count, near_out + near_count);  // room for it was made above
+        length = near_count + far_count;
       } else if (split) {
         out.near_end[i] = 0;
       }
-      out.offsets[i + 1] = static_cast<std::uint32_t>(buf.size() - before);
+      used += length;
+      out.offsets[i + 1] = static_cast<std::uint32_t>(length);
     }
 #pragma omp barrier
 #pragma omp single
@@ -214,9 +308,12 @@ void CellList::neighbor_list(const Real* x, const Real* y, const Real* z, Real r
       for (std::size_t i = 0; i < count_; ++i) out.offsets[i + 1] += out.offsets[i];
       out.indices.resize(out.offsets[count_]);
     }
-    if (end > begin) std::copy(buf.begin(), buf.end(), out.indices.begin() + out.offsets[begin]);
-    if (split)
-      for (std::size_t i = begin; i < end; ++i) out.near_end[i] += out.offsets[i];
+    for (std::size_t s = begin; s < end; ++s) {
+      const std::uint32_t i = sorted_[s];
+      const std::uint32_t* row = buf.data() + row_at_[i];
+      std::copy(row, row + (out.offsets[i + 1] - out.offsets[i]), out.indices.begin() + out.offsets[i]);
+      if (split) out.near_end[i] += out.offsets[i];
+    }
     buf.swap(thread_buffers_[static_cast<std::size_t>(t)]);
     far.swap(thread_far_[static_cast<std::size_t>(t)]);
   }

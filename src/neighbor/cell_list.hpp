@@ -95,8 +95,24 @@ class CellList {
   std::vector<std::uint8_t> source_cell_;  // flag_source_cells: cells that hold a source point
   std::vector<std::uint32_t> source_start_, source_sorted_;  // bin_sources: CSR of the source points
   std::size_t count_ = 0;
+  // The points of the cells around one cell, gathered contiguously in the order scan_within
+  // visits them: the rows of a cell's particles (consecutive once sorted by cell) scan this copy
+  // without branching, instead of chasing the cells' index lists for every row.
+  struct Candidates {
+    std::size_t cell = static_cast<std::size_t>(-1);  // the centre cell they were gathered for
+    std::size_t count = 0;
+    std::vector<Real> x, y, z;
+    std::vector<std::uint32_t> index;
+    std::vector<std::uint8_t> once;  // once[index] for the half list
+  };
+  // Gathers the candidates of the cells around p's cell into c unless they are there already.
+  void gather_candidates(const Vec3& p, const Real* x, const Real* y, const Real* z, const std::uint8_t* once,
+                         Candidates& c) const;
+
   std::vector<std::vector<std::uint32_t>> thread_buffers_;  // one per OpenMP thread
   std::vector<std::vector<std::uint32_t>> thread_far_;      // far part of the current row
+  std::vector<Candidates> thread_candidates_;
+  std::vector<std::uint32_t> row_at_;  // where each row starts in its thread's buffer
 };
 
 template <class F>
