@@ -24,6 +24,9 @@ set(RINGFLOW_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-c
 if(CMAKE_BUILD_TYPE STREQUAL "Release")
   add_compile_options(-O3)
 endif()
+# Nothing reads errno after a math call: without it std::sqrt is the one instruction (no branch to
+# the library for a negative argument), and loops over it vectorise; the results are the same.
+add_compile_options(-fno-math-errno)
 if(RINGFLOW_NATIVE)
   add_compile_options(-march=native)
 endif()

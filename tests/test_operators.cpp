@@ -55,6 +55,11 @@ TEST(Kernels, NonSingularKernelsAreFiniteAtZeroAndSmooth) {
   EXPECT_NEAR(above, 1.0, 1e-6);
   const Real dq = 2 * h * 2 / re;  // the step in q
   EXPECT_NEAR((above - below) / dq, -3.0, 1e-4);
+  // The bit-mask selection gives each branch's value exactly, on either side of q = 1.
+  for (const Real r : {0.05, 0.7, 1.0, 1.05, 1.3, 1.9, 2.09}) {
+    const Real q = r * (2.0 / re), s = 2.0 - q;
+    EXPECT_EQ(kernels::evaluate(hyperbolic, r, re), q < 1.0 ? q * q * q - 6.0 * q + 6.0 : s * s * s) << "r = " << r;
+  }
   // The singular ones follow their formulas and are clamped.
   EXPECT_DOUBLE_EQ(kernels::evaluate(kernels::make_mps_weight("log", 0.01), 1.0, re), std::log(2.1));
   EXPECT_DOUBLE_EQ(kernels::evaluate(kernels::make_mps_weight("kondo", 0.01), 1.0, re), 2.1 + 1 / 2.1 - 2);

@@ -162,7 +162,7 @@ void MpsSolver::update_density_history() {
   for (std::size_t i = 0; i < n; ++i) ps_.n_prev2[i] = ps_.n_prev[i];
   const auto not_dummy = [&](std::size_t i) { return !is_dummy(ps_.kind[i]); };
   std::visit([&](const auto& w) {
-    number_density(ps_, neighbors_, w, s_.density_lattice.re, ps_.n_prev.data(), not_dummy, false);
+    number_density(ps_, neighbors_, w, s_.density_lattice.re, ps_.n_prev.data(), not_dummy, false, s_.dimension);
   }, s_.weight);
   fill_rowless_walls(ps_.n_prev.data(), resting_n_by_id_);
 }
@@ -334,7 +334,7 @@ void MpsSolver::explicit_step(Real dt) {
 void MpsSolver::compute_number_density() {
   const auto not_dummy = [&](std::size_t i) { return !is_dummy(ps_.kind[i]); };
   std::visit([&](const auto& w) {
-    number_density(ps_, neighbors_, w, s_.density_lattice.re, ps_.n.data(), not_dummy, true);
+    number_density(ps_, neighbors_, w, s_.density_lattice.re, ps_.n.data(), not_dummy, true, s_.dimension);
   }, s_.weight);
   fill_rowless_walls(ps_.n.data(), resting_n_by_id_);
   const Real limit = s_.surface_threshold * s_.density_lattice.n0;
@@ -346,7 +346,7 @@ void MpsSolver::compute_number_density() {
     const struct UnitWeight {
       Real operator()(Real, Real) const { return 1.0; }
     } unit;
-    number_density(ps_, neighbors_, unit, s_.density_lattice.re, neighbor_count_.data(), not_dummy, true);
+    number_density(ps_, neighbors_, unit, s_.density_lattice.re, neighbor_count_.data(), not_dummy, true, s_.dimension);
     fill_rowless_walls(neighbor_count_.data(), resting_count_by_id_);
     const Real count_limit = s_.surface_count_threshold * lattice_count_;
 #pragma omp parallel for schedule(static)

@@ -12,29 +12,43 @@
 
 namespace ringflow::mps {
 
+// Calls f.template operator()<ThreeD>() with ThreeD = (dimension == 3). In 2D every z is 0: the
+// pair loops compiled with ThreeD false read no z and add no z term (each such term of the 3D form
+// is an exact 0, so the sums are the same to the bit).
+template <class F>
+decltype(auto) by_dimension(int dimension, F&& f) {
+  return dimension == 3 ? f.template operator()<true>() : f.template operator()<false>();
+}
+
 // Eq. (6): n_i = sum_{j != i} w(|r_j - r_i|), over every neighbour kind. Computed where
 // `want(i)` holds; others are left untouched.
 template <class K, class Want>
 void number_density(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re, Real* out, Want&& want,
-                    bool near_only = false) {
+                    bool near_only = false, int dimension = 3) {
   const std::size_t count = ps.size();
   const Real* x = ps.x.data();
   const Real* y = ps.y.data();
   const Real* z = ps.z.data();
   const Real re2 = re * re;
+  by_dimension(dimension, [&]<bool ThreeD>() {
 #pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < count; ++i) {
-    if (!want(i)) continue;
-    Real sum = 0.0;
-    const std::uint32_t end = nl.end(i, near_only);
-    for (std::uint32_t s = nl.offsets[i]; s < end; ++s) {
-      const std::uint32_t j = nl.indices[s];
-      const Real dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
-      const Real r2 = dx * dx + dy * dy + dz * dz;
-      if (r2 < re2) sum += w(std::sqrt(r2), re);  // the list reaches past r_e
+    for (std::size_t i = 0; i < count; ++i) {
+      if (!want(i)) continue;
+      Real sum = 0.0;
+      const std::uint32_t end = nl.end(i, near_only);
+      for (std::uint32_t s = nl.offsets[i]; s < end; ++s) {
+        const std::uint32_t j = nl.indices[s];
+        const Real dx = x[j] - x[i], dy = y[j] - y[i];
+        Real r2 = dx * dx + dy * dy;
+        if constexpr (ThreeD) {
+          const Real dz = z[j] - z[i];
+          r2 += dz * dz;
+        }
+        if (r2 < re2) sum += w(std::sqrt(r2), re);  // the list reaches past r_e
+      }
+      out[i] = sum;
     }
-    out[i] = sum;
-  }
+  });
 }
 
 // How the gradient of Eq. (8) is formed. `minimum`: phi_hat_i = min(phi_i, min_j phi_j)
@@ -145,39 +159,57 @@ void gradient(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re
   const Real* y = ps.y.data();
   const Real* z = ps.z.data();
   const Real re2 = re * re;
+  by_dimension(dimension, [&]<bool ThreeD>() {
 #pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < count; ++i) {
-    if (!want(i)) continue;
-    Real phi_hat = phi[i];
-    const std::uint32_t end = nl.end(i, near_only);
-    if (form.minimum) {
+    for (std::size_t i = 0; i < count; ++i) {
+      if (!want(i)) continue;
+      Real phi_hat = phi[i];
+      const std::uint32_t end = nl.end(i, near_only);
+      const Real xi = x[i], yi = y[i], zi = z[i];
+      if (form.minimum) {
+        for (std::uint32_t s = nl.offsets[i]; s < end; ++s) {
+          const std::uint32_t j = nl.indices[s];
+          if (!use(j)) continue;
+          const Real dx = x[j] - xi, dy = y[j] - yi;
+          Real r2 = dx * dx + dy * dy;
+          if constexpr (ThreeD) {
+            const Real dz = z[j] - zi;
+            r2 += dz * dz;
+          }
+          if (r2 < re2 && phi[j] < phi_hat) phi_hat = phi[j];
+        }
+      }
+      Real sx = 0.0, sy = 0.0, sz = 0.0;
+      MomentMatrix m;  // the correction's moment matrix, summed in the same pass (gradient_factor)
       for (std::uint32_t s = nl.offsets[i]; s < end; ++s) {
         const std::uint32_t j = nl.indices[s];
         if (!use(j)) continue;
-        const Real dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
-        if (dx * dx + dy * dy + dz * dz < re2 && phi[j] < phi_hat) phi_hat = phi[j];
+        const Real dx = x[j] - xi, dy = y[j] - yi, dz = ThreeD ? z[j] - zi : 0.0;
+        Real r2 = dx * dx + dy * dy;
+        if constexpr (ThreeD) r2 += dz * dz;
+        if (r2 >= re2 || r2 <= 0.0) continue;
+        const Real wij = w(std::sqrt(r2), re);
+        const Real f = (phi[j] - phi_hat) / r2 * wij;
+        sx += f * dx;
+        sy += f * dy;
+        if constexpr (ThreeD) sz += f * dz;
+        if (form.corrected) {
+          if constexpr (ThreeD) {
+            m.add(dx, dy, dz, wij / r2);
+          } else {  // the 2D inverse reads xx, xy and yy alone
+            const Real wr = wij / r2;
+            m.xx += wr * dx * dx;
+            m.xy += wr * dx * dy;
+            m.yy += wr * dy * dy;
+          }
+        }
       }
+      m.gradient_factor(dimension, n0, form.corrected, form.min_eigenvalue).apply(sx, sy, sz);
+      gx[i] = sx;
+      gy[i] = sy;
+      gz[i] = sz;
     }
-    Real sx = 0.0, sy = 0.0, sz = 0.0;
-    MomentMatrix m;  // the correction's moment matrix, summed in the same pass (gradient_factor)
-    for (std::uint32_t s = nl.offsets[i]; s < end; ++s) {
-      const std::uint32_t j = nl.indices[s];
-      if (!use(j)) continue;
-      const Real dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
-      const Real r2 = dx * dx + dy * dy + dz * dz;
-      if (r2 >= re2 || r2 <= 0.0) continue;
-      const Real wij = w(std::sqrt(r2), re);
-      const Real f = (phi[j] - phi_hat) / r2 * wij;
-      sx += f * dx;
-      sy += f * dy;
-      sz += f * dz;
-      if (form.corrected) m.add(dx, dy, dz, wij / r2);
-    }
-    m.gradient_factor(dimension, n0, form.corrected, form.min_eigenvalue).apply(sx, sy, sz);
-    gx[i] = sx;
-    gy[i] = sy;
-    gz[i] = sz;
-  }
+  });
 }
 
 // Eq. (9): lap phi_i = (2d/(lambda n0)) sum_j (phi_j - phi_i) w_ij over neighbours with use(j),
@@ -192,21 +224,37 @@ void laplacian_fields(const ParticleSet& ps, const NeighborList& nl, const K& w,
   const Real* z = ps.z.data();
   const Real coef = 2.0 * static_cast<Real>(dimension) / (lambda * n0);
   const Real re2 = re * re;
+  // A velocity (C = 3) in 2D: its z component is 0 everywhere, and so is its Laplacian (written,
+  // not summed).
+  const int summed = C == 3 && dimension != 3 ? 2 : C;
+  by_dimension(dimension, [&]<bool ThreeD>() {
 #pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < count; ++i) {
-    if (!want(i)) continue;
-    std::array<Real, C> sum{};
-    for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
-      const std::uint32_t j = nl.indices[s];
-      if (!use(j)) continue;
-      const Real dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
-      const Real r2 = dx * dx + dy * dy + dz * dz;
-      if (r2 >= re2) continue;
-      const Real wij = w(std::sqrt(r2), re);
-      for (int c = 0; c < C; ++c) sum[c] += (phi[c][j] - phi[c][i]) * wij;
+    for (std::size_t i = 0; i < count; ++i) {
+      if (!want(i)) continue;
+      std::array<Real, C> sum{};
+      const Real xi = x[i], yi = y[i], zi = z[i];
+      for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
+        const std::uint32_t j = nl.indices[s];
+        if (!use(j)) continue;
+        const Real dx = x[j] - xi, dy = y[j] - yi;
+        Real r2 = dx * dx + dy * dy;
+        if constexpr (ThreeD) {
+          const Real dz = z[j] - zi;
+          r2 += dz * dz;
+        }
+        if (r2 >= re2) continue;
+        const Real wij = w(std::sqrt(r2), re);
+        if constexpr (C == 3 && !ThreeD) {
+          sum[0] += (phi[0][j] - phi[0][i]) * wij;
+          sum[1] += (phi[1][j] - phi[1][i]) * wij;
+        } else {
+          for (int c = 0; c < C; ++c) sum[c] += (phi[c][j] - phi[c][i]) * wij;
+        }
+      }
+      for (int c = 0; c < summed; ++c) out[c][i] = coef * sum[c];
+      for (int c = summed; c < C; ++c) out[c][i] = 0.0;
     }
-    for (int c = 0; c < C; ++c) out[c][i] = coef * sum[c];
-  }
+  });
 }
 
 template <class K, class Want, class Use>
