@@ -397,7 +397,7 @@ void MpsSolver::assemble_pressure_system(Real dt) {
   const auto rows_i = static_cast<std::int64_t>(rows);
 
   // Pass 1: row sizes.
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 32)
   for (std::int64_t r = 0; r < rows_i; ++r) {
     const std::uint32_t i = particle_of_row_[r];
     std::int32_t k = 1;
@@ -437,7 +437,7 @@ void MpsSolver::surface_dirichlet_values() {
   const auto& nl = neighbors_;
   const Real* p = ps_.p.data();
   std::visit([&](const auto& w) {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 32)
     for (std::size_t i = 0; i < n; ++i) {
       dirichlet_[i] = 0.0;
       if (row_of_[i] >= 0 || !is_fluid(ps_.kind[i])) continue;
@@ -489,7 +489,7 @@ void MpsSolver::assemble_rows(const W& w, const S& source, Real dt) {
   const Real n0 = s_.density_lattice.n0;
   const auto source_scale = source.scale(dt, last_dt_);
   const bool sort_rows = s_.preconditioner == Preconditioner::IncompleteCholesky;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 32)
   for (std::int64_t r = 0; r < rows_i; ++r) {
     const std::uint32_t i = particle_of_row_[r];
     std::int32_t* cols = matrix_.col.data() + matrix_.row_ptr[r];

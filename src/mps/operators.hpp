@@ -31,7 +31,7 @@ void number_density(const ParticleSet& ps, const NeighborList& nl, const K& w, R
   const Real* z = ps.z.data();
   const Real re2 = re * re;
   by_dimension(dimension, [&]<bool ThreeD>() {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 32)
     for (std::size_t i = 0; i < count; ++i) {
       if (!want(i)) continue;
       Real sum = 0.0;
@@ -160,7 +160,7 @@ void gradient(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re
   const Real* z = ps.z.data();
   const Real re2 = re * re;
   by_dimension(dimension, [&]<bool ThreeD>() {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 32)
     for (std::size_t i = 0; i < count; ++i) {
       if (!want(i)) continue;
       Real phi_hat = phi[i];
@@ -228,7 +228,7 @@ void laplacian_fields(const ParticleSet& ps, const NeighborList& nl, const K& w,
   // not summed).
   const int summed = C == 3 && dimension != 3 ? 2 : C;
   by_dimension(dimension, [&]<bool ThreeD>() {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 32)
     for (std::size_t i = 0; i < count; ++i) {
       if (!want(i)) continue;
       std::array<Real, C> sum{};

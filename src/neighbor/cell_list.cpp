@@ -247,6 +247,7 @@ void CellList::neighbor_list(const Real* x, const Real* y, const Real* z, Real r
     thread_buffers_.resize(static_cast<std::size_t>(threads));
     thread_far_.resize(static_cast<std::size_t>(threads));
     thread_candidates_.resize(static_cast<std::size_t>(threads));
+    thread_rows_.resize(static_cast<std::size_t>(threads));
   }
   const bool split = near_radius > 0.0;
   const Real r2 = radius * radius, near2 = near_radius * near_radius;
@@ -263,44 +264,54 @@ void CellList::neighbor_list(const Real* x, const Real* y, const Real* z, Real r
                                      : once ? scan_candidates<false, false, true> : scan_candidates<false, false, false>);
   row_at_.resize(count_);
   // The rows are found in the binned order, cell by cell, so that the particles of a cell share
-  // one gathering of their candidates whatever the particles' order; each thread takes a
-  // contiguous block of that order, keeps its rows in its own buffer (kept between calls), and
-  // copies them to their places in the index-ordered list once the offsets are known.
+  // one gathering of their candidates whatever the particles' order. Threads take chunks of that
+  // order as they come (the searched rows cluster in space, in the fluid: equal blocks of it left
+  // one thread with most of them), keep their rows in their own buffers (kept between calls), and
+  // copy them to their places in the index-ordered list once the offsets are known. A row's
+  // contents do not depend on which thread found it.
+  constexpr std::size_t kChunk = 64;
 #pragma omp parallel num_threads(threads)
   {
-    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
-    const std::size_t begin = count_ * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt);
-    const std::size_t end = count_ * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
+    const int t = omp_get_thread_num();
     // Work on local vectors (swapped in and out, no allocation): vectors whose headers share a
     // cache line with another thread's would make the threads fight over it.
-    std::vector<std::uint32_t> buf, far;
+    std::vector<std::uint32_t> buf, far, mine;
     buf.swap(thread_buffers_[static_cast<std::size_t>(t)]);
     far.swap(thread_far_[static_cast<std::size_t>(t)]);
+    mine.swap(thread_rows_[static_cast<std::size_t>(t)]);
+    mine.clear();
+    mine.reserve(count_);  // once: a thread may find every row
     Candidates& cand = thread_candidates_[static_cast<std::size_t>(t)];
     cand.cell = static_cast<std::size_t>(-1);  // gathered from another build's bins
     std::size_t used = 0;
-    for (std::size_t s = begin; s < end; ++s) {
-      const std::uint32_t i = sorted_[s];
-      row_at_[i] = static_cast<std::uint32_t>(used);
-      std::size_t length = 0;
-      if (!query || query[i]) {
-        const Real xi = x[i], yi = y[i], zi = three_d ? z[i] : 0.0;
-        gather_candidates({xi, yi, zi}, x, y, z, once, cand);
-        std::uint32_t* near_out = room(buf, used, cand.count);
-        std::uint32_t* far_out = split ? room(far, 0, cand.count) : nullptr;
-        std::size_t far_count = 0;
-        const std::size_t near_count = scan(cand.x.data(), cand.y.data(), cand.z.data(), cand.index.data(),
-                                            cand.once.data(), cand.count, xi, yi, zi, i, r2, near2, near_out,
-                                            far_out, far_count);
-        // Row-local for now: converted to an absolute position once the offsets are known.
-        if (split) out.near_end[i] = static_cast<std::uint32_t>(near_count);
-        std::copy(far_out, far_out + far_count, near_out + near_count);  // room for it was made above
-        length = near_count + far_count;
-      } else if (split) {
-        out.near_end[i] = 0;
+    const auto chunks = static_cast<std::int64_t>((count_ + kChunk - 1) / kChunk);
+#pragma omp for schedule(dynamic, 1) nowait
+    for (std::int64_t chunk = 0; chunk < chunks; ++chunk) {
+      const std::size_t begin = static_cast<std::size_t>(chunk) * kChunk, end = std::min(count_, begin + kChunk);
+      for (std::size_t s = begin; s < end; ++s) {
+        const std::uint32_t i = sorted_[s];
+        mine.push_back(i);  // capacity kept between calls
+        row_at_[i] = static_cast<std::uint32_t>(used);
+        std::size_t length = 0;
+        if (!query || query[i]) {
+          const Real xi = x[i], yi = y[i], zi = three_d ? z[i] : 0.0;
+          gather_candidates({xi, yi, zi}, x, y, z, once, cand);
+          std::uint32_t* near_out = room(buf, used, cand.count);
+          std::uint32_t* far_out = split ? room(far, 0, cand.count) : nullptr;
+          std::size_t far_count = 0;
+          const std::size_t near_count = scan(cand.x.data(), cand.y.data(), cand.z.data(), cand.index.data(),
+                                              cand.once.data(), cand.count, xi, yi, zi, i, r2, near2, near_out,
+                                              far_out, far_count);
+          // Row-local for now: converted to an absolute position once the offsets are known.
+          if (split) out.near_end[i] = static_cast<std::uint32_t>(near_count);
+          std::copy(far_out, far_out + far_count, near_out + near_count);  // room for it was made above
+          length = near_count + far_count;
+        } else if (split) {
+          out.near_end[i] = 0;
+        }
+        used += length;
+        out.offsets[i + 1] = static_cast<std::uint32_t>(length);
       }
-      used += length;
-      out.offsets[i + 1] = static_cast<std::uint32_t>(length);
     }
 #pragma omp barrier
 #pragma omp single
@@ -308,12 +319,12 @@ void CellList::neighbor_list(const Real* x, const Real* y, const Real* z, Real r
       for (std::size_t i = 0; i < count_; ++i) out.offsets[i + 1] += out.offsets[i];
       out.indices.resize(out.offsets[count_]);
     }
-    for (std::size_t s = begin; s < end; ++s) {
-      const std::uint32_t i = sorted_[s];
+    for (const std::uint32_t i : mine) {
       const std::uint32_t* row = buf.data() + row_at_[i];
       std::copy(row, row + (out.offsets[i + 1] - out.offsets[i]), out.indices.begin() + out.offsets[i]);
       if (split) out.near_end[i] += out.offsets[i];
     }
+    mine.swap(thread_rows_[static_cast<std::size_t>(t)]);
     buf.swap(thread_buffers_[static_cast<std::size_t>(t)]);
     far.swap(thread_far_[static_cast<std::size_t>(t)]);
   }

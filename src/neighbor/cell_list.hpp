@@ -113,6 +113,7 @@ class CellList {
   std::vector<std::vector<std::uint32_t>> thread_far_;      // far part of the current row
   std::vector<Candidates> thread_candidates_;
   std::vector<std::uint32_t> row_at_;  // where each row starts in its thread's buffer
+  std::vector<std::vector<std::uint32_t>> thread_rows_;  // the rows each thread found, in its order
 };
 
 template <class F>
