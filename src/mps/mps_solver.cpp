@@ -333,20 +333,18 @@ void MpsSolver::explicit_step(Real dt) {
 
 void MpsSolver::compute_number_density() {
   const auto not_dummy = [&](std::size_t i) { return !is_dummy(ps_.kind[i]); };
+  // Tanaka & Masunaga (2010) count the neighbours within r_e: a particle whose number density is
+  // low because its neighbours sit a little farther off, not because they are missing, is kept
+  // inside the fluid. The count comes from the same pass over the list.
+  const bool by_count = s_.surface_count_threshold > 0.0;
   std::visit([&](const auto& w) {
-    number_density(ps_, neighbors_, w, s_.density_lattice.re, ps_.n.data(), not_dummy, true, s_.dimension);
+    number_density(ps_, neighbors_, w, s_.density_lattice.re, ps_.n.data(), not_dummy, true, s_.dimension,
+                   by_count ? neighbor_count_.data() : nullptr);
   }, s_.weight);
   fill_rowless_walls(ps_.n.data(), resting_n_by_id_);
   const Real limit = s_.surface_threshold * s_.density_lattice.n0;
   const std::size_t n = ps_.size();
-  if (s_.surface_count_threshold > 0.0) {
-    // Tanaka & Masunaga (2010) count the neighbours within r_e: a particle whose number density
-    // is low because its neighbours sit a little farther off, not because they are missing, is
-    // kept inside the fluid.
-    const struct UnitWeight {
-      Real operator()(Real, Real) const { return 1.0; }
-    } unit;
-    number_density(ps_, neighbors_, unit, s_.density_lattice.re, neighbor_count_.data(), not_dummy, true, s_.dimension);
+  if (by_count) {
     fill_rowless_walls(neighbor_count_.data(), resting_count_by_id_);
     const Real count_limit = s_.surface_count_threshold * lattice_count_;
 #pragma omp parallel for schedule(static)

@@ -21,10 +21,11 @@ decltype(auto) by_dimension(int dimension, F&& f) {
 }
 
 // Eq. (6): n_i = sum_{j != i} w(|r_j - r_i|), over every neighbour kind. Computed where
-// `want(i)` holds; others are left untouched.
+// `want(i)` holds; others are left untouched. With `within_count`, the number of those neighbours
+// within r_e goes there in the same pass.
 template <class K, class Want>
 void number_density(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re, Real* out, Want&& want,
-                    bool near_only = false, int dimension = 3) {
+                    bool near_only = false, int dimension = 3, Real* within_count = nullptr) {
   const std::size_t count = ps.size();
   const Real* x = ps.x.data();
   const Real* y = ps.y.data();
@@ -34,7 +35,7 @@ void number_density(const ParticleSet& ps, const NeighborList& nl, const K& w, R
 #pragma omp parallel for schedule(dynamic, 32)
     for (std::size_t i = 0; i < count; ++i) {
       if (!want(i)) continue;
-      Real sum = 0.0;
+      Real sum = 0.0, within = 0.0;
       const std::uint32_t end = nl.end(i, near_only);
       for (std::uint32_t s = nl.offsets[i]; s < end; ++s) {
         const std::uint32_t j = nl.indices[s];
@@ -44,9 +45,13 @@ void number_density(const ParticleSet& ps, const NeighborList& nl, const K& w, R
           const Real dz = z[j] - z[i];
           r2 += dz * dz;
         }
-        if (r2 < re2) sum += w(std::sqrt(r2), re);  // the list reaches past r_e
+        if (r2 < re2) {  // the list reaches past r_e
+          sum += w(std::sqrt(r2), re);
+          within += 1.0;
+        }
       }
       out[i] = sum;
+      if (within_count) within_count[i] = within;
     }
   });
 }
