@@ -20,6 +20,18 @@ decltype(auto) by_dimension(int dimension, F&& f) {
   return dimension == 3 ? f.template operator()<true>() : f.template operator()<false>();
 }
 
+// |r_j - r_i|^2, without the z term in 2D (by_dimension).
+template <bool ThreeD>
+inline Real distance2(const Real* x, const Real* y, const Real* z, std::uint32_t j, Real xi, Real yi, Real zi) {
+  const Real dx = x[j] - xi, dy = y[j] - yi;
+  Real r2 = dx * dx + dy * dy;
+  if constexpr (ThreeD) {
+    const Real dz = z[j] - zi;
+    r2 += dz * dz;
+  }
+  return r2;
+}
+
 // Eq. (6): n_i = sum_{j != i} w(|r_j - r_i|), over every neighbour kind. Computed where
 // `want(i)` holds; others are left untouched. With `within_count`, the number of those neighbours
 // within r_e goes there in the same pass.
@@ -38,13 +50,7 @@ void number_density(const ParticleSet& ps, const NeighborList& nl, const K& w, R
       Real sum = 0.0, within = 0.0;
       const std::uint32_t end = nl.end(i, near_only);
       for (std::uint32_t s = nl.offsets[i]; s < end; ++s) {
-        const std::uint32_t j = nl.indices[s];
-        const Real dx = x[j] - x[i], dy = y[j] - y[i];
-        Real r2 = dx * dx + dy * dy;
-        if constexpr (ThreeD) {
-          const Real dz = z[j] - z[i];
-          r2 += dz * dz;
-        }
+        const Real r2 = distance2<ThreeD>(x, y, z, nl.indices[s], x[i], y[i], z[i]);
         if (r2 < re2) {  // the list reaches past r_e
           sum += w(std::sqrt(r2), re);
           within += 1.0;
@@ -175,13 +181,7 @@ void gradient(const ParticleSet& ps, const NeighborList& nl, const K& w, Real re
         for (std::uint32_t s = nl.offsets[i]; s < end; ++s) {
           const std::uint32_t j = nl.indices[s];
           if (!use(j)) continue;
-          const Real dx = x[j] - xi, dy = y[j] - yi;
-          Real r2 = dx * dx + dy * dy;
-          if constexpr (ThreeD) {
-            const Real dz = z[j] - zi;
-            r2 += dz * dz;
-          }
-          if (r2 < re2 && phi[j] < phi_hat) phi_hat = phi[j];
+          if (distance2<ThreeD>(x, y, z, j, xi, yi, zi) < re2 && phi[j] < phi_hat) phi_hat = phi[j];
         }
       }
       Real sx = 0.0, sy = 0.0, sz = 0.0;
@@ -241,12 +241,7 @@ void laplacian_fields(const ParticleSet& ps, const NeighborList& nl, const K& w,
       for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
         const std::uint32_t j = nl.indices[s];
         if (!use(j)) continue;
-        const Real dx = x[j] - xi, dy = y[j] - yi;
-        Real r2 = dx * dx + dy * dy;
-        if constexpr (ThreeD) {
-          const Real dz = z[j] - zi;
-          r2 += dz * dz;
-        }
+        const Real r2 = distance2<ThreeD>(x, y, z, j, xi, yi, zi);
         if (r2 >= re2) continue;
         const Real wij = w(std::sqrt(r2), re);
         if constexpr (C == 3 && !ThreeD) {
