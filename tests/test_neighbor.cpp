@@ -257,7 +257,7 @@ TEST(NeighborSearch, SourceCellsSayWhereARadiusSearchCanFindASourcePoint) {
   const Real cell = 0.1;
   CellList cells;
   cells.build(c.x.data(), c.y.data(), c.z.data(), c.size(), cell, 3);
-  cells.flag_source_cells(source.data());
+  cells.bin_sources(source.data());
   std::size_t said_no = 0, said_yes = 0;
   for (std::size_t i = 0; i < c.size(); ++i) {
     const Vec3 p{c.x[i] + jitter(rng), c.y[i] + jitter(rng), c.z[i] + jitter(rng)};

@@ -120,12 +120,6 @@ void CellList::mark_near(const std::uint8_t* source, std::uint8_t* near) {
   }
 }
 
-void CellList::flag_source_cells(const std::uint8_t* source) {
-  source_cell_.assign(cell_count(), 0);
-  for (std::size_t i = 0; i < count_; ++i)
-    if (source[i]) source_cell_[cell_of_[i]] = 1;
-}
-
 void CellList::bin_sources(const std::uint8_t* source) {
   const std::size_t cells = cell_count();
   source_cell_.assign(cells, 0);

@@ -46,15 +46,14 @@ class CellList {
   // every source point within one cell size of i is among them), else 0.
   void mark_near(const std::uint8_t* source, std::uint8_t* near);
 
-  // Flags the cells that hold a point with source[j] != 0; then source_near(p) says whether any of
-  // them is p's cell or one next to it, the cells for_each_within(p, ...) scans: where it says
-  // no, for_each_within finds no source point at all.
-  void flag_source_cells(const std::uint8_t* source);
-  bool source_near(const Vec3& p) const;
-  // The same, and also keeps, cell by cell in the binned order, the source points alone:
-  // for_each_source_within(p, ...) then visits the source points that for_each_within(p, ...)
-  // would, in the same order, without reading the others (the no-slip wall's sums over the fluid).
+  // Keeps, cell by cell in the binned order, the points with source[j] != 0 alone, and flags the
+  // cells that hold one. Then source_near(p) says whether any of them is p's cell or one next to
+  // it, the cells for_each_within(p, ...) scans (where it says no, for_each_within finds no source
+  // point at all), and for_each_source_within(p, ...) visits the source points that
+  // for_each_within(p, ...) would, in the same order, without reading the others (the no-slip
+  // wall's sums over the fluid).
   void bin_sources(const std::uint8_t* source);
+  bool source_near(const Vec3& p) const;
   template <class F>
   void for_each_source_within(const Vec3& p, Real radius, const Real* x, const Real* y, const Real* z, F&& f) const;
 
@@ -73,11 +72,10 @@ class CellList {
   // says whether it did.
   template <class F>
   bool any_cell_around(const Vec3& p, F&& f) const;
-  // Calls f(j) for the points j of the cells around p (CSR `start`, `points`) with keep(j) (tested
-  // first: it can spare the distance) and within `radius`.
-  template <class Keep, class F>
+  // Calls f(j) for the points j of the cells around p (CSR `start`, `points`) within `radius`.
+  template <class F>
   void scan_within(const Vec3& p, Real radius, const Real* x, const Real* y, const Real* z,
-                   const std::uint32_t* start, const std::uint32_t* points, Keep&& keep, F&& f) const;
+                   const std::uint32_t* start, const std::uint32_t* points, F&& f) const;
   std::size_t cell_index(std::int64_t cx, std::int64_t cy, std::int64_t cz) const {
     return static_cast<std::size_t>((cz * dims_[1] + cy) * dims_[0] + cx);
   }
@@ -92,7 +90,7 @@ class CellList {
   std::vector<std::uint32_t> sorted_;      // particle indices sorted by cell
   std::vector<std::uint32_t> cursor_;      // counting-sort scratch
   std::vector<std::uint8_t> cell_flag_;    // mark_near scratch: cells that hold a source point
-  std::vector<std::uint8_t> source_cell_;  // flag_source_cells: cells that hold a source point
+  std::vector<std::uint8_t> source_cell_;  // bin_sources: cells that hold a source point
   std::vector<std::uint32_t> source_start_, source_sorted_;  // bin_sources: CSR of the source points
   std::size_t count_ = 0;
   // The points of the cells around one cell, gathered contiguously in the order scan_within
@@ -135,15 +133,14 @@ bool CellList::any_cell_around(const Vec3& p, F&& f) const {
   return false;
 }
 
-template <class Keep, class F>
+template <class F>
 void CellList::scan_within(const Vec3& p, Real radius, const Real* x, const Real* y, const Real* z,
-                           const std::uint32_t* start, const std::uint32_t* points, Keep&& keep, F&& f) const {
+                           const std::uint32_t* start, const std::uint32_t* points, F&& f) const {
   const Real r2 = radius * radius;
   const bool three_d = dimension_ == 3;  // in 2D every z is 0: not read
   any_cell_around(p, [&](std::size_t cell) {
     for (std::uint32_t s = start[cell]; s < start[cell + 1]; ++s) {
       const std::uint32_t j = points[s];
-      if (!keep(j)) continue;
       const Real ex = x[j] - p[0], ey = y[j] - p[1], ez = three_d ? z[j] - p[2] : 0.0;
       if (ex * ex + ey * ey + ez * ez < r2) f(j);
     }
@@ -155,7 +152,7 @@ template <class F>
 void CellList::for_each_within(const Vec3& p, Real radius, const Real* x, const Real* y, const Real* z,
                                F&& f) const {
   if (count_ == 0) return;
-  scan_within(p, radius, x, y, z, cell_start_.data(), sorted_.data(), [](std::uint32_t) { return true; }, f);
+  scan_within(p, radius, x, y, z, cell_start_.data(), sorted_.data(), f);
 }
 
 template <class F>
@@ -164,7 +161,7 @@ void CellList::for_each_source_within(const Vec3& p, Real radius, const Real* x,
   if (count_ == 0) return;
   if (source_start_.size() != cell_count() + 1)
     throw std::logic_error("CellList: for_each_source_within without bin_sources since the last build");
-  scan_within(p, radius, x, y, z, source_start_.data(), source_sorted_.data(), [](std::uint32_t) { return true; }, f);
+  scan_within(p, radius, x, y, z, source_start_.data(), source_sorted_.data(), f);
 }
 
 }  // namespace ringflow
