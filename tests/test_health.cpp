@@ -1,6 +1,7 @@
 // The per-step health check: NaN, speed limit, wall breach, and particles lost over the top.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -76,4 +77,54 @@ TEST(Health, ReportsWhatAndWhere) {
   EXPECT_EQ(lost[1], 1);
   EXPECT_EQ(over.remove_flagged(lost), 1u);
   EXPECT_EQ(over.size(), 1u);
+}
+
+// The run's per-step pass (Simulation::step): the same verdict as check_health, the fluid's
+// speed statistics, and a copy of every column, whatever the thread count.
+TEST(Health, AuditAgreesWithTheCheckAndCopiesTheState) {
+  ParticleSet ps;
+  const std::size_t count = 5000;  // enough for every thread to get a share
+  for (std::size_t i = 0; i < count; ++i) {
+    const Real x = 0.05 + 0.9 * static_cast<Real>(i % 97) / 97.0, y = 0.05 + 0.4 * static_cast<Real>(i % 89) / 89.0;
+    ps.add({x, y, 0.0}, i % 7 == 0 ? ParticleKind::Wall : ParticleKind::Fluid);
+    ps.vx.back() = std::sin(0.1 * static_cast<Real>(i));
+    ps.vy.back() = std::cos(0.3 * static_cast<Real>(i));
+    ps.p.back() = static_cast<Real>(i);
+    ps.rho.back() = 1000.0 + static_cast<Real>(i % 13);
+  }
+  ps.y[4001] = -0.03;  // in the dummies
+  ps.x[3004] = 1.2, ps.y[3004] = 0.7;  // over the top: lost
+  std::vector<std::uint8_t> lost_serial, lost_audit;
+  const HealthReport serial = check_health(ps, tank(), l0, 2, 10.0, lost_serial);
+  ASSERT_TRUE(serial.ok);
+  ParticleSet copy;
+  const StepAudit audit = audit_step(ps, tank(), l0, 2, 10.0, lost_audit, copy);
+  EXPECT_TRUE(audit.health.ok);
+  EXPECT_EQ(audit.health.lost, 1u);
+  EXPECT_EQ(audit.health.in_wall, serial.in_wall);
+  EXPECT_EQ(lost_audit, lost_serial);
+  Real vmax2 = 0.0, e = 0.0;
+  for (std::size_t i = 0; i < count; ++i) {
+    if (!is_fluid(ps.kind[i])) continue;
+    const Real v2 = ps.vx[i] * ps.vx[i] + ps.vy[i] * ps.vy[i] + ps.vz[i] * ps.vz[i];
+    vmax2 = std::max(vmax2, v2);
+    e += v2;
+  }
+  EXPECT_EQ(audit.max_speed2, vmax2);
+  EXPECT_NEAR(audit.speed2_sum, e, 1e-12 * e);
+  const auto mine = ps.real_columns();
+  const auto theirs = copy.real_columns();
+  for (std::size_t c = 0; c < mine.size(); ++c) EXPECT_EQ(*mine[c], *theirs[c]) << "column " << c;
+  EXPECT_EQ(copy.kind, ps.kind);
+  EXPECT_EQ(copy.id, ps.id);
+  EXPECT_EQ(copy.body, ps.body);
+  EXPECT_EQ(copy.free_surface, ps.free_surface);
+
+  // Two failures: the report names the first in index order, as check_health does.
+  ps.p[4500] = std::numeric_limits<Real>::quiet_NaN();
+  ps.y[1201] = -0.05;  // through the floor
+  const StepAudit failed = audit_step(ps, tank(), l0, 2, 10.0, lost_audit, copy);
+  EXPECT_FALSE(failed.health.ok);
+  EXPECT_EQ(failed.health.message, check_health(ps, tank(), l0, 2, 10.0, lost_serial).message);
+  EXPECT_NE(failed.health.message.find("fluid particle 1201 went through a wall"), std::string::npos) << failed.health.message;
 }

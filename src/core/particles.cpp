@@ -63,6 +63,27 @@ void ParticleSet::assign_state(const ParticleSet& o) {
   next_id_ = o.next_id_;
 }
 
+void ParticleSet::size_like(const ParticleSet& o) {
+  const std::size_t count = o.size();
+  for (auto* v : real_columns()) v->resize(count);
+  kind.resize(count);
+  free_surface.resize(count);
+  id.resize(count);
+  body.resize(count);
+  next_id_ = o.next_id_;
+}
+
+void ParticleSet::copy_range(const ParticleSet& o, std::size_t first, std::size_t last) {
+  auto mine = real_columns();
+  const auto theirs = o.real_columns();
+  const auto a = static_cast<std::ptrdiff_t>(first), b = static_cast<std::ptrdiff_t>(last);
+  for (std::size_t c = 0; c < mine.size(); ++c) std::copy(theirs[c]->begin() + a, theirs[c]->begin() + b, mine[c]->begin() + a);
+  std::copy(o.kind.begin() + a, o.kind.begin() + b, kind.begin() + a);
+  std::copy(o.free_surface.begin() + a, o.free_surface.begin() + b, free_surface.begin() + a);
+  std::copy(o.id.begin() + a, o.id.begin() + b, id.begin() + a);
+  std::copy(o.body.begin() + a, o.body.begin() + b, body.begin() + a);
+}
+
 std::size_t ParticleSet::remove_flagged(const std::vector<std::uint8_t>& flag) {
   std::size_t kept = 0;
   const std::size_t count = size();

@@ -48,6 +48,10 @@ class ParticleSet {
 
   // Copies every column of `other` (sizes adjust; no allocation when the capacity suffices).
   void assign_state(const ParticleSet& other);
+  // assign_state in parts, for threads to share: size_like(other) once, then copy_range(other,
+  // first, last) over ranges that together cover every particle.
+  void size_like(const ParticleSet& other);
+  void copy_range(const ParticleSet& other, std::size_t first, std::size_t last);
 
   // Removes the particles whose flag is set, keeping the order of the others.
   std::size_t remove_flagged(const std::vector<std::uint8_t>& flag);

@@ -1,5 +1,8 @@
 #include "sim/health.hpp"
 
+#include <omp.h>
+
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -70,6 +73,51 @@ HealthReport check_health(const ParticleSet& ps, const std::vector<TankRegion>& 
     if (place == Place::InWall) ++h.in_wall;
   }
   return h;
+}
+
+StepAudit audit_step(const ParticleSet& ps, const std::vector<TankRegion>& tanks, Real l0, int d, Real speed_limit,
+                     std::vector<std::uint8_t>& lost_flag, ParticleSet& copy) {
+  const std::size_t n = ps.size();
+  lost_flag.resize(n);
+  copy.size_like(ps);
+  const Real limit2 = speed_limit * speed_limit;
+  Real vmax2 = 0.0, e = 0.0;
+  std::size_t lost = 0, in_wall = 0;
+  int failed = 0;
+#pragma omp parallel reduction(max : vmax2) reduction(+ : e, lost, in_wall) reduction(| : failed)
+  {
+#pragma omp for schedule(static) nowait
+    for (std::size_t i = 0; i < n; ++i) {
+      lost_flag[i] = 0;
+      if (!is_fluid(ps.kind[i])) continue;
+      const Real v2 = ps.vx[i] * ps.vx[i] + ps.vy[i] * ps.vy[i] + ps.vz[i] * ps.vz[i];
+      vmax2 = std::max(vmax2, v2);
+      e += v2;
+      if (!std::isfinite(ps.x[i] + ps.y[i] + ps.z[i] + v2 + ps.p[i]) || v2 > limit2) {
+        failed = 1;
+        continue;
+      }
+      const Place place = classify(tanks, l0, d, ps.x[i], ps.y[i], ps.z[i]);
+      failed |= place == Place::Breach;
+      if (place == Place::Lost) {
+        lost_flag[i] = 1;
+        ++lost;
+      }
+      in_wall += place == Place::InWall;
+    }
+    const auto t = static_cast<std::size_t>(omp_get_thread_num()), threads = static_cast<std::size_t>(omp_get_num_threads());
+    copy.copy_range(ps, t * n / threads, (t + 1) * n / threads);
+  }
+  StepAudit audit;
+  audit.max_speed2 = vmax2;
+  audit.speed2_sum = e;
+  if (failed) {
+    audit.health = check_health(ps, tanks, l0, d, speed_limit, lost_flag);
+  } else {
+    audit.health.lost = lost;
+    audit.health.in_wall = in_wall;
+  }
+  return audit;
 }
 
 }  // namespace ringflow

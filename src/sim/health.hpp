@@ -32,6 +32,20 @@ struct HealthReport {
 HealthReport check_health(const ParticleSet& ps, const std::vector<TankRegion>& tanks, Real spacing, int dimension,
                           Real speed_limit, std::vector<std::uint8_t>& lost_flag);
 
+// check_health and, in the same parallel pass over the particles, what the run needs of the
+// state a good step leaves: the fluid's largest squared speed and its sum of squared speeds
+// (Simulation::fluid_stats: each thread sums its static share in index order, as fluid_stats
+// did), and a copy of every column into `copy` (the next step's last good state). Where a check
+// fails, the report is check_health's own (run again on one thread: the first failing particle
+// in index order, and its message).
+struct StepAudit {
+  HealthReport health;
+  Real max_speed2 = 0.0;
+  Real speed2_sum = 0.0;
+};
+StepAudit audit_step(const ParticleSet& ps, const std::vector<TankRegion>& tanks, Real spacing, int dimension,
+                     Real speed_limit, std::vector<std::uint8_t>& lost_flag, ParticleSet& copy);
+
 std::string format_point(Real x, Real y, Real z, int dimension);
 
 }  // namespace ringflow

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <utility>
 
 #include <omp.h>
 
@@ -122,6 +123,11 @@ std::vector<std::pair<std::string, double>> Simulation::stage_seconds() const {
 }
 
 void Simulation::fluid_stats(Real& max_speed, Real& kinetic) const {
+  if (stats_version_ == state_version_) {
+    max_speed = stats_max_speed_;
+    kinetic = stats_kinetic_;
+    return;
+  }
   const ParticleSet& ps = built_.particles;
   Real vmax2 = 0.0, e = 0.0;
   const std::size_t n = ps.size();
@@ -134,6 +140,9 @@ void Simulation::fluid_stats(Real& max_speed, Real& kinetic) const {
   }
   max_speed = std::sqrt(vmax2);
   kinetic = 0.5 * particle_mass_ * e;
+  stats_version_ = state_version_;
+  stats_max_speed_ = max_speed;
+  stats_kinetic_ = kinetic;
 }
 
 void Simulation::record_probes() {
@@ -150,6 +159,8 @@ void Simulation::record_probes() {
 void Simulation::prepare() {
   if (prepared_) return;
   method_->prepare();
+  ++state_version_;
+  last_good_.assign_state(built_.particles);
   record_probes();
   prepared_ = true;
 }
@@ -242,10 +253,12 @@ void Simulation::restore_checkpoint(const StateArchive& a) {
   }
   ParticleSet& ps = built_.particles;
   ps.restore(a, "particles/");
+  ++state_version_;
   method_->restore_state(a);
   coupling_.restore_state(a);
   probe_set_.restore_state(a);
   recorder_.restore_state(a);
+  last_good_.assign_state(ps);
   restarted_from_ = steps_;
   prepared_ = true;
 }
@@ -283,7 +296,6 @@ bool Simulation::step() {
   dt = left / steps_left;
   dt_ = dt;
 
-  last_good_.assign_state(ps);
   coupling_.set_step_index(steps_ + 1);
   coupling_.before().run(dt);
   std::string failure;
@@ -294,14 +306,17 @@ bool Simulation::step() {
   }
   const mps::SolveStats* solve = failure.empty() ? method_->last_solve() : nullptr;
   if (failure.empty()) coupling_.after().run(dt);
+  ++state_version_;  // also when the step fails: the last good state below replaces it
   time_ += dt;
   ++steps_;
 
   // --- Health: NaN, speed past the limit, a fluid particle through a wall.
   const int d = sim.dimension;
   HealthReport health;
+  StepAudit audit;
   if (failure.empty()) {
-    health = check_health(ps, built_.tanks, sim.spacing, d, speed_limit_, lost_flag_);
+    audit = audit_step(ps, built_.tanks, sim.spacing, d, speed_limit_, lost_flag_, next_good_);
+    health = audit.health;
   } else {
     health.ok = false;
     health.message = failure;
@@ -337,9 +352,16 @@ bool Simulation::step() {
     result_.max_iterations = std::max(result_.max_iterations, solve->iterations);
     result_.unconverged += !solve->converged;
   }
+  // This state is the next step's last good one, and its fluid statistics are known.
+  std::swap(last_good_, next_good_);
+  stats_version_ = state_version_;
+  stats_max_speed_ = std::sqrt(audit.max_speed2);
+  stats_kinetic_ = 0.5 * particle_mass_ * audit.speed2_sum;
   if (health.lost > 0) {
     result_.lost += ps.remove_flagged(lost_flag_);
     method_->particles_changed();
+    ++state_version_;
+    last_good_.assign_state(ps);
   }
   record_probes();
   return true;

@@ -124,7 +124,8 @@ class Simulation {
   // of the physical state: observers, which see the run as const, may make it.
   void request_stop(std::string message) const;
 
-  // Fluid kinetic energy [J] (J/m in 2D) and the largest fluid speed [m/s] now.
+  // Fluid kinetic energy [J] (J/m in 2D) and the largest fluid speed [m/s] now. Measured once
+  // per state: the time series after a step and the next step's time-step limit read the same.
   void fluid_stats(Real& max_speed, Real& kinetic) const;
 
  private:
@@ -138,12 +139,18 @@ class Simulation {
   ProbeRecorder recorder_;
   bool dissipation_columns_ = false;
   ParticleSet last_good_;
+  ParticleSet next_good_;  // the step's state, copied by the health pass; last_good_ once found good
   std::vector<std::uint8_t> lost_flag_;
   std::vector<double> values_;
   RunResult result_;
   ModulesUsed modules_used_;
   Real time_ = 0.0, dt_ = 0.0, speed_limit_ = 0.0, particle_mass_ = 0.0;
   long steps_ = 0;
+  // Counts the changes of the particles' state (a step, a restore), so that fluid_stats()
+  // measures each state once: it is one more parallel region a step otherwise.
+  long state_version_ = 0;
+  mutable long stats_version_ = -1;
+  mutable Real stats_max_speed_ = 0.0, stats_kinetic_ = 0.0;
   int last_iterations_ = 0;
   Real last_residual_ = 0.0;
   bool prepared_ = false;

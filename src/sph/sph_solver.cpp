@@ -235,27 +235,29 @@ void SphSolver::ensure_neighbors(bool may_reorder) {
   build_neighbors(may_reorder && list_builds_ % kReorderBuilds == 0);
 }
 
+// Tait: p = B ((rho/rho0)^7 - 1). Boundary particles keep rho >= rho0 (dynamic boundary
+// condition: a wall never pulls fluid towards itself).
+inline void SphSolver::TaitUpdate::operator()(std::size_t i) const {
+  if (!is_fluid(kind[i]) && rho[i] < rho0) rho[i] = rho0;
+  const Real r = rho[i] * inv_rho0;
+  const Real r2 = r * r, r4 = r2 * r2;
+  p[i] = b * (r4 * r2 * r - 1.0);
+  const Real inv = 1.0 / rho[i];
+  inv_rho[i] = inv;
+  pressure_term[i] = p[i] * inv * inv;
+}
+
+// Raw pointers: the compiler cannot tell the columns apart through ps_ and would reload them.
+SphSolver::TaitUpdate SphSolver::tait_update() {
+  return {s_.density, 1.0 / s_.density, s_.tait_b, ps_.rho.data(), ps_.p.data(), inv_rho_.data(), pressure_term_.data(),
+          ps_.kind.data()};
+}
+
 void SphSolver::update_pressure() {
-  // Tait: p = B ((rho/rho0)^7 - 1). Boundary particles keep rho >= rho0 (dynamic boundary
-  // condition: a wall never pulls fluid towards itself).
   const std::size_t n = ps_.size();
-  const Real rho0 = s_.density, inv_rho0 = 1.0 / s_.density, b = s_.tait_b;
-  // Raw pointers: the compiler cannot tell the columns apart through ps_ and would reload them.
-  Real* rho = ps_.rho.data();
-  Real* p = ps_.p.data();
-  Real* inv_rho = inv_rho_.data();
-  Real* pt = pressure_term_.data();
-  const std::uint8_t* kind = ps_.kind.data();
+  const TaitUpdate tait = tait_update();
 #pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!is_fluid(kind[i]) && rho[i] < rho0) rho[i] = rho0;
-    const Real r = rho[i] * inv_rho0;
-    const Real r2 = r * r, r4 = r2 * r2;
-    p[i] = b * (r4 * r2 * r - 1.0);
-    const Real inv = 1.0 / rho[i];
-    inv_rho[i] = inv;
-    pt[i] = p[i] * inv * inv;
-  }
+  for (std::size_t i = 0; i < n; ++i) tait(i);
 }
 
 void SphSolver::interact() {
@@ -777,12 +779,15 @@ void SphSolver::verlet_update(Real dt) {
   const Real* az = az_.data();
   const std::uint8_t* kind = ps_.kind.data();
   const bool walls_extrapolated = adami();  // their density is not integrated (extrapolate_walls)
+  const TaitUpdate tait = tait_update();
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
-    if (walls_extrapolated && !is_fluid(kind[i])) continue;
-    const Real rho_now = rho[i];
-    rho[i] = (first_order ? rho_now : rho_prev[i]) + rho_dt * drho[i];
-    rho_prev[i] = rho_now;
+    if (!walls_extrapolated || is_fluid(kind[i])) {
+      const Real rho_now = rho[i];
+      rho[i] = (first_order ? rho_now : rho_prev[i]) + rho_dt * drho[i];
+      rho_prev[i] = rho_now;
+    }
+    tait(i);
     if (!is_fluid(kind[i])) continue;
     const Real ux = vx[i], uy = vy[i], uz = vz[i];
     x[i] += dt * ux + half_dt2 * ax[i];
@@ -796,7 +801,6 @@ void SphSolver::verlet_update(Real dt) {
     vy_prev[i] = uy;
     vz_prev[i] = uz;
   }
-  update_pressure();
 }
 
 void SphSolver::symplectic_predictor(Real dt) {
@@ -806,11 +810,14 @@ void SphSolver::symplectic_predictor(Real dt) {
   const std::size_t n = ps_.size();
   const Real half = 0.5 * dt;
   const bool walls_extrapolated = adami();  // their density is not integrated (extrapolate_walls)
+  const TaitUpdate tait = tait_update();
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
-    if (walls_extrapolated && !is_fluid(ps_.kind[i])) continue;
-    rho0_[i] = ps_.rho[i];
-    ps_.rho[i] += half * drho_[i];
+    if (!walls_extrapolated || is_fluid(ps_.kind[i])) {
+      rho0_[i] = ps_.rho[i];
+      ps_.rho[i] += half * drho_[i];
+    }
+    tait(i);
     if (!is_fluid(ps_.kind[i])) continue;
     x0_[i] = ps_.x[i];
     y0_[i] = ps_.y[i];
@@ -825,7 +832,6 @@ void SphSolver::symplectic_predictor(Real dt) {
     ps_.vy[i] += half * ay_[i];
     ps_.vz[i] += half * az_[i];
   }
-  update_pressure();
 }
 
 // The list may have been rebuilt at the half step (a fast particle), but never reordered: x0_...
@@ -834,11 +840,14 @@ void SphSolver::symplectic_corrector(Real dt) {
   const std::size_t n = ps_.size();
   const Real half = 0.5 * dt;
   const bool walls_extrapolated = adami();
+  const TaitUpdate tait = tait_update();
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
-    if (walls_extrapolated && !is_fluid(ps_.kind[i])) continue;
-    const Real eps = -drho_[i] / ps_.rho[i] * dt;
-    ps_.rho[i] = rho0_[i] * (2.0 - eps) / (2.0 + eps);
+    if (!walls_extrapolated || is_fluid(ps_.kind[i])) {
+      const Real eps = -drho_[i] / ps_.rho[i] * dt;
+      ps_.rho[i] = rho0_[i] * (2.0 - eps) / (2.0 + eps);
+    }
+    tait(i);
     if (!is_fluid(ps_.kind[i])) continue;
     const Real vx = vx0_[i] + dt * ax_[i], vy = vy0_[i] + dt * ay_[i], vz = vz0_[i] + dt * az_[i];
     ps_.x[i] = x0_[i] + half * (vx + vx0_[i]);
@@ -848,7 +857,6 @@ void SphSolver::symplectic_corrector(Real dt) {
     ps_.vy[i] = vy;
     ps_.vz[i] = vz;
   }
-  update_pressure();
 }
 
 }  // namespace ringflow::sph

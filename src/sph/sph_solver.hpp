@@ -105,6 +105,15 @@ class SphSolver {
   // The Verlet and pair lists from the binned positions x, y, z (a build's, or a checkpoint's).
   void list_at(const Real* x, const Real* y, const Real* z);
   void update_pressure();
+  // update_pressure's work on one particle, for the integrators to apply in their own loop as
+  // soon as a particle's density is new (one pass over the particles a step instead of two).
+  struct TaitUpdate {
+    Real rho0, inv_rho0, b;
+    Real *rho, *p, *inv_rho, *pressure_term;
+    const std::uint8_t* kind;
+    void operator()(std::size_t i) const;
+  };
+  TaitUpdate tait_update();
   void build_pipeline();
   void symplectic_predictor(Real dt);
   void symplectic_corrector(Real dt);
