@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 #include <string>
+#include <tuple>
 
 #include "case_run.hpp"
 #include "model/scene.hpp"
@@ -541,6 +542,33 @@ TEST(Sph, ResultsDoNotDependOnTheParticleOrder) {
   for (std::size_t i = 0; i < a.size(); ++i)
     for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(a[i][c] - b[i][c]) / (c == 2 ? 1000.0 : 0.02));
   EXPECT_LT(worst, 1e-9);
+}
+
+TEST(Sph, NeighborSkinChangesTheRunTimeNotTheResult) {
+  // sph.neighbor_skin: a wider skin lists more pairs and rebuilds the list less often; the pairs
+  // within the support, and so the state, are the same up to the order of summation.
+  auto run = [](const char* skin) {
+    const Scene scene = parse_scene_text(coarse_sph_dam_break(0.1), "skin.toml", {std::string("sph.neighbor_skin=") + skin});
+    BuiltScene built = build_scene(scene);
+    const auto settings = sph_settings(scene, built.expected_max_speed);
+    EXPECT_DOUBLE_EQ(settings.skin, std::stod(skin) * settings.support);
+    ParticleSet& ps = built.particles;
+    sph::SphSolver solver(settings, ps);
+    solver.prepare();
+    for (int k = 0; k < 300; ++k) solver.step(1e-4);
+    std::vector<std::array<double, 3>> by_id(ps.size());
+    for (std::size_t i = 0; i < ps.size(); ++i) by_id[ps.id[i]] = {ps.x[i], ps.y[i], ps.rho[i]};
+    return std::tuple{by_id, solver.list_builds(), solver.pair_list().pairs()};
+  };
+  const auto [narrow, narrow_builds, narrow_pairs] = run("0.05");
+  const auto [wide, wide_builds, wide_pairs] = run("0.4");
+  EXPECT_GT(narrow_builds, 2 * wide_builds);
+  EXPECT_GT(wide_pairs, narrow_pairs + narrow_pairs / 4);  // (1.4 / 1.05)^2 = 1.78 x the area
+  double worst = 0.0;
+  for (std::size_t i = 0; i < narrow.size(); ++i)
+    for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(narrow[i][c] - wide[i][c]) / (c == 2 ? 1000.0 : 0.02));
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_THROW(parse_scene_text(coarse_sph_dam_break(0.1), "skin.toml", {"sph.neighbor_skin=0"}), InputError);
 }
 
 TEST(SphPairTerms, EachTermOnItsOwn) {

@@ -363,6 +363,10 @@ const std::vector<KeySpec<SphParams>>& sph_keys() {
                               "`\"symplectic\"` or `cfl` ≤ 0.1 (Verlet at CFL 0.2 blows up in the dam break, "
                               "docs/validation/sph.md)"));
     k.push_back(integer_key<S>("verlet_steps", &S::verlet_steps, 1, "Verlet: a first-order step every `verlet_steps` steps"));
+    k.push_back(real_key<S>("neighbor_skin", &S::neighbor_skin, interval(0.0, false, 1.0, true),
+                            "the pair list's skin, a fraction of the kernel support: the list holds the pairs within "
+                            "(1 + skin) × the support and is rebuilt once a particle has moved half the skin. Only the "
+                            "run time depends on it (docs/benchmarks.md: larger for fast flows, smaller for slow ones)"));
     k.push_back(choice_key<S>("wall_velocity", &S::wall_velocity,
                               "{choices}: the velocity wall and body particles carry in the laminar term (with "
                               "`kinematic_viscosity` > 0), as in `[mps]`: their own, or the no-slip wall of Adami, Hu & "

@@ -93,6 +93,7 @@ struct SphParams {
   DiffusionTermChoice density_diffusion_term = DiffusionTermChoice::Fourtakas;
   IntegratorChoice integrator = IntegratorChoice::Symplectic;
   int verlet_steps = 40;          // Verlet: a first-order step every verlet_steps steps
+  Real neighbor_skin = 0.1;       // the pair list's skin, a fraction of the kernel support
   // The velocity boundary particles show the laminar term, as [mps] wall_velocity.
   WallVelocityChoice wall_velocity = WallVelocityChoice::Body;
   SphBoundaryChoice boundary = SphBoundaryChoice::Dynamic;  // the boundary particles' pressure

@@ -65,7 +65,7 @@ sph::SphSettings sph_settings(const Scene& scene, Real expected_max_speed) {
   s.boundary = sp.boundary == SphBoundaryChoice::Adami ? sph::Boundary::Adami : sph::Boundary::Dynamic;
   s.verlet_steps = sp.verlet_steps;
   s.mass = s.density * std::pow(s.spacing, s.dimension);
-  s.skin = sph::kSkinFraction * s.support;
+  s.skin = sp.neighbor_skin * s.support;
   return s;
 }
 

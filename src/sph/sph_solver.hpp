@@ -23,7 +23,6 @@
 
 namespace ringflow::sph {
 
-inline constexpr Real kSkinFraction = 0.1;  // neighbour-list skin, a fraction of the kernel support
 
 enum class Integrator { Symplectic, Verlet };
 // The pressure of the wall, dummy and body particles: their own density through the equation of
