@@ -98,8 +98,13 @@ TEST(Health, AuditAgreesWithTheCheckAndCopiesTheState) {
   const HealthReport serial = check_health(ps, tank(), l0, 2, 10.0, lost_serial);
   ASSERT_TRUE(serial.ok);
   ParticleSet copy;
-  const StepAudit audit = audit_step(ps, tank(), l0, 2, 10.0, lost_audit, copy);
+  const StepAudit unkept = audit_step(ps, tank(), l0, 2, 10.0, lost_audit, false, copy);
+  EXPECT_TRUE(unkept.health.ok);
+  EXPECT_FALSE(unkept.copied);  // the caller's veto (a diverged solve) leaves the last good state
+  EXPECT_EQ(copy.size(), 0u);
+  const StepAudit audit = audit_step(ps, tank(), l0, 2, 10.0, lost_audit, true, copy);
   EXPECT_TRUE(audit.health.ok);
+  EXPECT_TRUE(audit.copied);
   EXPECT_EQ(audit.health.lost, 1u);
   EXPECT_EQ(audit.health.in_wall, serial.in_wall);
   EXPECT_EQ(lost_audit, lost_serial);
@@ -120,11 +125,16 @@ TEST(Health, AuditAgreesWithTheCheckAndCopiesTheState) {
   EXPECT_EQ(copy.body, ps.body);
   EXPECT_EQ(copy.free_surface, ps.free_surface);
 
-  // Two failures: the report names the first in index order, as check_health does.
+  // Two failures: the report names the first in index order, as check_health does, and the
+  // last good state stays the one before.
+  const Real y_before = ps.y[1201];
   ps.p[4500] = std::numeric_limits<Real>::quiet_NaN();
   ps.y[1201] = -0.05;  // through the floor
-  const StepAudit failed = audit_step(ps, tank(), l0, 2, 10.0, lost_audit, copy);
+  const StepAudit failed = audit_step(ps, tank(), l0, 2, 10.0, lost_audit, true, copy);
   EXPECT_FALSE(failed.health.ok);
+  EXPECT_FALSE(failed.copied);
+  EXPECT_EQ(copy.y[1201], y_before);
+  EXPECT_TRUE(std::isfinite(copy.p[4500]));
   EXPECT_EQ(failed.health.message, check_health(ps, tank(), l0, 2, 10.0, lost_serial).message);
   EXPECT_NE(failed.health.message.find("fluid particle 1201 went through a wall"), std::string::npos) << failed.health.message;
 }

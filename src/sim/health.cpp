@@ -76,17 +76,17 @@ HealthReport check_health(const ParticleSet& ps, const std::vector<TankRegion>& 
 }
 
 StepAudit audit_step(const ParticleSet& ps, const std::vector<TankRegion>& tanks, Real l0, int d, Real speed_limit,
-                     std::vector<std::uint8_t>& lost_flag, ParticleSet& copy) {
+                     std::vector<std::uint8_t>& lost_flag, bool keep, ParticleSet& last_good) {
   const std::size_t n = ps.size();
   lost_flag.resize(n);
-  copy.size_like(ps);
   const Real limit2 = speed_limit * speed_limit;
   Real vmax2 = 0.0, e = 0.0;
   std::size_t lost = 0, in_wall = 0;
   int failed = 0;
-#pragma omp parallel reduction(max : vmax2) reduction(+ : e, lost, in_wall) reduction(| : failed)
+  bool copy = false;
+#pragma omp parallel
   {
-#pragma omp for schedule(static) nowait
+#pragma omp for schedule(static) reduction(max : vmax2) reduction(+ : e, lost, in_wall) reduction(| : failed)
     for (std::size_t i = 0; i < n; ++i) {
       lost_flag[i] = 0;
       if (!is_fluid(ps.kind[i])) continue;
@@ -105,12 +105,21 @@ StepAudit audit_step(const ParticleSet& ps, const std::vector<TankRegion>& tanks
       }
       in_wall += place == Place::InWall;
     }
-    const auto t = static_cast<std::size_t>(omp_get_thread_num()), threads = static_cast<std::size_t>(omp_get_num_threads());
-    copy.copy_range(ps, t * n / threads, (t + 1) * n / threads);
+    // The loop's barrier: `failed` is summed. The sizes change before any thread copies.
+#pragma omp single
+    {
+      copy = keep && !failed;
+      if (copy) last_good.size_like(ps);
+    }
+    if (copy) {
+      const auto t = static_cast<std::size_t>(omp_get_thread_num()), threads = static_cast<std::size_t>(omp_get_num_threads());
+      last_good.copy_range(ps, t * n / threads, (t + 1) * n / threads);
+    }
   }
   StepAudit audit;
   audit.max_speed2 = vmax2;
   audit.speed2_sum = e;
+  audit.copied = copy;
   if (failed) {
     audit.health = check_health(ps, tanks, l0, d, speed_limit, lost_flag);
   } else {

@@ -32,19 +32,21 @@ struct HealthReport {
 HealthReport check_health(const ParticleSet& ps, const std::vector<TankRegion>& tanks, Real spacing, int dimension,
                           Real speed_limit, std::vector<std::uint8_t>& lost_flag);
 
-// check_health and, in the same parallel pass over the particles, what the run needs of the
-// state a good step leaves: the fluid's largest squared speed and its sum of squared speeds
-// (Simulation::fluid_stats: each thread sums its static share in index order, as fluid_stats
-// did), and a copy of every column into `copy` (the next step's last good state). Where a check
-// fails, the report is check_health's own (run again on one thread: the first failing particle
-// in index order, and its message).
+// check_health and, in the same parallel region, what the run needs of the state a good step
+// leaves: the fluid's largest squared speed and its sum of squared speeds (Simulation::fluid_stats:
+// each thread sums its static share in index order, as fluid_stats did), and, if every check
+// passed and `keep` is set, a copy of every column into `last_good` (which until then holds the
+// state before the step, for a failure to restore). Where a check fails, the report is
+// check_health's own (run again on one thread: the first failing particle in index order, and its
+// message).
 struct StepAudit {
   HealthReport health;
   Real max_speed2 = 0.0;
   Real speed2_sum = 0.0;
+  bool copied = false;  // last_good now holds the audited state
 };
 StepAudit audit_step(const ParticleSet& ps, const std::vector<TankRegion>& tanks, Real spacing, int dimension,
-                     Real speed_limit, std::vector<std::uint8_t>& lost_flag, ParticleSet& copy);
+                     Real speed_limit, std::vector<std::uint8_t>& lost_flag, bool keep, ParticleSet& last_good);
 
 std::string format_point(Real x, Real y, Real z, int dimension);
 

@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <utility>
 
 #include <omp.h>
 
@@ -315,7 +314,10 @@ bool Simulation::step() {
   HealthReport health;
   StepAudit audit;
   if (failure.empty()) {
-    audit = audit_step(ps, built_.tanks, sim.spacing, d, speed_limit_, lost_flag_, next_good_);
+    // The audit copies the state into last_good_ only if the step is good: a diverged solve,
+    // checked below, must still find the state before the step there.
+    const bool solve_finite = !solve || std::isfinite(solve->residual);
+    audit = audit_step(ps, built_.tanks, sim.spacing, d, speed_limit_, lost_flag_, solve_finite, last_good_);
     health = audit.health;
   } else {
     health.ok = false;
@@ -352,8 +354,9 @@ bool Simulation::step() {
     result_.max_iterations = std::max(result_.max_iterations, solve->iterations);
     result_.unconverged += !solve->converged;
   }
-  // This state is the next step's last good one, and its fluid statistics are known.
-  std::swap(last_good_, next_good_);
+  // This state is the next step's last good one (the audit copied it), and its fluid
+  // statistics are known.
+  if (!audit.copied) last_good_.assign_state(ps);
   stats_version_ = state_version_;
   stats_max_speed_ = std::sqrt(audit.max_speed2);
   stats_kinetic_ = 0.5 * particle_mass_ * audit.speed2_sum;

@@ -139,7 +139,6 @@ class Simulation {
   ProbeRecorder recorder_;
   bool dissipation_columns_ = false;
   ParticleSet last_good_;
-  ParticleSet next_good_;  // the step's state, copied by the health pass; last_good_ once found good
   std::vector<std::uint8_t> lost_flag_;
   std::vector<double> values_;
   RunResult result_;
