@@ -37,40 +37,57 @@ Place classify(const std::vector<TankRegion>& tanks, Real l0, int d, Real x, Rea
 
 std::string format_point(Real x, Real y, Real z, int d) { return format_vector({x, y, z}, d, "()", 4) + " m"; }
 
+namespace {
+enum class Verdict { Fine, NotFinite, TooFast, Breach, Lost, InWall };
+
+// The checks of one fluid particle, v2 its squared speed, in the order they are reported: shared
+// by check_health (the first failure, named) and audit_step (the parallel pass).
+Verdict check_particle(const ParticleSet& ps, std::size_t i, Real v2, const std::vector<TankRegion>& tanks, Real l0,
+                       int d, Real limit2) {
+  if (!std::isfinite(ps.x[i] + ps.y[i] + ps.z[i] + v2 + ps.p[i])) return Verdict::NotFinite;
+  if (v2 > limit2) return Verdict::TooFast;
+  switch (classify(tanks, l0, d, ps.x[i], ps.y[i], ps.z[i])) {
+    case Place::Breach: return Verdict::Breach;
+    case Place::Lost: return Verdict::Lost;
+    case Place::InWall: return Verdict::InWall;
+    case Place::Inside: break;
+  }
+  return Verdict::Fine;
+}
+
+bool fails(Verdict v) { return v == Verdict::NotFinite || v == Verdict::TooFast || v == Verdict::Breach; }
+}  // namespace
+
 HealthReport check_health(const ParticleSet& ps, const std::vector<TankRegion>& tanks, Real l0, int d,
                           Real speed_limit, std::vector<std::uint8_t>& lost_flag) {
   HealthReport h;
   lost_flag.assign(ps.size(), 0);
+  const Real limit2 = speed_limit * speed_limit;
   for (std::size_t i = 0; i < ps.size(); ++i) {
     if (!is_fluid(ps.kind[i])) continue;
     const Real v2 = ps.vx[i] * ps.vx[i] + ps.vy[i] * ps.vy[i] + ps.vz[i] * ps.vz[i];
-    if (!std::isfinite(ps.x[i] + ps.y[i] + ps.z[i] + v2 + ps.p[i])) {
+    const Verdict verdict = check_particle(ps, i, v2, tanks, l0, d, limit2);
+    if (fails(verdict)) {
       h.ok = false;
-      h.not_finite = true;
       h.id = ps.id[i];
-      h.message = "NaN in fluid particle " + std::to_string(ps.id[i]);
+      const std::string where = " at " + format_point(ps.x[i], ps.y[i], ps.z[i], d);
+      if (verdict == Verdict::NotFinite) {
+        h.not_finite = true;
+        h.message = "NaN in fluid particle " + std::to_string(ps.id[i]);
+      } else if (verdict == Verdict::TooFast) {
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "speed %.3g m/s exceeds the limit %.3g m/s", std::sqrt(v2), speed_limit);
+        h.message = std::string(buf) + " at particle " + std::to_string(ps.id[i]) + where;
+      } else {
+        h.message = "fluid particle " + std::to_string(ps.id[i]) + " went through a wall" + where;
+      }
       return h;
     }
-    if (v2 > speed_limit * speed_limit) {
-      char buf[96];
-      std::snprintf(buf, sizeof buf, "speed %.3g m/s exceeds the limit %.3g m/s", std::sqrt(v2), speed_limit);
-      h.ok = false;
-      h.message = std::string(buf) + " at particle " + std::to_string(ps.id[i]) + " at " +
-                  format_point(ps.x[i], ps.y[i], ps.z[i], d);
-      return h;
-    }
-    const Place place = classify(tanks, l0, d, ps.x[i], ps.y[i], ps.z[i]);
-    if (place == Place::Breach) {
-      h.ok = false;
-      h.message = "fluid particle " + std::to_string(ps.id[i]) + " went through a wall at " +
-                  format_point(ps.x[i], ps.y[i], ps.z[i], d);
-      return h;
-    }
-    if (place == Place::Lost) {
+    if (verdict == Verdict::Lost) {
       lost_flag[i] = 1;
       ++h.lost;
     }
-    if (place == Place::InWall) ++h.in_wall;
+    if (verdict == Verdict::InWall) ++h.in_wall;
   }
   return h;
 }
@@ -93,17 +110,13 @@ StepAudit audit_step(const ParticleSet& ps, const std::vector<TankRegion>& tanks
       const Real v2 = ps.vx[i] * ps.vx[i] + ps.vy[i] * ps.vy[i] + ps.vz[i] * ps.vz[i];
       vmax2 = std::max(vmax2, v2);
       e += v2;
-      if (!std::isfinite(ps.x[i] + ps.y[i] + ps.z[i] + v2 + ps.p[i]) || v2 > limit2) {
-        failed = 1;
-        continue;
-      }
-      const Place place = classify(tanks, l0, d, ps.x[i], ps.y[i], ps.z[i]);
-      failed |= place == Place::Breach;
-      if (place == Place::Lost) {
+      const Verdict verdict = check_particle(ps, i, v2, tanks, l0, d, limit2);
+      failed |= fails(verdict);
+      if (verdict == Verdict::Lost) {
         lost_flag[i] = 1;
         ++lost;
       }
-      in_wall += place == Place::InWall;
+      in_wall += verdict == Verdict::InWall;
     }
     // The loop's barrier: `failed` is summed. The sizes change before any thread copies.
 #pragma omp single
