@@ -97,6 +97,8 @@ TEST(Health, AuditAgreesWithTheCheckAndCopiesTheState) {
   std::vector<std::uint8_t> lost_serial, lost_audit;
   const HealthReport serial = check_health(ps, tank(), l0, 2, 10.0, lost_serial);
   ASSERT_TRUE(serial.ok);
+  EXPECT_EQ(serial.in_wall, 1u);
+  EXPECT_EQ(serial.lost, 1u);
   ParticleSet copy;
   const StepAudit unkept = audit_step(ps, tank(), l0, 2, 10.0, lost_audit, false, copy);
   EXPECT_TRUE(unkept.health.ok);

@@ -354,9 +354,8 @@ bool Simulation::step() {
     result_.max_iterations = std::max(result_.max_iterations, solve->iterations);
     result_.unconverged += !solve->converged;
   }
-  // This state is the next step's last good one (the audit copied it), and its fluid
-  // statistics are known.
-  if (!audit.copied) last_good_.assign_state(ps);
+  // A good step's state is already the next step's last good one (the audit copied it), and
+  // its fluid statistics are known.
   stats_version_ = state_version_;
   stats_max_speed_ = std::sqrt(audit.max_speed2);
   stats_kinetic_ = 0.5 * particle_mass_ * audit.speed2_sum;
