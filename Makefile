@@ -73,7 +73,7 @@ test-sanitize: deps
 
 # CI's short sanitized subset: the core test binary's parsers, operators, solvers, output and
 # checkpoint tests (no geometry or rigid-body libraries to build).
-SANITIZE_QUICK = NeighborSearch*:MpsOperators*:Kernels*:Pcg*:Scene*:Output*:Particles*:Health*:Probes*:WaterRing*:Fuzz*:Sph*:Pump*
+SANITIZE_QUICK = NeighborSearch*:MpsOperators*:Kernels*:Pcg*:CoarseSpace*:Scene*:Output*:Particles*:Health*:Probes*:WaterRing*:Fuzz*:Sph*:Pump*
 test-sanitize-quick: deps
 	@cmake -S . -B $(SANITIZE_DIR) $(SANITIZE_FLAGS) > $(SANITIZE_DIR).configure.log 2>&1 || { cat $(SANITIZE_DIR).configure.log; exit 1; }
 	@cmake --build $(SANITIZE_DIR) -j $(JOBS) --target ringflow_tests

@@ -1,4 +1,4 @@
-// hypre's BoomerAMG against ringflow's PCG (Jacobi and IC(0)) on MPS pressure systems (issue 15,
+// hypre's BoomerAMG against ringflow's PCG (Jacobi, IC(0), two-level) on MPS pressure systems (issue 15,
 // item 3; `make bench-amg`, docs/benchmarks.md). An optional target: the core never links hypre
 // (Debian builds it with MPI and without OpenMP, so its parallelism is MPI ranks).
 //
@@ -47,7 +47,17 @@ struct System {
   std::size_t particles = 0;
   mps::CsrMatrix a;
   std::vector<Real> b;
+  mps::CoarseSpace coarse;  // the two-level preconditioner's aggregates of the rows
 };
+
+// Both cases run the default preconditioner, two-level, so the solver built their aggregates.
+mps::CoarseSpace coarse_space_of(const mps::CoarseSpace* c) {
+  if (c == nullptr) {
+    std::fprintf(stderr, "amg_bench: the case does not use the two-level preconditioner: no aggregates\n");
+    std::exit(1);
+  }
+  return *c;
+}
 
 System dam_break_3d() {
   const Scene scene = load_scene(RINGFLOW_SOURCE_DIR "/cases/dam_break_3d.toml");
@@ -55,7 +65,8 @@ System dam_break_3d() {
   mps::MpsSolver solver(mps_settings(scene), built.particles);
   solver.prepare();
   for (int k = 0; k < 40; ++k) solver.step(1e-3);  // the case's dt_max, its step at this stage
-  return {"3D dam break, l0 = 8 mm, t = 0.04 s", built.particles.size(), solver.pressure_matrix(), solver.pressure_rhs()};
+  return {"3D dam break, l0 = 8 mm, t = 0.04 s", built.particles.size(), solver.pressure_matrix(), solver.pressure_rhs(),
+          coarse_space_of(solver.pressure_coarse_space())};
 }
 
 System pump_3d() {
@@ -66,11 +77,11 @@ System pump_3d() {
   sim.prepare();
   for (int k = 0; k < 3; ++k) sim.step();
   return {"3D pump, l0 = 1.5 mm, step 3", sim.particles().size(), *sim.method().pressure_matrix(),
-          *sim.method().pressure_rhs()};
+          *sim.method().pressure_rhs(), coarse_space_of(sim.method().pressure_coarse_space())};
 }
 
 // Columns in increasing order within each row: the IC(0) factor needs it (the assembly sorts only
-// when the scene's preconditioner is IC(0); both cases here use Jacobi).
+// when the scene's preconditioner is IC(0); both cases here use two-level).
 void sort_rows(mps::CsrMatrix& a) {
   std::vector<std::pair<std::int32_t, Real>> row;
   for (std::size_t i = 0; i < a.rows; ++i) {
@@ -119,17 +130,17 @@ Timing time_pcg(const System& s, mps::Preconditioner pc, int threads) {
   pcg.tolerance = kTolerance;
   std::vector<double> solve;
   Timing t;
-  t.solver = pc == mps::Preconditioner::Jacobi ? "PCG, Jacobi" : "PCG, IC(0)";
+  t.solver = pc == mps::Preconditioner::Jacobi ? "PCG, Jacobi" : pc == mps::Preconditioner::IncompleteCholesky ? "PCG, IC(0)" : "PCG, two-level";
   t.cores = threads;
   std::vector<Real> x;
   for (int r = 0; r < kRepetitions; ++r) {
     x.assign(s.a.rows, 0.0);
     const auto t0 = Clock::now();
-    const mps::SolveStats stats = pcg.solve(s.a, s.b, x);
+    const mps::SolveStats stats = pcg.solve(s.a, s.b, x, &s.coarse);
     solve.push_back(ms_since(t0));
     t.iterations = stats.iterations;
   }
-  t.solve_ms = median(solve);  // the factorisation of IC(0) is inside solve()
+  t.solve_ms = median(solve);  // the factorisations of IC(0) and of the coarse matrix are inside solve()
   t.residual = relative_residual(s.a, s.b, x);
   return t;
 }
@@ -277,7 +288,7 @@ int main(int argc, char** argv) {
     std::vector<Timing> timings;
     if (ranks == 1) {
       for (const int threads : {1, 2})
-        for (const auto pc : {mps::Preconditioner::Jacobi, mps::Preconditioner::IncompleteCholesky})
+        for (const auto pc : {mps::Preconditioner::Jacobi, mps::Preconditioner::IncompleteCholesky, mps::Preconditioner::TwoLevel})
           if (threads <= cores) timings.push_back(time_pcg(s, pc, threads));
     }
     omp_set_num_threads(1);

@@ -411,7 +411,7 @@ max = [0.2, 0.5, 0.1]
 
 TEST(Physics, PreconditionersGiveTheSamePressure) {
   std::vector<std::vector<Real>> pressures;
-  for (const char* pc : {"jacobi", "incomplete-cholesky"}) {
+  for (const char* pc : {"jacobi", "incomplete-cholesky", "two-level"}) {
     auto scene = parse_scene_text(hydrostatic_scene(), "hydro.toml",
                                   {std::string("mps.preconditioner=") + pc, "mps.solver_tolerance=1e-12"});
     auto built = build_scene(scene);
@@ -420,10 +420,12 @@ TEST(Physics, PreconditionersGiveTheSamePressure) {
     for (int k = 0; k < 5; ++k) solver.step(1e-3);
     pressures.push_back(built.particles.p);
   }
-  ASSERT_EQ(pressures[0].size(), pressures[1].size());
   const Real scale = *std::max_element(pressures[0].begin(), pressures[0].end());
   EXPECT_GT(scale, 100.0);
-  for (std::size_t i = 0; i < pressures[0].size(); ++i) EXPECT_NEAR(pressures[0][i], pressures[1][i], 1e-6 * scale);
+  for (std::size_t k = 1; k < pressures.size(); ++k) {
+    ASSERT_EQ(pressures[0].size(), pressures[k].size());
+    for (std::size_t i = 0; i < pressures[0].size(); ++i) EXPECT_NEAR(pressures[0][i], pressures[k][i], 1e-6 * scale) << k;
+  }
 }
 
 TEST(Physics, SurfaceThresholdSelectsTheDirichletParticles) {

@@ -81,7 +81,7 @@ TEST(Scene, DefaultsFollowTheInterfaces) {
   EXPECT_DOUBLE_EQ(s.mps.effective_wall_collision_distance(2), 0.7);
   EXPECT_DOUBLE_EQ(s.mps.effective_wall_collision_distance(3), 0.8);
   EXPECT_TRUE(s.mps.clamp_negative_pressure);
-  EXPECT_EQ(s.mps.preconditioner, PreconditionerChoice::Jacobi);
+  EXPECT_EQ(s.mps.preconditioner, PreconditionerChoice::TwoLevel);  // interfaces.md shows "jacobi": issue 15 made two-level the default
   EXPECT_EQ(s.mps.solver_max_iterations, 2000);
 }
 

@@ -14,7 +14,7 @@
 namespace ringflow {
 
 enum class Method { Mps, Sph };
-enum class PreconditionerChoice { Jacobi, IncompleteCholesky };
+enum class PreconditionerChoice { Jacobi, IncompleteCholesky, TwoLevel };
 enum class DiffusionTermChoice { Fourtakas, Molteni, Antuono };
 enum class IntegratorChoice { Symplectic, Verlet };
 enum class GradientChoice { Minimum, Corrected, CorrectedMinimum };
@@ -33,7 +33,8 @@ struct ChoiceNames<Method> {
 template <>
 struct ChoiceNames<PreconditionerChoice> {
   static constexpr std::array names{std::pair{PreconditionerChoice::Jacobi, "jacobi"},
-                                    std::pair{PreconditionerChoice::IncompleteCholesky, "incomplete-cholesky"}};
+                                    std::pair{PreconditionerChoice::IncompleteCholesky, "incomplete-cholesky"},
+                                    std::pair{PreconditionerChoice::TwoLevel, "two-level"}};
 };
 template <>
 struct ChoiceNames<DiffusionTermChoice> {

@@ -329,7 +329,8 @@ const std::vector<KeySpec<MpsParams>>& mps_keys() {
                                "set negative pressures to 0 after the solve"));
     k.push_back(real_key<S>("compressibility", &S::compressibility, non_negative(" [1/Pa]"),
                             "α [1/Pa] on the diagonal of the pressure equation; a closed domain (no free surface) needs > 0"));
-    k.push_back(choice_key<S>("preconditioner", &S::preconditioner, "{choices} (IC(0))"));
+    k.push_back(choice_key<S>("preconditioner", &S::preconditioner,
+                              "{choices}: IC(0), or Jacobi with a coarse correction on squares (cubes) of 3.5 l0"));
     k.push_back(real_key<S>("solver_tolerance", &S::solver_tolerance, interval(0.0, false, 1.0, false),
                             "relative residual of the pressure solve"));
     k.push_back(integer_key<S>("solver_max_iterations", &S::solver_max_iterations, 1,

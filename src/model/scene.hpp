@@ -63,7 +63,7 @@ struct MpsParams {
   Real collision_restitution = 0.2;
   bool clamp_negative_pressure = true;
   Real compressibility = 4.5e-10;  // [1/Pa], water's (about 4.6e-10 at 20 C)
-  PreconditionerChoice preconditioner = PreconditionerChoice::Jacobi;
+  PreconditionerChoice preconditioner = PreconditionerChoice::TwoLevel;
   Real solver_tolerance = 1.0e-8;
   int solver_max_iterations = 2000;
 

@@ -16,6 +16,10 @@ namespace {
 // Extra reach of the neighbour list beyond the largest radius, so that pairs that come within
 // r_e during the pressure correction are still in the list used by the next explicit step.
 constexpr Real kListSkin = 0.1;  // in spacings
+// The side of the two-level preconditioner's aggregates, in spacings. On the 2D dam breaks (standard
+// and default MPS, to 0.5 s) the solve's time per step is flat between 3.2 and 4 (from 2.5 to 4.5:
+// 12.7 to 19.0 iterations, against 45 and 59 with Jacobi).
+constexpr Real kCoarseCell = 3.5;
 }  // namespace
 
 MpsSolver::MpsSolver(MpsSettings settings, ParticleSet& particles) : s_(std::move(settings)), ps_(particles) {
@@ -372,12 +376,16 @@ void MpsSolver::assemble_pressure_system(Real dt) {
     }
     return false;
   };
+  // Which particles are unknowns, in parallel (the stencil test reads the neighbour list), then
+  // their numbers in index order.
+  unknown_.resize(n);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) unknown_[i] = !is_dummy(ps_.kind[i]) && !ps_.free_surface[i] && has_stencil(i);
   std::size_t rows = 0;
   particle_of_row_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const bool unknown = !is_dummy(ps_.kind[i]) && !ps_.free_surface[i] && has_stencil(i);
-    row_of_[i] = unknown ? static_cast<std::int32_t>(rows) : -1;
-    if (unknown) particle_of_row_[rows++] = static_cast<std::uint32_t>(i);
+    row_of_[i] = unknown_[i] ? static_cast<std::int32_t>(rows) : -1;
+    if (unknown_[i]) particle_of_row_[rows++] = static_cast<std::uint32_t>(i);
   }
   surface_dirichlet_values();
   matrix_.rows = rows;
@@ -532,7 +540,11 @@ void MpsSolver::assemble_rows(const W& w, const S& source, Real dt) {
 }
 
 void MpsSolver::solve_pressure() {
-  report_.solve = pcg_.solve(matrix_, rhs_, solution_);
+  if (s_.preconditioner == Preconditioner::TwoLevel) {
+    aggregate_by_cells(ps_.x.data(), ps_.y.data(), ps_.z.data(), particle_of_row_.data(), matrix_.rows,
+                       kCoarseCell * s_.spacing, s_.dimension, coarse_);
+  }
+  report_.solve = pcg_.solve(matrix_, rhs_, solution_, &coarse_);
   report_.unknowns = matrix_.rows;
   report_.list_rows = list_rows_;
   const std::size_t n = ps_.size();

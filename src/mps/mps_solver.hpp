@@ -55,7 +55,7 @@ struct MpsSettings {
   bool clamp_negative_pressure = true;
   Real compressibility = 0.0;
   SourceTerm source = StandardSource{};
-  Preconditioner preconditioner = Preconditioner::Jacobi;
+  Preconditioner preconditioner = Preconditioner::TwoLevel;
   Real solver_tolerance = 1e-8;
   int solver_max_iterations = 2000;
   int reorder_interval = 20;  // steps between locality reorderings
@@ -87,6 +87,10 @@ class MpsSolver {
   // benchmarks that try other solvers on it (bench/amg_bench.cpp).
   const CsrMatrix& pressure_matrix() const { return matrix_; }
   const std::vector<Real>& pressure_rhs() const { return rhs_; }
+  // The aggregates of the last solve's rows, when the preconditioner is two-level; else null.
+  const CoarseSpace* pressure_coarse_space() const {
+    return s_.preconditioner == Preconditioner::TwoLevel ? &coarse_ : nullptr;
+  }
   // The stages step() runs, in order, with their timers (built from the settings and the bodies).
   const Pipeline& pipeline() const { return pipeline_; }
   Pipeline& pipeline() { return pipeline_; }
@@ -183,11 +187,13 @@ class MpsSolver {
   std::vector<Real> wvx_, wvy_, wvz_;
   std::vector<Real> neighbor_count_;  // particles within r_e of the number density (count criterion)
   Real lattice_count_ = 0.0;           // ... at an interior particle of the lattice
+  std::vector<std::uint8_t> unknown_;  // whether each particle is a pressure unknown this step
   std::vector<std::int32_t> row_of_;  // particle -> pressure unknown, -1 when none
   std::vector<Real> dirichlet_;       // the pressure of each particle that is not an unknown
   std::vector<std::uint32_t> particle_of_row_;
   std::vector<std::int32_t> row_size_;
   CsrMatrix matrix_;
+  CoarseSpace coarse_;  // the two-level preconditioner's aggregates (solve_pressure)
   std::vector<Real> rhs_, solution_;
   PcgSolver pcg_;
   Pipeline pipeline_;

@@ -43,6 +43,7 @@ class MpsMethod final : public MethodSolver {
   const mps::SolveStats* last_solve() const override { return &solve_; }
   const mps::CsrMatrix* pressure_matrix() const override { return &solver_.pressure_matrix(); }
   const std::vector<Real>* pressure_rhs() const override { return &solver_.pressure_rhs(); }
+  const mps::CoarseSpace* pressure_coarse_space() const override { return solver_.pressure_coarse_space(); }
   std::size_t last_unknowns() const override { return unknowns_; }
   std::size_t last_list_rows() const override { return list_rows_; }
   bool measures_dissipation() const override { return solver_.settings().viscosity > 0.0; }

@@ -35,6 +35,8 @@ class MethodSolver {
   // The last step's pressure system (MPS), or null: for benchmarks of other solvers.
   virtual const mps::CsrMatrix* pressure_matrix() const { return nullptr; }
   virtual const std::vector<Real>* pressure_rhs() const { return nullptr; }
+  // ... and the aggregates of its rows (the two-level preconditioner's coarse space), or null.
+  virtual const mps::CoarseSpace* pressure_coarse_space() const { return nullptr; }
   // Rows of the last step's pressure system (MPS): the particles that carry an unknown pressure.
   virtual std::size_t last_unknowns() const { return 0; }
   // Particles with a neighbour row in the last step's list (MPS: the resting walls far from the

@@ -31,8 +31,11 @@ mps::MpsSettings mps_settings(const Scene& scene) {
   s.clamp_negative_pressure = m.clamp_negative_pressure;
   s.compressibility = m.compressibility;
   s.source = m.source;
-  s.preconditioner = m.preconditioner == PreconditionerChoice::IncompleteCholesky ? mps::Preconditioner::IncompleteCholesky
-                                                                                  : mps::Preconditioner::Jacobi;
+  switch (m.preconditioner) {
+    case PreconditionerChoice::Jacobi: s.preconditioner = mps::Preconditioner::Jacobi; break;
+    case PreconditionerChoice::IncompleteCholesky: s.preconditioner = mps::Preconditioner::IncompleteCholesky; break;
+    case PreconditionerChoice::TwoLevel: s.preconditioner = mps::Preconditioner::TwoLevel; break;
+  }
   s.solver_tolerance = m.solver_tolerance;
   s.solver_max_iterations = m.solver_max_iterations;
   return s;
