@@ -100,8 +100,11 @@ struct SphWendlandC2 {
   static constexpr Real support_ratio = 2.0;  // support / h
   static constexpr Real kSupport = 2.0;
   Real h = 1.0, inv_h = 1.0, sigma = 1.0;
+  Real half_inv_h = 0.5, f_scale = -5.0;  // 1/(2h) and -5 sigma / h^2, for f
   SphWendlandC2(Real h_, int d) : h(h_), inv_h(1.0 / h_) {
     sigma = d == 3 ? 21.0 / (16.0 * std::numbers::pi * h * h * h) : 7.0 / (4.0 * std::numbers::pi * h * h);
+    half_inv_h = 0.5 * inv_h;
+    f_scale = -5.0 * sigma * inv_h * inv_h;
   }
   Real w(Real r) const {
     const Real q = r * inv_h;
@@ -110,10 +113,11 @@ struct SphWendlandC2 {
     return sigma * a * a * a * a * (2.0 * q + 1.0);
   }
   Real f(Real r) const {  // dW/dq = -5 sigma q (1 - q/2)^3, so F = -5 sigma (1 - q/2)^3 / h^2
-    const Real q = r * inv_h;
-    if (q >= 2.0) return 0.0;
-    const Real a = 1.0 - 0.5 * q;
-    return -5.0 * sigma * a * a * a * inv_h * inv_h;
+    // Two multiplications deep after a = 1 - q/2, not five: f follows the square root in every
+    // pair of the SPH pass, so its latency is the pass's.
+    const Real a = 1.0 - r * half_inv_h;
+    if (!(a > 0.0)) return 0.0;
+    return (f_scale * a) * (a * a);
   }
 };
 
