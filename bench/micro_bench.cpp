@@ -64,10 +64,13 @@ static mps::StepReport time_steps_from_collapse(benchmark::State& state, mps::Mp
   return report;
 }
 
-// One MPS step of the 2D dam break, Jacobi (arg 0) or IC(0) (arg 1), with its stages' times.
+// One MPS step of the 2D dam break, Jacobi (arg 0), IC(0) (arg 1) or two-level (arg 2, the
+// default), with its stages' times.
 static void BM_MpsStep(benchmark::State& state) {
   Scene scene = dam_break_scene();
-  scene.mps.preconditioner = state.range(0) == 0 ? PreconditionerChoice::Jacobi : PreconditionerChoice::IncompleteCholesky;
+  scene.mps.preconditioner = state.range(0) == 0   ? PreconditionerChoice::Jacobi
+                             : state.range(0) == 1 ? PreconditionerChoice::IncompleteCholesky
+                                                   : PreconditionerChoice::TwoLevel;
   auto built = build_scene(scene);
   mps::MpsSolver solver(mps_settings(scene), built.particles);
   const mps::StepReport report = time_steps_from_collapse(state, solver, built.particles);
@@ -82,7 +85,7 @@ static void BM_MpsStep(benchmark::State& state) {
   state.counters["assembly_ms"] = 1e3 * t.seconds("assembly") / steps;
   state.counters["solve_ms"] = 1e3 * t.seconds("solve") / steps;
 }
-BENCHMARK(BM_MpsStep)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);  // 0 Jacobi, 1 incomplete Cholesky
+BENCHMARK(BM_MpsStep)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);  // 0 Jacobi, 1 IC(0), 2 two-level
 
 // What a scene without viscosity saves: the same step (Jacobi) with the case's nu = 1e-6 m^2/s
 // (arg 0: the viscous pass and its stage run) and with nu = 0 (arg 1: no viscous stage at all).
