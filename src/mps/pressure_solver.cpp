@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdlib>
-#include <numeric>
 #include <stdexcept>
 
 #include <omp.h>
@@ -110,7 +108,7 @@ void CsrMatrix::multiply(const Real* x, Real* y) const {
 void PcgSolver::factorize(const CsrMatrix& a) {
   const std::size_t n = a.rows;
   inv_diag_.resize(n);
-  if (preconditioner == Preconditioner::TwoLevel) return;  // factorize_coarse finds the diagonal in its pass
+  if (preconditioner == Preconditioner::TwoLevel) return;  // solve() finds the diagonals in its residual loop
   ic_diag_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     ic_diag_[i] = -1;
@@ -492,89 +490,89 @@ SolveStats PcgSolver::solve(const CsrMatrix& a, const std::vector<Real>& b, std:
       if (two_level) {
         two_level_iterations(target2);
       } else {
-      if (serial_preconditioner) {
-#pragma omp single
-        apply_preconditioner(a, r, z);
-      } else {
-#pragma omp for schedule(static)
-        for (std::int64_t i = 0; i < m; ++i) z[i] = inv_diag[i] * r[i];
-      }
-      Real rr_prev_own = rr;  // read before the barrier below: the loop's master zeroes rr after it
-#pragma omp for simd schedule(static) reduction(+ : rz)
-      for (std::int64_t i = 0; i < m; ++i) {
-        p[i] = z[i];
-        rz += r[i] * z[i];
-      }
-      // Three barriers an iteration, those of its three loops: the shared reduction targets are
-      // zeroed by the master thread in a loop whose barrier orders the reset after every thread's
-      // last read of them and before the next loop adds into them, and each thread keeps its own
-      // copies of rz and rr_prev (every thread computes the same values from the shared sums).
-      Real rz_own = rz;
-      for (int it = 0; it < max_iterations; ++it) {
-        // q = A p and p.q; rr and rz_new, last read before the barrier that closed the previous
-        // iteration's p update, are zeroed for this iteration's update loop.
-#pragma omp master
-        {
-          rr = 0.0;
-          rz_new = 0.0;
-        }
-#pragma omp for schedule(static) reduction(+ : pq)
-        for (std::int64_t i = 0; i < m; ++i) {
-          const Real ap = row_times(row_ptr, col, val, i, p);
-          q[i] = ap;
-          pq += p[i] * ap;
-        }
-        if (!(pq > 0.0)) {  // loss of positive definiteness or a NaN: identical on every thread
-#pragma omp master
-          {
-            breakdown = true;
-            rr_prev = rr_prev_own;
-          }
-          break;
-        }
-        const Real alpha = rz_own / pq;
         if (serial_preconditioner) {
-#pragma omp for simd schedule(static) reduction(+ : rr)
-          for (std::int64_t i = 0; i < m; ++i) {
-            xv[i] += alpha * p[i];
-            r[i] -= alpha * q[i];
-            rr += r[i] * r[i];
-          }
 #pragma omp single
-          {
-            apply_preconditioner(a, r, z);
-            for (std::int64_t i = 0; i < m; ++i) rz_new += r[i] * z[i];
-          }
+          apply_preconditioner(a, r, z);
         } else {
-#pragma omp for simd schedule(static) reduction(+ : rr, rz_new)
-          for (std::int64_t i = 0; i < m; ++i) {
-            xv[i] += alpha * p[i];
-            r[i] -= alpha * q[i];
-            z[i] = inv_diag[i] * r[i];
-            rr += r[i] * r[i];
-            rz_new += r[i] * z[i];
-          }
+#pragma omp for schedule(static)
+          for (std::int64_t i = 0; i < m; ++i) z[i] = inv_diag[i] * r[i];
         }
-        if (!std::isfinite(rr) || rr <= target2) {
+        Real rr_prev_own = rr;  // read before the barrier below: the loop's master zeroes rr after it
+#pragma omp for simd schedule(static) reduction(+ : rz)
+        for (std::int64_t i = 0; i < m; ++i) {
+          p[i] = z[i];
+          rz += r[i] * z[i];
+        }
+        // Three barriers an iteration, those of its three loops: the shared reduction targets are
+        // zeroed by the master thread in a loop whose barrier orders the reset after every thread's
+        // last read of them and before the next loop adds into them, and each thread keeps its own
+        // copies of rz and rr_prev (every thread computes the same values from the shared sums).
+        Real rz_own = rz;
+        for (int it = 0; it < max_iterations; ++it) {
+          // q = A p and p.q; rr and rz_new, last read before the barrier that closed the previous
+          // iteration's p update, are zeroed for this iteration's update loop.
 #pragma omp master
           {
-            iterations = it + 1;
-            converged = std::isfinite(rr);
+            rr = 0.0;
+            rz_new = 0.0;
           }
-          break;
-        }
-        const Real beta = rz_new / rz_own;
-        rz_own = rz_new;
-        rr_prev_own = rr;
-        // pq, read by every thread before the update loop's barrier, is zeroed for the next q = A p.
+#pragma omp for schedule(static) reduction(+ : pq)
+          for (std::int64_t i = 0; i < m; ++i) {
+            const Real ap = row_times(row_ptr, col, val, i, p);
+            q[i] = ap;
+            pq += p[i] * ap;
+          }
+          if (!(pq > 0.0)) {  // loss of positive definiteness or a NaN: identical on every thread
 #pragma omp master
-        {
-          pq = 0.0;
-          iterations = it + 1;
-        }
+            {
+              breakdown = true;
+              rr_prev = rr_prev_own;
+            }
+            break;
+          }
+          const Real alpha = rz_own / pq;
+          if (serial_preconditioner) {
+#pragma omp for simd schedule(static) reduction(+ : rr)
+            for (std::int64_t i = 0; i < m; ++i) {
+              xv[i] += alpha * p[i];
+              r[i] -= alpha * q[i];
+              rr += r[i] * r[i];
+            }
+#pragma omp single
+            {
+              apply_preconditioner(a, r, z);
+              for (std::int64_t i = 0; i < m; ++i) rz_new += r[i] * z[i];
+            }
+          } else {
+#pragma omp for simd schedule(static) reduction(+ : rr, rz_new)
+            for (std::int64_t i = 0; i < m; ++i) {
+              xv[i] += alpha * p[i];
+              r[i] -= alpha * q[i];
+              z[i] = inv_diag[i] * r[i];
+              rr += r[i] * r[i];
+              rz_new += r[i] * z[i];
+            }
+          }
+          if (!std::isfinite(rr) || rr <= target2) {
+#pragma omp master
+            {
+              iterations = it + 1;
+              converged = std::isfinite(rr);
+            }
+            break;
+          }
+          const Real beta = rz_new / rz_own;
+          rz_own = rz_new;
+          rr_prev_own = rr;
+          // pq, read by every thread before the update loop's barrier, is zeroed for the next q = A p.
+#pragma omp master
+          {
+            pq = 0.0;
+            iterations = it + 1;
+          }
 #pragma omp for simd schedule(static)
-        for (std::int64_t i = 0; i < m; ++i) p[i] = z[i] + beta * p[i];
-      }
+          for (std::int64_t i = 0; i < m; ++i) p[i] = z[i] + beta * p[i];
+        }
       }
     }
   }
