@@ -192,8 +192,7 @@ void PcgSolver::size_coarse(const CsrMatrix& a, const CoarseSpace& coarse, std::
 
 bool PcgSolver::finish_coarse(std::size_t band, int copies) {
   const std::size_t m = coarse_rows_;
-  coarse_band_guess_ = band;
-  coarse_band_ = band;
+  coarse_band_ = band;  // also the next solve's guess for its storage (size_coarse)
   const std::size_t w = coarse_width_;
   coarse_factor_.assign(coarse_copies_.begin(), coarse_copies_.begin() + static_cast<std::ptrdiff_t>(m * w));
   for (int t = 1; t < copies; ++t)
@@ -304,7 +303,7 @@ SolveStats PcgSolver::solve(const CsrMatrix& a, const std::vector<Real>& b, std:
   std::int64_t band = 0;  // two-level: the coarse band, measured in the residual loop
   int bad_diagonal = 0;
   bool coarse_ok = true;
-  if (two_level) size_coarse(a, *coarse, coarse_band_guess_, threads);
+  if (two_level) size_coarse(a, *coarse, coarse_band_, threads);  // room for the last solve's band
   const std::size_t mc = two_level ? coarse_rows_ : 0;
   if (two_level) {
     coarse_stride_ = (mc + 7) / 8 * 8 + 8;

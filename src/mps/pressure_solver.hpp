@@ -73,11 +73,11 @@ class PcgSolver {
   std::vector<Real> ic_inv_diag_;     // 1 / L_ii
   std::vector<std::int32_t> ic_pos_;  // factorisation scratch: column -> position in the current row
   // Two-level: the Cholesky factor of A_c = R A R^T in band storage, row i holding L(i, i - d) at
-  // i * coarse_width_ + d for d = 0..coarse_band_ (coarse_width_ > coarse_band_); each thread's share of A_c before they are
-  // added (coarse_copies_); per-thread coarse vectors.
+  // i * coarse_width_ + d for d = 0..coarse_band_ (coarse_width_ > coarse_band_, the band the
+  // last solve measured); each thread's share of A_c before they are added (coarse_copies_);
+  // per-thread coarse vectors.
   std::vector<Real> coarse_factor_, coarse_inv_diag_, coarse_copies_, coarse_partial_, coarse_work_;
   std::size_t coarse_rows_ = 0, coarse_band_ = 0, coarse_width_ = 1, coarse_stride_ = 0;
-  std::size_t coarse_band_guess_ = 0;  // the band the last solve measured
 };
 
 }  // namespace ringflow::mps
