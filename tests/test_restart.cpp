@@ -145,6 +145,60 @@ INSTANTIATE_TEST_SUITE_P(
                      "probe[4].sample_interval=0.01"}}),
     [](const ::testing::TestParamInfo<RestartCase>& param) { return std::string(param.param.name); });
 
+// The run copies only the columns a step may write into its last good state
+// (MethodSolver::changed_columns()); a failed step puts that state back whole. So a column
+// outside the set must keep its bits through every step that keeps the particles' layout: each
+// method and integrator, in 2D (where z stays 0) and 3D, with a kinematic impeller and a free body.
+class StepColumns : public ::testing::TestWithParam<RestartCase> {};
+
+TEST_P(StepColumns, AStepLeavesEveryColumnOutsideItsDeclaredSetBitForBit) {
+  const RestartCase& c = GetParam();
+  Simulation sim(load_scene(kCases / c.file, c.overrides), case_modules());
+  const ColumnSet written = sim.step_columns();
+  ASSERT_NE(written, kAllColumns);
+  // The positions and velocities are written by every method; the ids and kinds never.
+  for (Column col : {Column::X, Column::Y, Column::Vx, Column::Vy}) EXPECT_TRUE(has_column(written, col));
+  for (Column col : {Column::Kind, Column::Id, Column::Body, Column::Qx, Column::Qy, Column::Qz})
+    EXPECT_FALSE(has_column(written, col));
+  ParticleSet before;
+  int compared = 0, steps = 0;
+  for (; steps < 60; ++steps) {
+    before = sim.particles();
+    ASSERT_TRUE(sim.step()) << sim.result().message;
+    const ParticleSet& after = sim.particles();
+    if (after.layout() != before.layout()) continue;  // reordered: the run copies every column
+    ++compared;
+    const auto ca = before.real_columns();
+    const auto cb = after.real_columns();
+    for (std::size_t k = 0; k < ca.size(); ++k) {
+      if (has_column(written, static_cast<Column>(k))) continue;
+      ASSERT_EQ(0, std::memcmp(ca[k]->data(), cb[k]->data(), ca[k]->size() * sizeof(Real)))
+          << "real column " << k << " changed in step " << steps + 1;
+    }
+    if (!has_column(written, Column::FreeSurface)) {
+      ASSERT_EQ(before.free_surface, after.free_surface);
+    }
+    ASSERT_EQ(before.kind, after.kind);
+    ASSERT_EQ(before.id, after.id);
+    ASSERT_EQ(before.body, after.body);
+  }
+  EXPECT_GT(compared, steps / 2);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Restart, StepColumns,
+    ::testing::Values(
+        RestartCase{"mps_2d", "dam_break_2d.toml", {"simulation.spacing=0.016"}},
+        RestartCase{"mps_standard_2d", "dam_break_2d_standard.toml", {"simulation.spacing=0.016"}},
+        RestartCase{"mps_3d", "dam_break_3d.toml", {"simulation.spacing=0.025"}},
+        RestartCase{"sph_verlet_2d", "dam_break_2d_sph.toml", {"simulation.spacing=0.016"}},
+        RestartCase{"sph_symplectic_2d", "dam_break_2d_sph.toml", {"simulation.spacing=0.016", "sph.integrator=symplectic"}},
+        RestartCase{"sph_3d", "dam_break_3d_sph.toml", {"simulation.spacing=0.025"}},
+        RestartCase{"free_body", "free_rotor_2d.toml", {"simulation.spacing=0.004"}},
+        RestartCase{"pump_mps", "liquid_ring_pump_2d.toml", {}},
+        RestartCase{"pump_sph_adami", "liquid_ring_pump_2d_sph.toml", {"sph.wall_velocity=no-slip"}}),
+    [](const ::testing::TestParamInfo<RestartCase>& param) { return std::string(param.param.name); });
+
 TEST(Restart, ACheckpointOfAnotherSceneOrADamagedFileIsRefusedBeforeAnythingRuns) {
   const auto dir = temp_dir("restart_refused");
   auto scene = [&](std::vector<std::string> extra) {

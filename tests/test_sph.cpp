@@ -468,9 +468,10 @@ TEST(Sph, OptionsReachTheSolver) {
   sph::SphSolver solver(s, ps);
   EXPECT_EQ(s.delta, 0.0);
   EXPECT_EQ(s.integrator, sph::Integrator::Verlet);
-  // Verlet: one interaction a step; the symplectic scheme's two passes and half-step stages are
+  // Verlet: one interaction a step, which takes each particle's Verlet step as its sums are
+  // complete (no stage of its own); the symplectic scheme's two passes and half-step stages are
   // not built.
-  EXPECT_EQ(solver.pipeline().names(), (std::vector<std::string>{"neighbors", "interaction", "verlet"}));
+  EXPECT_EQ(solver.pipeline().names(), (std::vector<std::string>{"neighbors", "interaction"}));
   EXPECT_EQ(s.boundary, sph::Boundary::Dynamic);
   EXPECT_EQ(s.wall_velocity, WallVelocity::Body);
   // The extrapolated boundary adds the "walls" stage before the pass; so does the no-slip wall,
@@ -478,11 +479,11 @@ TEST(Sph, OptionsReachTheSolver) {
   const auto adami = sph_settings(parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml",
                                                    {"sph.integrator=verlet", "sph.boundary=adami"}), 2.8);
   EXPECT_EQ(adami.boundary, sph::Boundary::Adami);
-  EXPECT_EQ(sph::SphSolver(adami, ps).pipeline().names(), (std::vector<std::string>{"neighbors", "walls", "interaction", "verlet"}));
+  EXPECT_EQ(sph::SphSolver(adami, ps).pipeline().names(), (std::vector<std::string>{"neighbors", "walls", "interaction"}));
   const auto inviscid = sph_settings(parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml",
                                                       {"sph.integrator=verlet", "sph.wall_velocity=no-slip"}), 2.8);
   EXPECT_EQ(inviscid.wall_velocity, WallVelocity::NoSlip);
-  EXPECT_EQ(sph::SphSolver(inviscid, ps).pipeline().names(), (std::vector<std::string>{"neighbors", "interaction", "verlet"}));
+  EXPECT_EQ(sph::SphSolver(inviscid, ps).pipeline().names(), (std::vector<std::string>{"neighbors", "interaction"}));
   EXPECT_THROW(parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml", {"sph.boundary=mirror"}), InputError);
   // Antuono's diffusion computes the renormalised density gradients before each pass; with
   // delta = 0 there is no diffusion and no such stage.
@@ -490,10 +491,10 @@ TEST(Sph, OptionsReachTheSolver) {
                                                      {"sph.integrator=verlet", "sph.density_diffusion_term=antuono"}), 2.8);
   EXPECT_EQ(antuono.diffusion, sph::DiffusionTerm::Antuono);
   EXPECT_EQ(sph::SphSolver(antuono, ps).pipeline().names(),
-            (std::vector<std::string>{"neighbors", "density_gradient", "interaction", "verlet"}));
+            (std::vector<std::string>{"neighbors", "density_gradient", "interaction"}));
   auto off = antuono;
   off.delta = 0.0;
-  EXPECT_EQ(sph::SphSolver(off, ps).pipeline().names(), (std::vector<std::string>{"neighbors", "interaction", "verlet"}));
+  EXPECT_EQ(sph::SphSolver(off, ps).pipeline().names(), (std::vector<std::string>{"neighbors", "interaction"}));
   // The automatic sound speed: 10 x the expected maximum speed.
   const auto automatic = sph_settings(parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml"), 2.8);
   EXPECT_DOUBLE_EQ(automatic.sound_speed, 28.0);
@@ -544,6 +545,31 @@ TEST(Sph, ResultsDoNotDependOnTheParticleOrder) {
   EXPECT_LT(worst, 1e-9);
 }
 
+TEST(Sph, TheVerletStepTakenInThePassIsTheSeparatePassToTheBit) {
+  // The Verlet step rides on the interaction pass unless the laminar term loads a body (its loads
+  // read the positions the pass saw): then it is a stage of its own. A body state without body
+  // particles changes nothing else, so both runs must end on the same bits.
+  const Scene scene = parse_scene_text(coarse_sph_dam_break(0.1), "verlet.toml",
+                                       {"sph.integrator=verlet", "fluid.kinematic_viscosity=1e-6"});
+  const std::vector<BodyState> no_bodies, one_body(1);
+  auto run = [&](const std::vector<BodyState>& states, std::vector<std::string> stages) {
+    BuiltScene built = build_scene(scene);
+    ParticleSet& ps = built.particles;
+    sph::SphSolver solver(sph_settings(scene, built.expected_max_speed), ps);
+    solver.set_body_states(states);
+    EXPECT_EQ(solver.pipeline().names(), stages);
+    solver.prepare();
+    for (int k = 0; k < 200; ++k) solver.step(1e-4);  // five first-order steps (every 40) among them
+    return ps;
+  };
+  const ParticleSet in_pass = run(no_bodies, {"neighbors", "interaction"});
+  const ParticleSet separate = run(one_body, {"neighbors", "interaction", "verlet"});
+  ASSERT_EQ(in_pass.size(), separate.size());
+  const auto a = in_pass.real_columns(), b = separate.real_columns();
+  for (std::size_t c = 0; c < a.size(); ++c) EXPECT_TRUE(*a[c] == *b[c]) << "column " << c;
+  EXPECT_NE(in_pass.x, build_scene(scene).particles.x);  // the fluid moved
+}
+
 TEST(Sph, NeighborSkinChangesTheRunTimeNotTheResult) {
   // sph.neighbor_skin: a wider skin lists more pairs and rebuilds the list less often; the pairs
   // within the support, and so the state, are the same up to the order of summation.
@@ -584,13 +610,13 @@ TEST(SphPairTerms, EachTermOnItsOwn) {
   EXPECT_GT((sph::Continuity{0.064}.rate(p)), 0.0);
   // Artificial viscosity: only for approaching pairs, raising the bracket, recording -mu.
   Real bracket = 0.0, mu_max = 0.0;
-  sph::ArtificialViscosity{0.01 * 30.0, 0.0104}.add(p, bracket, mu_max);
+  sph::ArtificialViscosity{2.0 * 0.01 * 30.0, 0.0104}.add(p, bracket, mu_max);
   EXPECT_GT(bracket, 0.0);
   EXPECT_GT(mu_max, 0.0);
   sph::Pair separating = p;
   separating.dvy = 0.1, separating.vdotr = 0.1 * 0.01;
   bracket = 0.0;
-  sph::ArtificialViscosity{0.3, 0.0104}.add(separating, bracket, mu_max);
+  sph::ArtificialViscosity{2.0 * 0.3, 0.0104}.add(separating, bracket, mu_max);
   EXPECT_EQ(bracket, 0.0);
   // Density diffusion: with j denser by the hydrostatic difference rho0 g.(r_j - r_i) / c0^2
   // (g = -9.8 y, c0 = 30 m/s), Fourtakas's term vanishes; Molteni's does not.
@@ -598,22 +624,34 @@ TEST(SphPairTerms, EachTermOnItsOwn) {
   p.rho_j = 1000.0 + 1000.0 * 9.8 * 0.01 / (c0 * c0);
   const sph::DensityDiffusion fourtakas{true, true, 2.0 * 0.1 * 0.0104 * c0 * 0.064, 0.0, 1000.0 * -9.8 / (c0 * c0), 0.0};
   Real rate_i = 0.0, rate_j = 0.0;
-  fourtakas.add(p, rate_i, rate_j);
+  fourtakas.add<true>(p, rate_i, rate_j);
   EXPECT_NEAR(rate_i, 0.0, 1e-12);
   EXPECT_NEAR(rate_j, 0.0, 1e-12);
   sph::DensityDiffusion molteni = fourtakas;
   molteni.fourtakas = false;
-  molteni.add(p, rate_i, rate_j);
+  molteni.add<true>(p, rate_i, rate_j);
   EXPECT_GT(rate_i, 0.0);  // i, the lighter one, gains density
   EXPECT_LT(rate_j, 0.0);
+  // The 2D form leaves out the z product, which is 0 in 2D: the same rates to the bit.
+  sph::Pair oblique = p;
+  oblique.dx = 0.004;
+  ASSERT_EQ(oblique.dz, 0.0);
+  Real rate_i_3d = 0.0, rate_j_3d = 0.0, rate_i_2d = 0.0, rate_j_2d = 0.0;
+  sph::DensityDiffusion inclined = fourtakas;
+  inclined.hx = 0.3 * inclined.hy;  // gravity with an x part, so the 2D sum keeps two terms
+  inclined.add<true>(oblique, rate_i_3d, rate_j_3d);
+  inclined.add<false>(oblique, rate_i_2d, rate_j_2d);
+  EXPECT_EQ(rate_i_2d, rate_i_3d);
+  EXPECT_EQ(rate_j_2d, rate_j_3d);
+  EXPECT_NE(rate_i_2d, 0.0);
   // Off, or against a boundary particle: nothing.
   rate_i = rate_j = 0.0;
   sph::DensityDiffusion off = molteni;
   off.on = false;
-  off.add(p, rate_i, rate_j);
+  off.add<true>(p, rate_i, rate_j);
   sph::Pair wall = p;
   wall.fluid_j = false;
-  molteni.add(wall, rate_i, rate_j);
+  molteni.add<true>(wall, rate_i, rate_j);
   EXPECT_EQ(rate_i, 0.0);
   EXPECT_EQ(rate_j, 0.0);
   // Laminar viscosity: a shear velocity gives a force along it, opposing it; off gives none.

@@ -26,6 +26,7 @@ void ParticleSet::add(const Vec3& position, ParticleKind k, std::int32_t body_in
   free_surface.push_back(0);
   id.push_back(next_id_++);
   body.push_back(body_index);
+  ++layout_;
 }
 
 std::size_t ParticleSet::count(ParticleKind k) const {
@@ -52,6 +53,7 @@ void ParticleSet::permute(const std::vector<std::uint32_t>& order) {
   permute_column(free_surface, order, scratch_u32_);
   permute_column(id, order, scratch_u32_);
   permute_column(body, order, scratch_u32_);
+  ++layout_;
 }
 
 void ParticleSet::assign_state(const ParticleSet& o) {
@@ -61,6 +63,7 @@ void ParticleSet::assign_state(const ParticleSet& o) {
   kind = o.kind; free_surface = o.free_surface;
   id = o.id; body = o.body;
   next_id_ = o.next_id_;
+  ++layout_;
 }
 
 void ParticleSet::size_like(const ParticleSet& o) {
@@ -71,17 +74,20 @@ void ParticleSet::size_like(const ParticleSet& o) {
   id.resize(count);
   body.resize(count);
   next_id_ = o.next_id_;
+  ++layout_;
 }
 
-void ParticleSet::copy_range(const ParticleSet& o, std::size_t first, std::size_t last) {
+void ParticleSet::copy_range(const ParticleSet& o, std::size_t first, std::size_t last, ColumnSet columns) {
   auto mine = real_columns();
   const auto theirs = o.real_columns();
   const auto a = static_cast<std::ptrdiff_t>(first), b = static_cast<std::ptrdiff_t>(last);
-  for (std::size_t c = 0; c < mine.size(); ++c) std::copy(theirs[c]->begin() + a, theirs[c]->begin() + b, mine[c]->begin() + a);
-  std::copy(o.kind.begin() + a, o.kind.begin() + b, kind.begin() + a);
-  std::copy(o.free_surface.begin() + a, o.free_surface.begin() + b, free_surface.begin() + a);
-  std::copy(o.id.begin() + a, o.id.begin() + b, id.begin() + a);
-  std::copy(o.body.begin() + a, o.body.begin() + b, body.begin() + a);
+  for (std::size_t c = 0; c < mine.size(); ++c)
+    if ((columns >> c) & 1u) std::copy(theirs[c]->begin() + a, theirs[c]->begin() + b, mine[c]->begin() + a);
+  if (has_column(columns, Column::Kind)) std::copy(o.kind.begin() + a, o.kind.begin() + b, kind.begin() + a);
+  if (has_column(columns, Column::FreeSurface))
+    std::copy(o.free_surface.begin() + a, o.free_surface.begin() + b, free_surface.begin() + a);
+  if (has_column(columns, Column::Id)) std::copy(o.id.begin() + a, o.id.begin() + b, id.begin() + a);
+  if (has_column(columns, Column::Body)) std::copy(o.body.begin() + a, o.body.begin() + b, body.begin() + a);
 }
 
 std::size_t ParticleSet::remove_flagged(const std::vector<std::uint8_t>& flag) {
@@ -103,6 +109,7 @@ std::size_t ParticleSet::remove_flagged(const std::vector<std::uint8_t>& flag) {
   free_surface.resize(kept);
   id.resize(kept);
   body.resize(kept);
+  ++layout_;
   return removed;
 }
 
@@ -130,6 +137,7 @@ void ParticleSet::restore(const StateArchive& archive, const std::string& prefix
   id = archive.array<std::uint32_t>(prefix + "id", count);
   body = archive.array<std::int32_t>(prefix + "body", count);
   next_id_ = static_cast<std::uint32_t>(archive.integer(prefix + "next_id"));
+  ++layout_;
 }
 
 }  // namespace ringflow

@@ -2,6 +2,7 @@
 // Structure-of-arrays particle storage, one code path for 2D and 3D (z = 0 in 2D).
 #include <array>
 #include <cstdint>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -10,6 +11,22 @@
 namespace ringflow {
 
 class StateArchive;
+
+// The columns of a ParticleSet, in its order (real_columns(), then the integer columns), and a
+// set of them as bits: what a method's step may write (MethodSolver::changed_columns()), so that
+// copying the state after a good step copies only those.
+enum class Column : std::uint32_t {
+  X, Y, Z, Vx, Vy, Vz, P, N, NPrev, NPrev2, Rho, RhoPrev, VxPrev, VyPrev, VzPrev, Qx, Qy, Qz,
+  Kind, FreeSurface, Id, Body, Count
+};
+using ColumnSet = std::uint32_t;
+constexpr ColumnSet column_set(std::initializer_list<Column> columns) {
+  ColumnSet set = 0;
+  for (Column c : columns) set |= 1u << static_cast<std::uint32_t>(c);
+  return set;
+}
+constexpr ColumnSet kAllColumns = (1u << static_cast<std::uint32_t>(Column::Count)) - 1;
+constexpr bool has_column(ColumnSet set, Column c) { return (set >> static_cast<std::uint32_t>(c)) & 1u; }
 
 class ParticleSet {
  public:
@@ -51,7 +68,11 @@ class ParticleSet {
   // assign_state in parts, for threads to share: size_like(other) once, then copy_range(other,
   // first, last) over ranges that together cover every particle.
   void size_like(const ParticleSet& other);
-  void copy_range(const ParticleSet& other, std::size_t first, std::size_t last);
+  void copy_range(const ParticleSet& other, std::size_t first, std::size_t last, ColumnSet columns = kAllColumns);
+
+  // Changes whenever particles are added, removed, reordered or replaced (not when a column's
+  // values change): a copy taken at the same layout holds the same particles in the same places.
+  std::uint64_t layout() const { return layout_; }
 
   // Removes the particles whose flag is set, keeping the order of the others.
   std::size_t remove_flagged(const std::vector<std::uint8_t>& flag);
@@ -64,6 +85,7 @@ class ParticleSet {
   std::vector<Real> scratch_real_;
   std::vector<std::uint32_t> scratch_u32_;
   std::uint32_t next_id_ = 0;
+  std::uint64_t layout_ = 0;
 };
 
 inline bool is_fluid(std::uint8_t k) { return k == static_cast<std::uint8_t>(ParticleKind::Fluid); }

@@ -93,6 +93,15 @@ class MpsSolver {
   }
   // The stages step() runs, in order, with their timers (built from the settings and the bodies).
   const Pipeline& pipeline() const { return pipeline_; }
+  // What a step writes: positions, velocities, pressures, the number densities of Eq. (11)'s
+  // history and the free-surface flags (a reordering changes the layout: every column then). In
+  // 2D the z columns stay 0.
+  ColumnSet changed_columns() const {
+    using C = Column;
+    return s_.dimension == 3
+               ? column_set({C::X, C::Y, C::Z, C::Vx, C::Vy, C::Vz, C::P, C::N, C::NPrev, C::NPrev2, C::FreeSurface})
+               : column_set({C::X, C::Y, C::Vx, C::Vy, C::P, C::N, C::NPrev, C::NPrev2, C::FreeSurface});
+  }
   Pipeline& pipeline() { return pipeline_; }
 
   // Rigid bodies: the states of the step about to run (the velocity of each body's rigid motion

@@ -93,7 +93,7 @@ HealthReport check_health(const ParticleSet& ps, const std::vector<TankRegion>& 
 }
 
 StepAudit audit_step(const ParticleSet& ps, const std::vector<TankRegion>& tanks, Real l0, int d, Real speed_limit,
-                     std::vector<std::uint8_t>& lost_flag, bool keep, ParticleSet& last_good) {
+                     std::vector<std::uint8_t>& lost_flag, bool keep, ParticleSet& last_good, ColumnSet columns) {
   const std::size_t n = ps.size();
   lost_flag.resize(n);
   const Real limit2 = speed_limit * speed_limit;
@@ -122,11 +122,11 @@ StepAudit audit_step(const ParticleSet& ps, const std::vector<TankRegion>& tanks
 #pragma omp single
     {
       copy = keep && !failed;
-      if (copy) last_good.size_like(ps);
+      if (copy && columns == kAllColumns) last_good.size_like(ps);
     }
     if (copy) {
       const auto t = static_cast<std::size_t>(omp_get_thread_num()), threads = static_cast<std::size_t>(omp_get_num_threads());
-      last_good.copy_range(ps, t * n / threads, (t + 1) * n / threads);
+      last_good.copy_range(ps, t * n / threads, (t + 1) * n / threads, columns);
     }
   }
   StepAudit audit;

@@ -35,8 +35,10 @@ HealthReport check_health(const ParticleSet& ps, const std::vector<TankRegion>& 
 // check_health and, in the same parallel region, what the run needs of the state a good step
 // leaves: the fluid's largest squared speed and its sum of squared speeds (Simulation::fluid_stats:
 // each thread sums its static share in index order, as fluid_stats did), and, if every check
-// passed and `keep` is set, a copy of every column into `last_good` (which until then holds the
-// state before the step, for a failure to restore). Where a check fails, the report is
+// passed and `keep` is set, a copy of `columns` into `last_good` (which until then holds the
+// state before the step, for a failure to restore): every column, or, where last_good already
+// holds the particles in the same layout, only those the step may have written (the caller's
+// MethodSolver::changed_columns(); last_good is then resized never). Where a check fails, the report is
 // check_health's own (run again on one thread: the first failing particle in index order, and its
 // message).
 struct StepAudit {
@@ -46,7 +48,8 @@ struct StepAudit {
   bool copied = false;  // last_good now holds the audited state
 };
 StepAudit audit_step(const ParticleSet& ps, const std::vector<TankRegion>& tanks, Real spacing, int dimension,
-                     Real speed_limit, std::vector<std::uint8_t>& lost_flag, bool keep, ParticleSet& last_good);
+                     Real speed_limit, std::vector<std::uint8_t>& lost_flag, bool keep, ParticleSet& last_good,
+                     ColumnSet columns = kAllColumns);
 
 std::string format_point(Real x, Real y, Real z, int dimension);
 

@@ -22,6 +22,7 @@ class MpsMethod final : public MethodSolver {
   }
   Real stable_dt(Real u_max, Real cfl, Real dt_max) const override { return solver_.stable_dt(u_max, cfl, dt_max); }
   void particles_changed() override { solver_.particles_changed(); }
+  ColumnSet changed_columns() const override { return solver_.changed_columns(); }
   void save_state(StateArchive& archive) const override {
     solver_.save_state(archive, "mps/");
     archive.put("mps/last_iterations", static_cast<std::int64_t>(solve_.iterations));
@@ -64,6 +65,7 @@ class SphMethod final : public MethodSolver {
   void step(Real dt) override { solver_.step(dt); }
   Real stable_dt(Real u_max, Real cfl, Real dt_max) const override { return solver_.stable_dt(u_max, cfl, dt_max); }
   void particles_changed() override { solver_.particles_changed(); }
+  ColumnSet changed_columns() const override { return solver_.changed_columns(); }
   void save_state(StateArchive& archive) const override { solver_.save_state(archive, "sph/"); }
   void restore_state(const StateArchive& archive) override { solver_.restore_state(archive, "sph/"); }
   const Pipeline& pipeline() const override { return solver_.pipeline(); }

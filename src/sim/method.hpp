@@ -21,6 +21,9 @@ class MethodSolver {
   virtual void step(Real dt) = 0;  // throws NumericalError
   virtual Real stable_dt(Real u_max, Real cfl, Real dt_max) const = 0;
   virtual void particles_changed() = 0;
+  // The particle columns a step may write (the rest keep their values while the particles keep
+  // their layout, ParticleSet::layout()): what the run copies after each good step.
+  virtual ColumnSet changed_columns() const = 0;
   // A checkpoint (io/checkpoint_file.hpp): what the next step reads beyond the particle columns.
   // restore_state() takes the place of prepare() once the particles are restored.
   virtual void save_state(StateArchive& archive) const = 0;

@@ -62,6 +62,12 @@ Simulation::Simulation(Scene scene, const Modules& modules)
     throw InputError(file, "simulation.speed_limit",
                      "the expected maximum speed is 0 (no gravity or no fluid height); set speed_limit explicitly");
   method_ = make_method(scene_, built_.expected_max_speed, ps);
+  // What a step writes: the method's columns, and the bodies' placement and the guard's
+  // corrections (positions and velocities).
+  step_columns_ = method_->changed_columns();
+  if (coupling_.active())
+    step_columns_ |= sim.dimension == 3 ? column_set({Column::X, Column::Y, Column::Z, Column::Vx, Column::Vy, Column::Vz})
+                                        : column_set({Column::X, Column::Y, Column::Vx, Column::Vy});
   // A run that cannot finish (rpm 1e9: a step of 1e-10 s) is refused before it starts: the step at
   // the expected maximum speed bounds the step count from below.
   const Real dt_expected = method_->stable_dt(built_.expected_max_speed, sim.cfl, sim.dt_max);
@@ -144,6 +150,15 @@ void Simulation::fluid_stats(Real& max_speed, Real& kinetic) const {
   stats_kinetic_ = kinetic;
 }
 
+std::size_t Simulation::fluid_count() const {
+  const ParticleSet& ps = built_.particles;
+  if (fluid_count_layout_ != ps.layout()) {
+    fluid_count_ = ps.count(ParticleKind::Fluid);
+    fluid_count_layout_ = ps.layout();
+  }
+  return fluid_count_;
+}
+
 void Simulation::record_probes() {
   values_.clear();
   probe_set_.evaluate(built_.particles, time_, coupling_.loads(), coupling_.states(), values_);
@@ -160,6 +175,7 @@ void Simulation::prepare() {
   method_->prepare();
   ++state_version_;
   last_good_.assign_state(built_.particles);
+  last_good_layout_ = built_.particles.layout();
   record_probes();
   prepared_ = true;
 }
@@ -258,6 +274,7 @@ void Simulation::restore_checkpoint(const StateArchive& a) {
   probe_set_.restore_state(a);
   recorder_.restore_state(a);
   last_good_.assign_state(ps);
+  last_good_layout_ = ps.layout();
   restarted_from_ = steps_;
   prepared_ = true;
 }
@@ -317,7 +334,11 @@ bool Simulation::step() {
     // The audit copies the state into last_good_ only if the step is good: a diverged solve,
     // checked below, must still find the state before the step there.
     const bool solve_finite = !solve || std::isfinite(solve->residual);
-    audit = audit_step(ps, built_.tanks, sim.spacing, d, speed_limit_, lost_flag_, solve_finite, last_good_);
+    // Only the columns a step writes, unless the particles were reordered (or added, removed).
+    const bool same_layout = ps.layout() == last_good_layout_;
+    audit = audit_step(ps, built_.tanks, sim.spacing, d, speed_limit_, lost_flag_, solve_finite, last_good_,
+                       same_layout ? step_columns_ : kAllColumns);
+    if (audit.copied) last_good_layout_ = ps.layout();
     health = audit.health;
   } else {
     health.ok = false;
@@ -364,6 +385,7 @@ bool Simulation::step() {
     method_->particles_changed();
     ++state_version_;
     last_good_.assign_state(ps);
+    last_good_layout_ = ps.layout();
   }
   record_probes();
   return true;

@@ -85,6 +85,8 @@ class Simulation {
   const Scene& scene() const { return scene_; }
   const BuiltScene& built() const { return built_; }
   const ParticleSet& particles() const { return built_.particles; }
+  // The particle columns a step may write (the method's, and the bodies' positions and velocities).
+  ColumnSet step_columns() const { return step_columns_; }
   Real time() const { return time_; }
   long step_count() const { return steps_; }
   Real last_dt() const { return dt_; }
@@ -127,6 +129,8 @@ class Simulation {
   // Fluid kinetic energy [J] (J/m in 2D) and the largest fluid speed [m/s] now. Measured once
   // per state: the time series after a step and the next step's time-step limit read the same.
   void fluid_stats(Real& max_speed, Real& kinetic) const;
+  // The fluid particles now (counted again only when the particles' layout changes).
+  std::size_t fluid_count() const;
 
  private:
   void record_probes();
@@ -139,6 +143,10 @@ class Simulation {
   ProbeRecorder recorder_;
   bool dissipation_columns_ = false;
   ParticleSet last_good_;
+  std::uint64_t last_good_layout_ = 0;  // the particles' layout when last_good_ last got every column
+  ColumnSet step_columns_ = kAllColumns;  // the columns a step may write (the rest, only a new layout)
+  mutable std::size_t fluid_count_ = 0;
+  mutable std::uint64_t fluid_count_layout_ = ~std::uint64_t{0};
   std::vector<std::uint8_t> lost_flag_;
   std::vector<double> values_;
   RunResult result_;

@@ -4,7 +4,8 @@
 // turn, so the terms read and test one by one while the compiler fuses them into one loop. A term
 // that a scene does not use is switched off by its `on` flag (a branch the predictor learns).
 // Signs: grad_i W_ij = (dx, dy, dz) f with (dx, dy, dz) = r_i - r_j; the terms return what i
-// receives, j gets the opposite momentum and the same continuity rate.
+// receives, j gets the opposite momentum and the same continuity rate. In 2D dz = 0, and a term
+// leaves out its z products (each +-0: a sum it is added to, never -0, stays as it was).
 #include <algorithm>
 #include <cstdint>
 
@@ -43,10 +44,11 @@ struct DensityDiffusion {
   Real coef;        // 2 delta h c0 m
   Real hx, hy, hz;  // rho0 g / c0^2
   bool renormalised = false;  // Antuono: p.linear holds the linear part
+  template <bool ThreeD>
   void add(const Pair& p, Real& rate_i, Real& rate_j) const {
     if (!on || !p.fluid_j) return;
     Real d_rho = p.rho_j - p.rho_i;
-    if (fourtakas) d_rho += hx * p.dx + hy * p.dy + hz * p.dz;
+    if (fourtakas) d_rho += ThreeD ? hx * p.dx + hy * p.dy + hz * p.dz : hx * p.dx + hy * p.dy;
     if (renormalised) d_rho += p.linear;
     const Real w = -coef * p.r2 * p.f * p.inv_r2e;  // > 0
     rate_i += w * d_rho * p.inv_rho_j;
@@ -63,11 +65,11 @@ struct PressureBracket {
 // ... and Monaghan's (1992) artificial viscosity Pi_ij = -alpha c0 mu / rho_bar for approaching
 // pairs, mu = h (v_ij . r_ij) / (r^2 + eta^2); records the largest -mu (the time-step limit).
 struct ArtificialViscosity {
-  Real alpha_c0, h;
+  Real two_alpha_c0, h;  // 2 alpha c0: the 2 of rho_bar = (rho_i + rho_j) / 2, exact in the product
   void add(const Pair& p, Real& bracket, Real& mu_max) const {
     if (!(p.vdotr < 0.0)) return;
     const Real mu = h * p.vdotr * p.inv_r2e;
-    bracket -= alpha_c0 * mu * 2.0 / (p.rho_i + p.rho_j);
+    bracket -= two_alpha_c0 * mu / (p.rho_i + p.rho_j);
     mu_max = std::max(mu_max, -mu);
   }
 };

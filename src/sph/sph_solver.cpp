@@ -80,10 +80,19 @@ void SphSolver::build_pipeline() {
   } else {
     os.str("");
     os << "leapfrog over two steps, a first-order step every " << s_.verlet_steps << " steps";
+    const std::string verlet = os.str();
     pipeline_.add("neighbors", neighbours, [this](Real) { ensure_neighbors(true); });
     add_walls(walls);
-    pipeline_.add("interaction", interaction, [this](Real) { interaction_pass(); });
-    pipeline_.add("verlet", os.str(), [this](Real dt) { verlet_update(dt); });
+    if (verlet_in_pass()) {
+      pipeline_.add("interaction", interaction + "; then each particle's Verlet step (" + verlet + ") as soon as its sums are complete",
+                    [this](Real dt) {
+                      const VerletUpdate update = verlet_update_of(dt);
+                      interaction_pass(&update);
+                    });
+    } else {
+      pipeline_.add("interaction", interaction, [this](Real) { interaction_pass(); });
+      pipeline_.add("verlet", verlet, [this](Real dt) { verlet_update(dt); });
+    }
   }
 }
 
@@ -122,6 +131,7 @@ void SphSolver::particles_changed() {
   if (renormalised_diffusion())
     for (auto* v : {&grx_, &gry_, &grz_}) v->resize(n);
   list_valid_ = false;
+  moved2_ = -1.0;
 }
 
 void SphSolver::build_neighbors(bool reorder) {
@@ -141,6 +151,7 @@ void SphSolver::build_neighbors(bool reorder) {
     bz_[i] = ps_.z[i];
   }
   list_valid_ = true;
+  moved2_ = -1.0;
   ++list_builds_;
 }
 
@@ -178,6 +189,7 @@ void SphSolver::restore_state(const StateArchive& archive, const std::string& pr
   by_ = archive.array<Real>(prefix + "list_y", n);
   bz_ = archive.array<Real>(prefix + "list_z", n);
   update_pressure();
+  moved2_ = -1.0;
   list_valid_ = archive.integer(prefix + "list_valid") != 0;
   if (!list_valid_) return;
   // The list of the last build, from the positions it was built at.
@@ -222,13 +234,15 @@ void SphSolver::number_slots() {
 void SphSolver::ensure_neighbors(bool may_reorder) {
   if (list_valid_) {
     // The list holds every pair within support + skin at its build: it stays complete while no
-    // particle has moved more than half the skin since.
-    const std::size_t n = ps_.size();
-    Real worst = 0.0;
+    // particle has moved more than half the skin since. The integrator measured it where nothing
+    // else moves the particles (no bodies); else a pass of its own.
+    Real worst = moved2_;
+    moved2_ = -1.0;
+    if (worst < 0.0) {
+      const std::size_t n = ps_.size();
+      worst = 0.0;
 #pragma omp parallel for reduction(max : worst) schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      const Real dx = ps_.x[i] - bx_[i], dy = ps_.y[i] - by_[i], dz = ps_.z[i] - bz_[i];
-      worst = std::max(worst, dx * dx + dy * dy + dz * dz);
+      for (std::size_t i = 0; i < n; ++i) worst = std::max(worst, moved2(i));
     }
     if (4.0 * worst < s_.skin * s_.skin) return;
   }
@@ -268,11 +282,11 @@ void SphSolver::interact() {
   interaction_pass();
 }
 
-void SphSolver::interaction_pass() {
+void SphSolver::interaction_pass(const VerletUpdate* then) {
   const bool three_d = s_.dimension == 3;
   std::visit([&](const auto& k) {
-    if (no_slip()) three_d ? interact_with<true, true>(k) : interact_with<true, false>(k);
-    else three_d ? interact_with<false, true>(k) : interact_with<false, false>(k);
+    if (no_slip()) three_d ? interact_with<true, true>(k, then) : interact_with<true, false>(k, then);
+    else three_d ? interact_with<false, true>(k, then) : interact_with<false, false>(k, then);
   }, s_.kernel);
 }
 
@@ -499,7 +513,7 @@ PairTerms SphSolver::pair_terms() const {
   t.diffusion = {s_.delta > 0.0, s_.diffusion == DiffusionTerm::Fourtakas, 2.0 * s_.delta * h * c0 * m,
                  s_.density * s_.gravity[0] / (c0 * c0), s_.density * s_.gravity[1] / (c0 * c0),
                  s_.density * s_.gravity[2] / (c0 * c0), renormalised_diffusion()};
-  t.artificial_viscosity = {s_.alpha * c0, h};
+  t.artificial_viscosity = {2.0 * (s_.alpha * c0), h};
   t.laminar = {s_.viscosity > 0.0, 4.0 * s_.viscosity * m};
   return t;
 }
@@ -511,7 +525,7 @@ PairTerms SphSolver::pair_terms() const {
 // component of j and adds none into j, and the pair's z differences are the constant 0, so that
 // the sums are the 3D pass's to the bit (each z term it added was 0 x 0).
 template <bool NoSlip, bool ThreeD, class K>
-void SphSolver::interact_with(const K& kernel) {
+void SphSolver::interact_with(const K& kernel, const VerletUpdate* then) {
   const Real* x = ps_.x.data();
   const Real* y = ps_.y.data();
   const Real* z = ps_.z.data();
@@ -535,8 +549,8 @@ void SphSolver::interact_with(const K& kernel) {
   const Real eta2 = 0.01 * s_.h * s_.h;
   const PairTerms terms = pair_terms();
   const Real m = terms.m;
-  Real a_max2 = 0.0, mu_max = 0.0;
-#pragma omp parallel reduction(max : a_max2, mu_max)
+  Real a_max2 = 0.0, mu_max = 0.0, worst = 0.0;
+#pragma omp parallel reduction(max : a_max2, mu_max, worst)
   {
     // A static partition balanced by pair count: each thread sums its rows in a fixed order,
     // so that a run is bit-reproducible at a given thread count.
@@ -555,11 +569,13 @@ void SphSolver::interact_with(const K& kernel) {
         const std::uint32_t j = nl.indices[s];  // i is fluid; j a fluid particle after it or a boundary one
         Pair p;
         p.dx = xi - x[j], p.dy = yi - y[j], p.dz = ThreeD ? zi - z[j] : 0.0;
-        p.r2 = p.dx * p.dx + p.dy * p.dy + p.dz * p.dz;
-        if (p.r2 >= support2 || p.r2 <= 0.0) continue;
+        p.r2 = ThreeD ? p.dx * p.dx + p.dy * p.dy + p.dz * p.dz : p.dx * p.dx + p.dy * p.dy;
+        // A pair at r = 0 (two particles on one spot) needs no test: every term it adds is a
+        // product with r^2 or a component of r_i - r_j, so +-0, which leaves every sum as it was.
+        if (p.r2 >= support2) continue;
         p.f = kernel.f(std::sqrt(p.r2));
         p.dvx = vxi - vx[j], p.dvy = vyi - vy[j], p.dvz = ThreeD ? vzi - vz[j] : 0.0;
-        p.vdotr = p.dvx * p.dx + p.dvy * p.dy + p.dvz * p.dz;
+        p.vdotr = ThreeD ? p.dvx * p.dx + p.dvy * p.dy + p.dvz * p.dz : p.dvx * p.dx + p.dvy * p.dy;
         if constexpr (NoSlip) {
           p.wdvx = vxi - wvx[j], p.wdvy = vyi - wvy[j], p.wdvz = ThreeD ? vzi - wvz[j] : 0.0;
         } else {
@@ -575,7 +591,7 @@ void SphSolver::interact_with(const K& kernel) {
         const Real continuity = terms.continuity.rate(p);
         drho += continuity;
         a_rho[j] += continuity;
-        terms.diffusion.add(p, drho, a_rho[j]);
+        terms.diffusion.template add<ThreeD>(p, drho, a_rho[j]);
         Real bracket = terms.pressure.bracket(pti, pt[j]);
         terms.artificial_viscosity.add(p, bracket, mu_max);
         Real fx = -m * bracket * p.f * p.dx, fy = -m * bracket * p.f * p.dy, fz = -m * bracket * p.f * p.dz;
@@ -593,10 +609,11 @@ void SphSolver::interact_with(const K& kernel) {
       if constexpr (ThreeD) a_z[i] += azi;
     }
 #pragma omp barrier
-    reduce_accumulators(a_max2);
+    reduce_accumulators(a_max2, then, worst);
   }
   a_max_ = std::sqrt(a_max2);
   mu_max_ = mu_max;
+  if (then) moved2_ = then->measure ? worst : -1.0;
   body_loads_of_pass();
   if (has_bodies() && terms.laminar.on) laminar_body_loads(kernel, terms.laminar.coef, eta2);
 }
@@ -604,7 +621,7 @@ void SphSolver::interact_with(const K& kernel) {
 // The sums over the threads' accumulators, gravity, and the largest acceleration (inside the
 // pass's parallel region). A body particle keeps its sum (the fluid's force on it per unit mass;
 // it does not move) for the loads; other boundary particles get 0.
-void SphSolver::reduce_accumulators(Real& a_max2) {
+void SphSolver::reduce_accumulators(Real& a_max2, const VerletUpdate* then, Real& worst) {
   const std::size_t n = ps_.size();
   const auto count = static_cast<std::int64_t>(n);
   const std::uint8_t* kind = ps_.kind.data();
@@ -627,15 +644,16 @@ void SphSolver::reduce_accumulators(Real& a_max2) {
       ax_[i] = keep ? ax : 0.0;
       ay_[i] = keep ? ay : 0.0;
       az_[i] = keep ? az : 0.0;
-      continue;
+    } else {
+      ax += gx;
+      ay += gy;
+      az += gz;
+      ax_[i] = ax;
+      ay_[i] = ay;
+      az_[i] = az;
+      a_max2 = std::max(a_max2, ax * ax + ay * ay + az * az);
     }
-    ax += gx;
-    ay += gy;
-    az += gz;
-    ax_[i] = ax;
-    ay_[i] = ay;
-    az_[i] = az;
-    a_max2 = std::max(a_max2, ax * ax + ay * ay + az * az);
+    if (then) (*then)(i, worst);
   }
 }
 
@@ -753,54 +771,69 @@ void SphSolver::step(Real dt) {
   ++step_count_;
 }
 
+// Verlet (Verlet 1967, as in DualSPHysics): v^{n+1} = v^{n-1} + 2 dt a^n,
+// r^{n+1} = r^n + dt v^n + dt^2/2 a^n, rho^{n+1} = rho^{n-1} + 2 dt D^n; every verlet_steps
+// steps v^{n+1} = v^n + dt a^n, rho^{n+1} = rho^n + dt D^n, which keeps the two interleaved
+// solutions from drifting apart.
+SphSolver::VerletUpdate SphSolver::verlet_update_of(Real dt) {
+  VerletUpdate u;
+  u.first_order = step_count_ % s_.verlet_steps == 0;
+  u.walls_extrapolated = adami();  // their density is not integrated (extrapolate_walls)
+  u.measure = !has_bodies();       // the fluid is all that moves: the next list check reads worst
+  u.three_d = s_.dimension == 3;
+  u.dt = dt;
+  u.half_dt2 = 0.5 * dt * dt;
+  u.rho_dt = u.first_order ? dt : 2.0 * dt;
+  u.v_dt = u.first_order ? dt : 2.0 * dt;
+  u.x = ps_.x.data(), u.y = ps_.y.data(), u.z = ps_.z.data();
+  u.vx = ps_.vx.data(), u.vy = ps_.vy.data(), u.vz = ps_.vz.data();
+  u.vx_prev = ps_.vx_prev.data(), u.vy_prev = ps_.vy_prev.data(), u.vz_prev = ps_.vz_prev.data();
+  u.rho = ps_.rho.data(), u.rho_prev = ps_.rho_prev.data();
+  u.drho = drho_.data(), u.ax = ax_.data(), u.ay = ay_.data(), u.az = az_.data();
+  u.bx = bx_.data(), u.by = by_.data(), u.bz = bz_.data();
+  u.kind = ps_.kind.data();
+  u.tait = tait_update();
+  return u;
+}
+
+// In 2D z, v_z and their previous values stay 0 (each update added +0): they are left alone.
+inline void SphSolver::VerletUpdate::operator()(std::size_t i, Real& worst) const {
+  if (!walls_extrapolated || is_fluid(kind[i])) {
+    const Real rho_now = rho[i];
+    rho[i] = (first_order ? rho_now : rho_prev[i]) + rho_dt * drho[i];
+    rho_prev[i] = rho_now;
+  }
+  tait(i);
+  if (!is_fluid(kind[i])) return;
+  const Real ux = vx[i], uy = vy[i];
+  x[i] += dt * ux + half_dt2 * ax[i];
+  y[i] += dt * uy + half_dt2 * ay[i];
+  // first order: from v^n; otherwise the leapfrog from v^{n-1}
+  vx[i] = (first_order ? ux : vx_prev[i]) + v_dt * ax[i];
+  vy[i] = (first_order ? uy : vy_prev[i]) + v_dt * ay[i];
+  vx_prev[i] = ux;
+  vy_prev[i] = uy;
+  Real dz = 0.0;
+  if (three_d) {
+    const Real uz = vz[i];
+    z[i] += dt * uz + half_dt2 * az[i];
+    vz[i] = (first_order ? uz : vz_prev[i]) + v_dt * az[i];
+    vz_prev[i] = uz;
+    dz = z[i] - bz[i];
+  }
+  if (measure) {
+    const Real dx = x[i] - bx[i], dy = y[i] - by[i];
+    worst = std::max(worst, dx * dx + dy * dy + dz * dz);
+  }
+}
+
 void SphSolver::verlet_update(Real dt) {
   const std::size_t n = ps_.size();
-  // Verlet (Verlet 1967, as in DualSPHysics): v^{n+1} = v^{n-1} + 2 dt a^n,
-  // r^{n+1} = r^n + dt v^n + dt^2/2 a^n, rho^{n+1} = rho^{n-1} + 2 dt D^n; every verlet_steps
-  // steps v^{n+1} = v^n + dt a^n, rho^{n+1} = rho^n + dt D^n, which keeps the two interleaved
-  // solutions from drifting apart.
-  const bool first_order = step_count_ % s_.verlet_steps == 0;
-  const Real half_dt2 = 0.5 * dt * dt;
-  const Real rho_dt = first_order ? dt : 2.0 * dt, v_dt = first_order ? dt : 2.0 * dt;
-  Real* x = ps_.x.data();
-  Real* y = ps_.y.data();
-  Real* z = ps_.z.data();
-  Real* vx = ps_.vx.data();
-  Real* vy = ps_.vy.data();
-  Real* vz = ps_.vz.data();
-  Real* vx_prev = ps_.vx_prev.data();
-  Real* vy_prev = ps_.vy_prev.data();
-  Real* vz_prev = ps_.vz_prev.data();
-  Real* rho = ps_.rho.data();
-  Real* rho_prev = ps_.rho_prev.data();
-  const Real* drho = drho_.data();
-  const Real* ax = ax_.data();
-  const Real* ay = ay_.data();
-  const Real* az = az_.data();
-  const std::uint8_t* kind = ps_.kind.data();
-  const bool walls_extrapolated = adami();  // their density is not integrated (extrapolate_walls)
-  const TaitUpdate tait = tait_update();
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!walls_extrapolated || is_fluid(kind[i])) {
-      const Real rho_now = rho[i];
-      rho[i] = (first_order ? rho_now : rho_prev[i]) + rho_dt * drho[i];
-      rho_prev[i] = rho_now;
-    }
-    tait(i);
-    if (!is_fluid(kind[i])) continue;
-    const Real ux = vx[i], uy = vy[i], uz = vz[i];
-    x[i] += dt * ux + half_dt2 * ax[i];
-    y[i] += dt * uy + half_dt2 * ay[i];
-    z[i] += dt * uz + half_dt2 * az[i];
-    // first order: from v^n; otherwise the leapfrog from v^{n-1}
-    vx[i] = (first_order ? ux : vx_prev[i]) + v_dt * ax[i];
-    vy[i] = (first_order ? uy : vy_prev[i]) + v_dt * ay[i];
-    vz[i] = (first_order ? uz : vz_prev[i]) + v_dt * az[i];
-    vx_prev[i] = ux;
-    vy_prev[i] = uy;
-    vz_prev[i] = uz;
-  }
+  const VerletUpdate update = verlet_update_of(dt);
+  Real worst = 0.0;
+#pragma omp parallel for reduction(max : worst) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) update(i, worst);
+  moved2_ = update.measure ? worst : -1.0;
 }
 
 void SphSolver::symplectic_predictor(Real dt) {
@@ -811,7 +844,9 @@ void SphSolver::symplectic_predictor(Real dt) {
   const Real half = 0.5 * dt;
   const bool walls_extrapolated = adami();  // their density is not integrated (extrapolate_walls)
   const TaitUpdate tait = tait_update();
-#pragma omp parallel for schedule(static)
+  const bool measure = !has_bodies();  // as in verlet_update
+  Real worst = 0.0;
+#pragma omp parallel for reduction(max : worst) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     if (!walls_extrapolated || is_fluid(ps_.kind[i])) {
       rho0_[i] = ps_.rho[i];
@@ -831,7 +866,9 @@ void SphSolver::symplectic_predictor(Real dt) {
     ps_.vx[i] += half * ax_[i];
     ps_.vy[i] += half * ay_[i];
     ps_.vz[i] += half * az_[i];
+    if (measure) worst = std::max(worst, moved2(i));
   }
+  moved2_ = measure ? worst : -1.0;
 }
 
 // The list may have been rebuilt at the half step (a fast particle), but never reordered: x0_...
@@ -841,7 +878,9 @@ void SphSolver::symplectic_corrector(Real dt) {
   const Real half = 0.5 * dt;
   const bool walls_extrapolated = adami();
   const TaitUpdate tait = tait_update();
-#pragma omp parallel for schedule(static)
+  const bool measure = !has_bodies();  // as in verlet_update
+  Real worst = 0.0;
+#pragma omp parallel for reduction(max : worst) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     if (!walls_extrapolated || is_fluid(ps_.kind[i])) {
       const Real eps = -drho_[i] / ps_.rho[i] * dt;
@@ -856,7 +895,9 @@ void SphSolver::symplectic_corrector(Real dt) {
     ps_.vx[i] = vx;
     ps_.vy[i] = vy;
     ps_.vz[i] = vz;
+    if (measure) worst = std::max(worst, moved2(i));
   }
+  moved2_ = measure ? worst : -1.0;
 }
 
 }  // namespace ringflow::sph

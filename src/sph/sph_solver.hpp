@@ -73,6 +73,15 @@ class SphSolver {
   const SphSettings& settings() const { return s_; }
   // The stages step() runs, in order, with their timers.
   const Pipeline& pipeline() const { return pipeline_; }
+  // What a step writes: positions, velocities, densities, pressures and the Verlet integrator's
+  // previous values (a reordering of the lists changes the layout: every column then). In 2D the
+  // z columns stay 0.
+  ColumnSet changed_columns() const {
+    using C = Column;
+    return s_.dimension == 3 ? column_set({C::X, C::Y, C::Z, C::Vx, C::Vy, C::Vz, C::P, C::Rho, C::RhoPrev, C::VxPrev,
+                                           C::VyPrev, C::VzPrev})
+                             : column_set({C::X, C::Y, C::Vx, C::Vy, C::P, C::Rho, C::RhoPrev, C::VxPrev, C::VyPrev});
+  }
   Pipeline& pipeline() { return pipeline_; }
   long list_builds() const { return list_builds_; }
   // The pass's pair list: each pair with a fluid end once (within support + skin at its build).
@@ -84,7 +93,11 @@ class SphSolver {
   // interact()), body_reactions() holds the fluid's force on each body particle from the last
   // interaction pass: the pair forces (pressure, artificial and laminar viscosity) that the fluid
   // particles exert on it (the coupling sums them into force and torque per body).
-  void set_body_states(const std::vector<BodyState>& states) { body_states_ = &states; }
+  // (The step's stages depend on whether there are bodies: verlet_in_pass().)
+  void set_body_states(const std::vector<BodyState>& states) {
+    body_states_ = &states;
+    build_pipeline();
+  }
   const BodyReactions& body_reactions() const { return reactions_.reactions(); }
 
   // The right-hand side at the current state without advancing it (prepare() first): the
@@ -100,6 +113,11 @@ class SphSolver {
 
  private:
   void ensure_neighbors(bool may_reorder);
+  // Particle i's squared displacement since the list was built.
+  Real moved2(std::size_t i) const {
+    const Real dx = ps_.x[i] - bx_[i], dy = ps_.y[i] - by_[i], dz = ps_.z[i] - bz_[i];
+    return dx * dx + dy * dy + dz * dz;
+  }
   void build_neighbors(bool reorder);
   // The Verlet and pair lists from the binned positions x, y, z (a build's, or a checkpoint's).
   void list_at(const Real* x, const Real* y, const Real* z);
@@ -113,11 +131,28 @@ class SphSolver {
     void operator()(std::size_t i) const;
   };
   TaitUpdate tait_update();
+  // One particle's Verlet step (verlet_update's loop body), for the interaction pass to take each
+  // particle's step as soon as its sums are complete; `worst` gathers moved2() (measure).
+  struct VerletUpdate {
+    bool first_order, walls_extrapolated, measure, three_d;
+    Real dt, half_dt2, rho_dt, v_dt;
+    Real *x, *y, *z, *vx, *vy, *vz, *vx_prev, *vy_prev, *vz_prev, *rho, *rho_prev;
+    const Real *drho, *ax, *ay, *az, *bx, *by, *bz;
+    const std::uint8_t* kind;
+    TaitUpdate tait;
+    void operator()(std::size_t i, Real& worst) const;
+  };
+  VerletUpdate verlet_update_of(Real dt);
   void build_pipeline();
   void symplectic_predictor(Real dt);
   void symplectic_corrector(Real dt);
   void verlet_update(Real dt);
-  void interaction_pass();
+  // The pass; with `then`, each particle's Verlet step as soon as its sums are complete (in the
+  // pass's parallel region: one pass over the particles fewer, and one parallel region).
+  void interaction_pass(const VerletUpdate* then = nullptr);
+  // The Verlet step rides on the pass unless the laminar term loads a body: those loads are
+  // gathered after the pass, at the positions it saw.
+  bool verlet_in_pass() const { return s_.integrator == Integrator::Verlet && !(has_bodies() && s_.viscosity > 0.0); }
   // The laminar term needs the no-slip wall velocity (wall_velocity = NoSlip with viscosity).
   bool no_slip() const { return s_.wall_velocity == WallVelocity::NoSlip && s_.viscosity > 0.0; }
   bool adami() const { return s_.boundary == Boundary::Adami; }
@@ -130,8 +165,8 @@ class SphSolver {
   void density_gradient();
   PairTerms pair_terms() const;
   template <bool NoSlip, bool ThreeD, class K>
-  void interact_with(const K& kernel);
-  void reduce_accumulators(Real& a_max2);
+  void interact_with(const K& kernel, const VerletUpdate* then);
+  void reduce_accumulators(Real& a_max2, const VerletUpdate* then, Real& worst);
   void body_loads_of_pass();
   template <class K>
   void laminar_body_loads(const K& kernel, Real lam_coef, Real eta2);
@@ -163,6 +198,9 @@ class SphSolver {
   long step_count_ = 0;
   long list_builds_ = 0;
   bool list_valid_ = false;
+  // The largest moved2() after the last position update, where the integrator measured it (no
+  // body moves particles between its update and the next list check), else -1.
+  Real moved2_ = -1.0;
   Pipeline pipeline_;
 };
 
