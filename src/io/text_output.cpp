@@ -1,5 +1,6 @@
 #include "io/text_output.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <stdexcept>
@@ -62,8 +63,17 @@ bool CsvWriter::resume(const std::filesystem::path& final_path, const std::files
 
 void CsvWriter::row(const std::vector<double>& values) {
   if (!file_) return;
-  for (std::size_t c = 0; c < values.size(); ++c) std::fprintf(file_, "%s%.10g", c ? "," : "", values[c]);
-  std::fputc('\n', file_);
+  // std::to_chars gives printf's "%.10g" text (its specification) several times faster: one row a
+  // step in a run of thousands of short steps.
+  line_.clear();
+  char cell[40];
+  for (std::size_t c = 0; c < values.size(); ++c) {
+    if (c) line_.push_back(',');
+    const auto end = std::to_chars(cell, cell + sizeof cell, values[c], std::chars_format::general, 10).ptr;
+    line_.append(cell, end);
+  }
+  line_.push_back('\n');
+  std::fwrite(line_.data(), 1, line_.size(), file_);
   ++rows_;
 }
 

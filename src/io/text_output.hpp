@@ -30,6 +30,7 @@ class CsvWriter {
   std::FILE* file_ = nullptr;
   std::filesystem::path final_, partial_;
   std::size_t columns_ = 0, rows_ = 0;
+  std::string line_;  // a row's text (capacity kept)
 };
 
 // A small ordered JSON value, enough for summary.json.

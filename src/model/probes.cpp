@@ -34,11 +34,16 @@ SurgeFrontProbe::Fronts SurgeFrontProbe::evaluate(const ParticleSet& ps, std::ve
 Real PressureProbe::evaluate(const ParticleSet& ps) const {
   Real sum_w = 0.0, sum_wp = 0.0;
   const std::size_t n = ps.size();
+  // Most particles lie far outside the radius: the square root only for those that may not (the
+  // margin keeps the test on r itself, as before, for the ones at the edge).
+  const Real reach2 = radius * radius * (1.0 + 1e-9);
 #pragma omp parallel for reduction(+ : sum_w, sum_wp) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     if (fluid_only ? !is_fluid(ps.kind[i]) : is_dummy(ps.kind[i])) continue;
     const Real dx = ps.x[i] - position[0], dy = ps.y[i] - position[1], dz = ps.z[i] - position[2];
-    const Real r = std::sqrt(dx * dx + dy * dy + dz * dz);
+    const Real r2 = dx * dx + dy * dy + dz * dz;
+    if (r2 > reach2) continue;
+    const Real r = std::sqrt(r2);
     if (r >= radius) continue;
     const Real w = kernels::evaluate(weight, r, radius);
     sum_w += w;

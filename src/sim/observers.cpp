@@ -103,7 +103,7 @@ void TimeSeriesOutput::write_row(const Simulation& sim) {
   const bool first = sim.step_count() == 0;
   row_.clear();
   row_.insert(row_.end(), {static_cast<double>(sim.step_count()), sim.time(), first ? 0.0 : sim.last_dt(),
-                           static_cast<double>(sim.particles().count(ParticleKind::Fluid)), vmax, ke,
+                           static_cast<double>(sim.fluid_count()), vmax, ke,
                            static_cast<double>(sim.last_iterations()), sim.last_residual()});
   const auto& values = sim.probes().latest();
   row_.insert(row_.end(), values.begin(), values.end());
