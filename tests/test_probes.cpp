@@ -46,19 +46,18 @@ TEST(Probes, SurgeFrontIgnoresUpToTwoDetachedParticles) {
   for (int i = 0; i < 10; ++i) ps.add({(i + 0.5) * l0, 0.5 * l0, 0.0}, ParticleKind::Fluid);  // body: 0 .. 0.1
   ps.add({0.5, 0.5, 0.0}, ParticleKind::Fluid);       // high above the floor: not in the band
   ps.add({2.0, 0.5 * l0, 0.0}, ParticleKind::Wall);   // not fluid
-  std::vector<Real> scratch;
-  EXPECT_NEAR(probe.evaluate(ps, scratch).leading, 0.1, 1e-12);
+  EXPECT_NEAR(probe.evaluate(ps).leading, 0.1, 1e-12);
   ps.add({0.3, 0.5 * l0, 0.0}, ParticleKind::Fluid);  // two detached drops ahead
   ps.add({0.6, 0.5 * l0, 0.0}, ParticleKind::Fluid);
-  EXPECT_NEAR(probe.evaluate(ps, scratch).leading, 0.1, 1e-12);
+  EXPECT_NEAR(probe.evaluate(ps).leading, 0.1, 1e-12);
   ps.add({0.45, 0.5 * l0, 0.0}, ParticleKind::Fluid);  // a third: no longer ignored
-  EXPECT_GT(probe.evaluate(ps, scratch).leading, 0.1);
+  EXPECT_GT(probe.evaluate(ps).leading, 0.1);
   // Direction -1 measures from a right-hand wall.
   probe.direction = -1;
   probe.wall = 0.1;
   ParticleSet left;
   for (int i = 0; i < 10; ++i) left.add({(i + 0.5) * l0, 0.5 * l0, 0.0}, ParticleKind::Fluid);
-  EXPECT_NEAR(probe.evaluate(left, scratch).leading, 0.1, 1e-12);
+  EXPECT_NEAR(probe.evaluate(left).leading, 0.1, 1e-12);
 }
 
 TEST(Probes, SurgeFrontThirdLargestDiffersFromTheLeadingParticle) {
@@ -75,38 +74,37 @@ TEST(Probes, SurgeFrontThirdLargestDiffersFromTheLeadingParticle) {
   for (int j = 0; j < 4; ++j)
     for (int i = 0; i < 10; ++i) ps.add({(i + 0.5) * l0, (j + 0.5) * l0, 0.0}, ParticleKind::Fluid);
   ps.add({0.5, 3.5 * l0, 0.0}, ParticleKind::Fluid);  // far ahead but above the band
-  std::vector<Real> scratch;
-  auto f = probe.evaluate(ps, scratch);
+  auto f = probe.evaluate(ps);
   EXPECT_NEAR(f.leading, 0.1, 1e-12);
   EXPECT_NEAR(f.third, 0.095, 1e-12);
   // A lone tongue particle 1.5 l0 ahead (attached: the gap is under 2 l0) moves the leading front
   // to its edge; the third-largest stays on the body.
   ps.add({0.11, 0.5 * l0, 0.0}, ParticleKind::Fluid);
-  f = probe.evaluate(ps, scratch);
+  f = probe.evaluate(ps);
   EXPECT_NEAR(f.leading, 0.115, 1e-12);
   EXPECT_NEAR(f.third, 0.095, 1e-12);
   // Two detached drops: ignored by the leading definition; the third-largest is now the tongue.
   ps.add({0.3, 0.5 * l0, 0.0}, ParticleKind::Fluid);
   ps.add({0.6, 0.5 * l0, 0.0}, ParticleKind::Fluid);
-  f = probe.evaluate(ps, scratch);
+  f = probe.evaluate(ps);
   EXPECT_NEAR(f.leading, 0.115, 1e-12);
   EXPECT_NEAR(f.third, 0.11, 1e-12);
   // A third drop: both move to the nearest of the three drops (the leading one ignores two at
   // most), and differ by l0/2 again.
   ps.add({0.45, 0.5 * l0, 0.0}, ParticleKind::Fluid);
-  f = probe.evaluate(ps, scratch);
+  f = probe.evaluate(ps);
   EXPECT_NEAR(f.leading, 0.305, 1e-12);
   EXPECT_NEAR(f.third, 0.3, 1e-12);
   // Fewer than three particles in the band: the nearest of them (no l0/2); none: 0.
   ParticleSet two;
   two.add({0.02, 0.5 * l0, 0.0}, ParticleKind::Fluid);
   two.add({0.03, 0.5 * l0, 0.0}, ParticleKind::Fluid);
-  f = probe.evaluate(two, scratch);
+  f = probe.evaluate(two);
   EXPECT_NEAR(f.leading, 0.035, 1e-12);
   EXPECT_NEAR(f.third, 0.02, 1e-12);
   ParticleSet none;
   none.add({0.02, 0.5, 0.0}, ParticleKind::Fluid);
-  f = probe.evaluate(none, scratch);
+  f = probe.evaluate(none);
   EXPECT_EQ(f.leading, 0.0);
   EXPECT_EQ(f.third, 0.0);
 }

@@ -14,21 +14,28 @@
 
 namespace ringflow {
 
-SurgeFrontProbe::Fronts SurgeFrontProbe::evaluate(const ParticleSet& ps, std::vector<Real>& scratch) const {
-  scratch.clear();
+SurgeFrontProbe::Fronts SurgeFrontProbe::evaluate(const ParticleSet& ps) const {
+  // The four farthest within the band, in decreasing order (enough for both definitions), kept
+  // as the scan goes: one pass, no list of the band and no sort (a probe read every step).
   const Real band = 3.0 * spacing;
+  Real top[4];
+  std::size_t k = 0;
   for (std::size_t i = 0; i < ps.size(); ++i) {
     if (!is_fluid(ps.kind[i])) continue;
     if (ps.y[i] - floor > band) continue;
-    scratch.push_back(direction * (ps.x[i] - wall));
+    const Real d = direction * (ps.x[i] - wall);
+    if (k == 4 && !(d > top[3])) continue;
+    std::size_t at = k < 4 ? k++ : 3;  // the slot it takes, then moved up past the smaller ones
+    while (at > 0 && top[at - 1] < d) {
+      top[at] = top[at - 1];
+      --at;
+    }
+    top[at] = d;
   }
-  if (scratch.empty()) return {};
-  // The four farthest, in decreasing order: enough for both definitions.
-  const std::size_t k = std::min<std::size_t>(4, scratch.size());
-  std::partial_sort(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(k), scratch.end(), std::greater<>());
+  if (k == 0) return {};
   std::size_t lead = 0;
-  while (lead < 2 && lead + 1 < k && scratch[lead] - scratch[lead + 1] > 2.0 * spacing) ++lead;
-  return {scratch[lead] + 0.5 * spacing, scratch[std::min<std::size_t>(2, k - 1)]};
+  while (lead < 2 && lead + 1 < k && top[lead] - top[lead + 1] > 2.0 * spacing) ++lead;
+  return {top[lead] + 0.5 * spacing, top[std::min<std::size_t>(2, k - 1)]};
 }
 
 Real PressureProbe::evaluate(const ParticleSet& ps) const {
@@ -37,7 +44,10 @@ Real PressureProbe::evaluate(const ParticleSet& ps) const {
   // Most particles lie far outside the radius: the square root only for those that may not (the
   // margin keeps the test on r itself, as before, for the ones at the edge).
   const Real reach2 = radius * radius * (1.0 + 1e-9);
-#pragma omp parallel for reduction(+ : sum_w, sum_wp) schedule(static)
+  // About a nanosecond a particle: a parallel region (a few microseconds, every step) pays only
+  // for large sets; below, one thread sums in index order, whatever the team.
+  constexpr std::size_t kParallelFrom = 16384;
+#pragma omp parallel for reduction(+ : sum_w, sum_wp) schedule(static) if (n >= kParallelFrom)
   for (std::size_t i = 0; i < n; ++i) {
     if (fluid_only ? !is_fluid(ps.kind[i]) : is_dummy(ps.kind[i])) continue;
     const Real dx = ps.x[i] - position[0], dy = ps.y[i] - position[1], dz = ps.z[i] - position[2];
@@ -213,7 +223,7 @@ std::vector<std::uint8_t> ProbeSet::keeps_history() const {
 void ProbeSet::evaluate(const ParticleSet& ps, Real time, const std::vector<BodyLoad>& loads,
                         const std::vector<BodyState>& states, std::vector<double>& out) {
   for (const auto& p : surge_fronts) {
-    const auto front = p.evaluate(ps, scratch);
+    const auto front = p.evaluate(ps);
     out.insert(out.end(), {front.leading, front.third});
   }
   for (const auto& p : pressures) out.push_back(p.evaluate(ps));

@@ -74,7 +74,7 @@ struct SurgeFrontProbe {
   struct Fronts {
     Real leading = 0.0, third = 0.0;  // [m] from the wall; 0 without fluid on the floor
   };
-  Fronts evaluate(const ParticleSet& ps, std::vector<Real>& scratch) const;
+  Fronts evaluate(const ParticleSet& ps) const;
 };
 
 // Kernel-weighted mean pressure of the fluid and wall particles within `radius` of `position`
@@ -240,7 +240,6 @@ struct ProbeSet {
   // The accumulators of the probes that average over the run (a checkpoint).
   void save_state(StateArchive& archive) const;
   void restore_state(const StateArchive& archive);
-  std::vector<Real> scratch;
 };
 
 struct Scene;

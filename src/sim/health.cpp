@@ -100,7 +100,6 @@ StepAudit audit_step(const ParticleSet& ps, const std::vector<TankRegion>& tanks
   Real vmax2 = 0.0, e = 0.0;
   std::size_t lost = 0, in_wall = 0;
   int failed = 0;
-  bool copy = false;
 #pragma omp parallel
   {
 #pragma omp for schedule(static) reduction(max : vmax2) reduction(+ : e, lost, in_wall) reduction(| : failed)
@@ -118,13 +117,14 @@ StepAudit audit_step(const ParticleSet& ps, const std::vector<TankRegion>& tanks
       }
       in_wall += verdict == Verdict::InWall;
     }
-    // The loop's barrier: `failed` is summed. The sizes change before any thread copies.
+    // The loop's barrier: `failed` is summed, every thread reads it. A copy of every column sizes
+    // them first (one thread, then a barrier); the columns of a step, at the same layout, need not.
+    const bool copy_now = keep && !failed;
+    if (columns == kAllColumns) {
 #pragma omp single
-    {
-      copy = keep && !failed;
-      if (copy && columns == kAllColumns) last_good.size_like(ps);
+      if (copy_now) last_good.size_like(ps);
     }
-    if (copy) {
+    if (copy_now) {
       const auto t = static_cast<std::size_t>(omp_get_thread_num()), threads = static_cast<std::size_t>(omp_get_num_threads());
       last_good.copy_range(ps, t * n / threads, (t + 1) * n / threads, columns);
     }
@@ -132,7 +132,7 @@ StepAudit audit_step(const ParticleSet& ps, const std::vector<TankRegion>& tanks
   StepAudit audit;
   audit.max_speed2 = vmax2;
   audit.speed2_sum = e;
-  audit.copied = copy;
+  audit.copied = keep && !failed;
   if (failed) {
     audit.health = check_health(ps, tanks, l0, d, speed_limit, lost_flag);
   } else {
