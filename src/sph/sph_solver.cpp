@@ -164,6 +164,7 @@ void SphSolver::list_at(const Real* x, const Real* y, const Real* z) {
   query_.resize(n);
   for (std::size_t i = 0; i < n; ++i) query_[i] = is_fluid(ps_.kind[i]);
   cells_.neighbor_list(x, y, z, s_.support + s_.skin, query_.data(), neighbors_, 0.0, query_.data());
+  ++list_version_;
   if (no_slip() || adami() || renormalised_diffusion()) number_slots();
 }
 
@@ -319,7 +320,8 @@ void SphSolver::extrapolate_walls() {
     const Real support2 = s_.support * s_.support;
     const std::int32_t* slot = slot_.data();
     const std::size_t slots = wall_of_slot_.size();
-#pragma omp parallel
+    const int threads = prepare_scatter();
+#pragma omp parallel num_threads(threads)
     {
       Real* sum[kSums];
       const std::pair<std::size_t, std::size_t> rows = thread_scatter(kSums, slots, sum);
@@ -432,7 +434,8 @@ void SphSolver::density_gradient() {
     const bool three_d = s_.dimension == 3;
     const std::int32_t* slot = slot_.data();
     const std::size_t slots = fluid_of_slot_.size();
-#pragma omp parallel
+    const int threads = prepare_scatter();
+#pragma omp parallel num_threads(threads)
     {
       Real* sum[kSums];
       const std::pair<std::size_t, std::size_t> rows = thread_scatter(kSums, slots, sum);
@@ -550,7 +553,8 @@ void SphSolver::interact_with(const K& kernel, const VerletUpdate* then) {
   const PairTerms terms = pair_terms();
   const Real m = terms.m;
   Real a_max2 = 0.0, mu_max = 0.0, worst = 0.0;
-#pragma omp parallel reduction(max : a_max2, mu_max, worst)
+  const int threads = prepare_scatter();
+#pragma omp parallel num_threads(threads) reduction(max : a_max2, mu_max, worst)
   {
     // A static partition balanced by pair count: each thread sums its rows in a fixed order,
     // so that a run is bit-reproducible at a given thread count.
@@ -721,17 +725,23 @@ void SphSolver::laminar_body_loads(const K& kernel, Real lam_coef, Real eta2) {
   reactions_.reduce();
 }
 
-// Called by every thread of a parallel region that scatters pair sums: sizes the accumulators and
-// the row partition (once, for the region), zeroes this thread's `columns` columns of n sums
-// each (n: the particles, or the slots of number_slots()), points sum[k] at them, and returns the
-// thread's rows [first, second).
-std::pair<std::size_t, std::size_t> SphSolver::thread_scatter(std::size_t columns, std::size_t n, Real** sum) {
-  const int threads = omp_get_num_threads(), me = omp_get_thread_num();
-#pragma omp single
-  {
-    accumulators_.resize(static_cast<std::size_t>(threads));
+// Before a parallel region of `threads` that scatters pair sums: one accumulator per thread and
+// the row partition of the list (computed again only for a new list or team).
+int SphSolver::prepare_scatter() {
+  const int threads = omp_get_max_threads();
+  accumulators_.resize(static_cast<std::size_t>(threads));
+  if (partition_list_ != list_version_ || partition_.size() != static_cast<std::size_t>(threads) + 1) {
     partition_rows(threads);
-  }  // (the single's barrier: the partition is ready for all)
+    partition_list_ = list_version_;
+  }
+  return threads;
+}
+
+// Called by every thread of the region prepare_scatter() sized: zeroes this thread's `columns`
+// columns of n sums each (n: the particles, or the slots of number_slots()), points sum[k] at
+// them, and returns the thread's rows [first, second).
+std::pair<std::size_t, std::size_t> SphSolver::thread_scatter(std::size_t columns, std::size_t n, Real** sum) {
+  const int me = omp_get_thread_num();
   std::vector<Real>& acc = accumulators_[static_cast<std::size_t>(me)];
   acc.assign(columns * n, 0.0);
   for (std::size_t k = 0; k < columns; ++k) sum[k] = acc.data() + k * n;

@@ -172,6 +172,7 @@ class SphSolver {
   void laminar_body_loads(const K& kernel, Real lam_coef, Real eta2);
   bool has_bodies() const { return body_states_ && !body_states_->empty(); }
   void partition_rows(int threads);
+  int prepare_scatter();
   std::pair<std::size_t, std::size_t> thread_scatter(std::size_t columns, std::size_t n, Real** sum);
   void number_slots();
 
@@ -181,6 +182,7 @@ class SphSolver {
   NeighborList neighbors_;   // each pair with a fluid end once, in the row of its lower index
   std::vector<std::vector<Real>> accumulators_;  // per thread: density rate, acceleration x, y, z
   std::vector<std::size_t> partition_;  // per thread: its first row of the interaction pass (+ the end)
+  long list_version_ = 0, partition_list_ = -1;  // list_at() calls; the one partition_ was made for
   std::vector<std::uint8_t> query_;
   std::vector<Real> bx_, by_, bz_;  // positions at the last list build
   std::vector<Real> ax_, ay_, az_, drho_;
