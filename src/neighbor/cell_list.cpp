@@ -196,33 +196,42 @@ inline Real distance2(const Real* cx, const Real* cy, const Real* cz, std::size_
 
 // Row i's neighbours among the candidates, in their order: each candidate is written and the
 // write position moves on only if it is kept, so the loop has no branch on the outcome (which,
-// for points at random distances, the processor cannot predict). With near2 > 0 the neighbours
-// closer than sqrt(near2) go to `near`, the others to `far`; with `once` a marked neighbour below
-// i is left out. Returns the number written to `near` (and sets far_count).
-template <bool ThreeD, bool Split, bool Once>
+// for points at random distances, the processor cannot predict). With `once` a marked neighbour
+// below i is left out. Returns the number written.
+template <bool ThreeD, bool Once>
 std::size_t scan_candidates(const Real* cx, const Real* cy, const Real* cz, const std::uint32_t* cj,
                             const std::uint8_t* conce, std::size_t count, Real px, Real py, Real pz,
-                            std::uint32_t self, Real r2, Real near2, std::uint32_t* near, std::uint32_t* far,
-                            std::size_t& far_count) {
-  std::size_t nn = 0, nf = 0;
+                            std::uint32_t self, Real r2, std::uint32_t* out) {
+  std::size_t kept = 0;
   for (std::size_t s = 0; s < count; ++s) {
     const std::uint32_t j = cj[s];
     bool keep = j != self;
     if constexpr (Once) keep = keep & !((j < self) & (conce[s] != 0));
     const Real d2 = distance2<ThreeD>(cx, cy, cz, s, px, py, pz);
-    const bool within = keep & (d2 < r2);
-    near[nn] = j;
-    if constexpr (Split) {
-      const bool close = d2 < near2;
-      far[nf] = j;
-      nn += within & close;
-      nf += within & !close;
-    } else {
-      nn += within;
-    }
+    out[kept] = j;
+    kept += keep & (d2 < r2);
   }
-  far_count = nf;
-  return nn;
+  return kept;
+}
+
+// A row's neighbours split, in place, into those closer than sqrt(near2) and then the others,
+// each part in the row's order, without a branch on the outcome; `far` is scratch of the row's
+// length. The distances are computed as the scan computes them. Splitting the row (about a third
+// of the candidates in 2D) costs less than splitting in the scan. Returns the near count.
+template <bool ThreeD>
+std::size_t split_near(std::uint32_t* row, std::size_t count, const Real* x, const Real* y, const Real* z, Real px,
+                       Real py, Real pz, Real near2, std::uint32_t* far) {
+  std::size_t near = 0, rest = 0;
+  for (std::size_t k = 0; k < count; ++k) {
+    const std::uint32_t j = row[k];
+    const bool close = distance2<ThreeD>(x, y, z, j, px, py, pz) < near2;
+    row[near] = j;
+    far[rest] = j;
+    near += close;
+    rest += !close;
+  }
+  std::copy(far, far + rest, row + near);
+  return near;
 }
 }  // namespace
 
@@ -250,12 +259,10 @@ void CellList::neighbor_list(const Real* x, const Real* y, const Real* z, Real r
   else out.near_end.clear();
   const bool three_d = dimension_ == 3;
   using Scan = std::size_t (*)(const Real*, const Real*, const Real*, const std::uint32_t*, const std::uint8_t*,
-                               std::size_t, Real, Real, Real, std::uint32_t, Real, Real, std::uint32_t*,
-                               std::uint32_t*, std::size_t&);
-  const Scan scan = three_d ? (split ? scan_candidates<true, true, false>
-                                     : once ? scan_candidates<true, false, true> : scan_candidates<true, false, false>)
-                            : (split ? scan_candidates<false, true, false>
-                                     : once ? scan_candidates<false, false, true> : scan_candidates<false, false, false>);
+                               std::size_t, Real, Real, Real, std::uint32_t, Real, std::uint32_t*);
+  const Scan scan = three_d ? (once ? scan_candidates<true, true> : scan_candidates<true, false>)
+                            : (once ? scan_candidates<false, true> : scan_candidates<false, false>);
+  const auto split_row = three_d ? split_near<true> : split_near<false>;
   row_at_.resize(count_);
   // The rows are found in the binned order, cell by cell, so that the particles of a cell share
   // one gathering of their candidates whatever the particles' order. Threads take chunks of that
@@ -290,16 +297,12 @@ void CellList::neighbor_list(const Real* x, const Real* y, const Real* z, Real r
         if (!query || query[i]) {
           const Real xi = x[i], yi = y[i], zi = three_d ? z[i] : 0.0;
           gather_candidates({xi, yi, zi}, x, y, z, once, cand);
-          std::uint32_t* near_out = room(buf, used, cand.count);
-          std::uint32_t* far_out = split ? room(far, 0, cand.count) : nullptr;
-          std::size_t far_count = 0;
-          const std::size_t near_count = scan(cand.x.data(), cand.y.data(), cand.z.data(), cand.index.data(),
-                                              cand.once.data(), cand.count, xi, yi, zi, i, r2, near2, near_out,
-                                              far_out, far_count);
+          std::uint32_t* row = room(buf, used, cand.count);
+          length = scan(cand.x.data(), cand.y.data(), cand.z.data(), cand.index.data(), cand.once.data(), cand.count,
+                        xi, yi, zi, i, r2, row);
           // Row-local for now: converted to an absolute position once the offsets are known.
-          if (split) out.near_end[i] = static_cast<std::uint32_t>(near_count);
-          std::copy(far_out, far_out + far_count, near_out + near_count);  // room for it was made above
-          length = near_count + far_count;
+          if (split)
+            out.near_end[i] = static_cast<std::uint32_t>(split_row(row, length, x, y, z, xi, yi, zi, near2, room(far, 0, length)));
         } else if (split) {
           out.near_end[i] = 0;
         }
