@@ -468,10 +468,9 @@ TEST(Sph, OptionsReachTheSolver) {
   sph::SphSolver solver(s, ps);
   EXPECT_EQ(s.delta, 0.0);
   EXPECT_EQ(s.integrator, sph::Integrator::Verlet);
-  // Verlet: one interaction a step, which takes each particle's Verlet step as its sums are
-  // complete (no stage of its own); the symplectic scheme's two passes and half-step stages are
+  // Verlet: one interaction a step; the symplectic scheme's two passes and half-step stages are
   // not built.
-  EXPECT_EQ(solver.pipeline().names(), (std::vector<std::string>{"neighbors", "interaction"}));
+  EXPECT_EQ(solver.pipeline().names(), (std::vector<std::string>{"neighbors", "interaction", "verlet"}));
   EXPECT_EQ(s.boundary, sph::Boundary::Dynamic);
   EXPECT_EQ(s.wall_velocity, WallVelocity::Body);
   // The extrapolated boundary adds the "walls" stage before the pass; so does the no-slip wall,
@@ -479,11 +478,11 @@ TEST(Sph, OptionsReachTheSolver) {
   const auto adami = sph_settings(parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml",
                                                    {"sph.integrator=verlet", "sph.boundary=adami"}), 2.8);
   EXPECT_EQ(adami.boundary, sph::Boundary::Adami);
-  EXPECT_EQ(sph::SphSolver(adami, ps).pipeline().names(), (std::vector<std::string>{"neighbors", "walls", "interaction"}));
+  EXPECT_EQ(sph::SphSolver(adami, ps).pipeline().names(), (std::vector<std::string>{"neighbors", "walls", "interaction", "verlet"}));
   const auto inviscid = sph_settings(parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml",
                                                       {"sph.integrator=verlet", "sph.wall_velocity=no-slip"}), 2.8);
   EXPECT_EQ(inviscid.wall_velocity, WallVelocity::NoSlip);
-  EXPECT_EQ(sph::SphSolver(inviscid, ps).pipeline().names(), (std::vector<std::string>{"neighbors", "interaction"}));
+  EXPECT_EQ(sph::SphSolver(inviscid, ps).pipeline().names(), (std::vector<std::string>{"neighbors", "interaction", "verlet"}));
   EXPECT_THROW(parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml", {"sph.boundary=mirror"}), InputError);
   // Antuono's diffusion computes the renormalised density gradients before each pass; with
   // delta = 0 there is no diffusion and no such stage.
@@ -491,10 +490,10 @@ TEST(Sph, OptionsReachTheSolver) {
                                                      {"sph.integrator=verlet", "sph.density_diffusion_term=antuono"}), 2.8);
   EXPECT_EQ(antuono.diffusion, sph::DiffusionTerm::Antuono);
   EXPECT_EQ(sph::SphSolver(antuono, ps).pipeline().names(),
-            (std::vector<std::string>{"neighbors", "density_gradient", "interaction"}));
+            (std::vector<std::string>{"neighbors", "density_gradient", "interaction", "verlet"}));
   auto off = antuono;
   off.delta = 0.0;
-  EXPECT_EQ(sph::SphSolver(off, ps).pipeline().names(), (std::vector<std::string>{"neighbors", "interaction"}));
+  EXPECT_EQ(sph::SphSolver(off, ps).pipeline().names(), (std::vector<std::string>{"neighbors", "interaction", "verlet"}));
   // The automatic sound speed: 10 x the expected maximum speed.
   const auto automatic = sph_settings(parse_scene_text(coarse_sph_dam_break(0.1), "sph.toml"), 2.8);
   EXPECT_DOUBLE_EQ(automatic.sound_speed, 28.0);
@@ -543,31 +542,6 @@ TEST(Sph, ResultsDoNotDependOnTheParticleOrder) {
   for (std::size_t i = 0; i < a.size(); ++i)
     for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(a[i][c] - b[i][c]) / (c == 2 ? 1000.0 : 0.02));
   EXPECT_LT(worst, 1e-9);
-}
-
-TEST(Sph, TheVerletStepTakenInThePassIsTheSeparatePassToTheBit) {
-  // The Verlet step rides on the interaction pass unless the laminar term loads a body (its loads
-  // read the positions the pass saw): then it is a stage of its own. A body state without body
-  // particles changes nothing else, so both runs must end on the same bits.
-  const Scene scene = parse_scene_text(coarse_sph_dam_break(0.1), "verlet.toml",
-                                       {"sph.integrator=verlet", "fluid.kinematic_viscosity=1e-6"});
-  const std::vector<BodyState> no_bodies, one_body(1);
-  auto run = [&](const std::vector<BodyState>& states, std::vector<std::string> stages) {
-    BuiltScene built = build_scene(scene);
-    ParticleSet& ps = built.particles;
-    sph::SphSolver solver(sph_settings(scene, built.expected_max_speed), ps);
-    solver.set_body_states(states);
-    EXPECT_EQ(solver.pipeline().names(), stages);
-    solver.prepare();
-    for (int k = 0; k < 200; ++k) solver.step(1e-4);  // five first-order steps (every 40) among them
-    return ps;
-  };
-  const ParticleSet in_pass = run(no_bodies, {"neighbors", "interaction"});
-  const ParticleSet separate = run(one_body, {"neighbors", "interaction", "verlet"});
-  ASSERT_EQ(in_pass.size(), separate.size());
-  const auto a = in_pass.real_columns(), b = separate.real_columns();
-  for (std::size_t c = 0; c < a.size(); ++c) EXPECT_TRUE(*a[c] == *b[c]) << "column " << c;
-  EXPECT_NE(in_pass.x, build_scene(scene).particles.x);  // the fluid moved
 }
 
 TEST(Sph, NeighborSkinChangesTheRunTimeNotTheResult) {

@@ -83,16 +83,8 @@ void SphSolver::build_pipeline() {
     const std::string verlet = os.str();
     pipeline_.add("neighbors", neighbours, [this](Real) { ensure_neighbors(true); });
     add_walls(walls);
-    if (verlet_in_pass()) {
-      pipeline_.add("interaction", interaction + "; then each particle's Verlet step (" + verlet + ") as soon as its sums are complete",
-                    [this](Real dt) {
-                      const VerletUpdate update = verlet_update_of(dt);
-                      interaction_pass(&update);
-                    });
-    } else {
-      pipeline_.add("interaction", interaction, [this](Real) { interaction_pass(); });
-      pipeline_.add("verlet", verlet, [this](Real dt) { verlet_update(dt); });
-    }
+    pipeline_.add("interaction", interaction, [this](Real) { interaction_pass(); });
+    pipeline_.add("verlet", verlet, [this](Real dt) { verlet_update(dt); });
   }
 }
 
@@ -283,11 +275,11 @@ void SphSolver::interact() {
   interaction_pass();
 }
 
-void SphSolver::interaction_pass(const VerletUpdate* then) {
+void SphSolver::interaction_pass() {
   const bool three_d = s_.dimension == 3;
   std::visit([&](const auto& k) {
-    if (no_slip()) three_d ? interact_with<true, true>(k, then) : interact_with<true, false>(k, then);
-    else three_d ? interact_with<false, true>(k, then) : interact_with<false, false>(k, then);
+    if (no_slip()) three_d ? interact_with<true, true>(k) : interact_with<true, false>(k);
+    else three_d ? interact_with<false, true>(k) : interact_with<false, false>(k);
   }, s_.kernel);
 }
 
@@ -528,7 +520,7 @@ PairTerms SphSolver::pair_terms() const {
 // component of j and adds none into j, and the pair's z differences are the constant 0, so that
 // the sums are the 3D pass's to the bit (each z term it added was 0 x 0).
 template <bool NoSlip, bool ThreeD, class K>
-void SphSolver::interact_with(const K& kernel, const VerletUpdate* then) {
+void SphSolver::interact_with(const K& kernel) {
   const Real* x = ps_.x.data();
   const Real* y = ps_.y.data();
   const Real* z = ps_.z.data();
@@ -552,9 +544,9 @@ void SphSolver::interact_with(const K& kernel, const VerletUpdate* then) {
   const Real eta2 = 0.01 * s_.h * s_.h;
   const PairTerms terms = pair_terms();
   const Real m = terms.m;
-  Real a_max2 = 0.0, mu_max = 0.0, worst = 0.0;
+  Real a_max2 = 0.0, mu_max = 0.0;
   const int threads = prepare_scatter();
-#pragma omp parallel num_threads(threads) reduction(max : a_max2, mu_max, worst)
+#pragma omp parallel num_threads(threads) reduction(max : a_max2, mu_max)
   {
     // A static partition balanced by pair count: each thread sums its rows in a fixed order,
     // so that a run is bit-reproducible at a given thread count.
@@ -613,11 +605,10 @@ void SphSolver::interact_with(const K& kernel, const VerletUpdate* then) {
       if constexpr (ThreeD) a_z[i] += azi;
     }
 #pragma omp barrier
-    reduce_accumulators(a_max2, then, worst);
+    reduce_accumulators(a_max2);
   }
   a_max_ = std::sqrt(a_max2);
   mu_max_ = mu_max;
-  if (then) moved2_ = then->measure ? worst : -1.0;
   body_loads_of_pass();
   if (has_bodies() && terms.laminar.on) laminar_body_loads(kernel, terms.laminar.coef, eta2);
 }
@@ -625,7 +616,7 @@ void SphSolver::interact_with(const K& kernel, const VerletUpdate* then) {
 // The sums over the threads' accumulators, gravity, and the largest acceleration (inside the
 // pass's parallel region). A body particle keeps its sum (the fluid's force on it per unit mass;
 // it does not move) for the loads; other boundary particles get 0.
-void SphSolver::reduce_accumulators(Real& a_max2, const VerletUpdate* then, Real& worst) {
+void SphSolver::reduce_accumulators(Real& a_max2) {
   const std::size_t n = ps_.size();
   const auto count = static_cast<std::int64_t>(n);
   const std::uint8_t* kind = ps_.kind.data();
@@ -657,7 +648,6 @@ void SphSolver::reduce_accumulators(Real& a_max2, const VerletUpdate* then, Real
       az_[i] = az;
       a_max2 = std::max(a_max2, ax * ax + ay * ay + az * az);
     }
-    if (then) (*then)(i, worst);
   }
 }
 

@@ -93,11 +93,7 @@ class SphSolver {
   // interact()), body_reactions() holds the fluid's force on each body particle from the last
   // interaction pass: the pair forces (pressure, artificial and laminar viscosity) that the fluid
   // particles exert on it (the coupling sums them into force and torque per body).
-  // (The step's stages depend on whether there are bodies: verlet_in_pass().)
-  void set_body_states(const std::vector<BodyState>& states) {
-    body_states_ = &states;
-    build_pipeline();
-  }
+  void set_body_states(const std::vector<BodyState>& states) { body_states_ = &states; }
   const BodyReactions& body_reactions() const { return reactions_.reactions(); }
 
   // The right-hand side at the current state without advancing it (prepare() first): the
@@ -131,8 +127,7 @@ class SphSolver {
     void operator()(std::size_t i) const;
   };
   TaitUpdate tait_update();
-  // One particle's Verlet step (verlet_update's loop body), for the interaction pass to take each
-  // particle's step as soon as its sums are complete; `worst` gathers moved2() (measure).
+  // One particle's Verlet step (verlet_update's loop body); `worst` gathers moved2() (measure).
   struct VerletUpdate {
     bool first_order, walls_extrapolated, measure, three_d;
     Real dt, half_dt2, rho_dt, v_dt;
@@ -147,12 +142,7 @@ class SphSolver {
   void symplectic_predictor(Real dt);
   void symplectic_corrector(Real dt);
   void verlet_update(Real dt);
-  // The pass; with `then`, each particle's Verlet step as soon as its sums are complete (in the
-  // pass's parallel region: one pass over the particles fewer, and one parallel region).
-  void interaction_pass(const VerletUpdate* then = nullptr);
-  // The Verlet step rides on the pass unless the laminar term loads a body: those loads are
-  // gathered after the pass, at the positions it saw.
-  bool verlet_in_pass() const { return s_.integrator == Integrator::Verlet && !(has_bodies() && s_.viscosity > 0.0); }
+  void interaction_pass();
   // The laminar term needs the no-slip wall velocity (wall_velocity = NoSlip with viscosity).
   bool no_slip() const { return s_.wall_velocity == WallVelocity::NoSlip && s_.viscosity > 0.0; }
   bool adami() const { return s_.boundary == Boundary::Adami; }
@@ -165,8 +155,8 @@ class SphSolver {
   void density_gradient();
   PairTerms pair_terms() const;
   template <bool NoSlip, bool ThreeD, class K>
-  void interact_with(const K& kernel, const VerletUpdate* then);
-  void reduce_accumulators(Real& a_max2, const VerletUpdate* then, Real& worst);
+  void interact_with(const K& kernel);
+  void reduce_accumulators(Real& a_max2);
   void body_loads_of_pass();
   template <class K>
   void laminar_body_loads(const K& kernel, Real lam_coef, Real eta2);
