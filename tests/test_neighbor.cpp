@@ -235,6 +235,36 @@ TEST(NeighborSearch, NearPartitionPutsCloseNeighborsFirst) {
   }
 }
 
+TEST(NeighborSearch, MarkNearFlagsThePointsWhoseCellOrANeighbouringOneHoldsASource) {
+  // mark_near dilates the cells' flags one cell along each axis; source_near() answers the same
+  // question cell by cell around a point. Both, and the distance they promise, in 2D and 3D.
+  for (const int d : {2, 3}) {
+    std::mt19937 rng(11 + d);
+    std::uniform_real_distribution<Real> u(0.0, 1.0);
+    Cloud c;
+    for (int i = 0; i < 3000; ++i) c.add(u(rng), u(rng), d == 3 ? u(rng) : 0.0);
+    std::vector<std::uint8_t> source(c.size(), 0), near(c.size(), 7);
+    for (std::size_t i = 0; i < c.size(); ++i) source[i] = u(rng) < 0.01;
+    CellList cells;
+    const Real h = 0.07;
+    cells.build(c.x.data(), c.y.data(), c.z.data(), c.size(), h, d);
+    cells.mark_near(source.data(), near.data());
+    cells.bin_sources(source.data());
+    std::size_t flagged = 0;
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      ASSERT_EQ(near[i] != 0, cells.source_near({c.x[i], c.y[i], c.z[i]})) << d << "D, point " << i;
+      flagged += near[i];
+      for (std::size_t j = 0; j < c.size(); ++j) {
+        if (!source[j]) continue;
+        const Real dx = c.x[j] - c.x[i], dy = c.y[j] - c.y[i], dz = c.z[j] - c.z[i];
+        if (dx * dx + dy * dy + dz * dz < h * h) ASSERT_EQ(near[i], 1) << d << "D, point " << i;
+      }
+    }
+    EXPECT_GT(flagged, c.size() / 20);
+    EXPECT_LT(flagged, c.size());
+  }
+}
+
 TEST(NeighborSearch, NonFinitePositionsAreANumericalError) {
   Cloud c;
   c.add(0, 0, 0);

@@ -95,28 +95,29 @@ void CellList::mark_near(const std::uint8_t* source, std::uint8_t* near) {
   cell_flag_.assign(cells, 0);
   for (std::size_t i = 0; i < count_; ++i)
     if (source[i]) cell_flag_[cell_of_[i]] = 1;
-  const std::int64_t reach_z = dimension_ == 3 ? 1 : 0;
+  // A cell is near if it or a neighbouring cell holds a source: the flags dilated by one cell
+  // along x, then y, then z (the 3 x 3 (x 3) block, once per cell instead of once per point).
+  cell_near_.resize(cells);
+  const std::int64_t nx = dims_[0], ny = dims_[1], nz = dims_[2];
+  const auto dilate = [&](const std::vector<std::uint8_t>& from, std::vector<std::uint8_t>& to, std::int64_t stride,
+                          std::int64_t extent) {
+    for (std::size_t c = 0; c < cells; ++c) {
+      const std::int64_t along = (static_cast<std::int64_t>(c) / stride) % extent;
+      std::uint8_t f = from[c];
+      if (along > 0) f |= from[c - static_cast<std::size_t>(stride)];
+      if (along + 1 < extent) f |= from[c + static_cast<std::size_t>(stride)];
+      to[c] = f;
+    }
+  };
+  dilate(cell_flag_, cell_near_, 1, nx);
+  dilate(cell_near_, cell_flag_, nx, ny);
+  if (dimension_ == 3) dilate(cell_flag_, cell_near_, nx * ny, nz);
+  else cell_near_.swap(cell_flag_);
   const auto points = static_cast<std::int64_t>(count_);
 #pragma omp parallel for schedule(static)
   for (std::int64_t ii = 0; ii < points; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
-    const std::int64_t c = cell_of_[i];
-    const std::int64_t cx = c % dims_[0], cy = (c / dims_[0]) % dims_[1], cz = c / (dims_[0] * dims_[1]);
-    std::uint8_t found = 0;
-    for (std::int64_t dz = -reach_z; dz <= reach_z && !found; ++dz) {
-      if (cz + dz < 0 || cz + dz >= dims_[2]) continue;
-      for (std::int64_t dy = -1; dy <= 1 && !found; ++dy) {
-        if (cy + dy < 0 || cy + dy >= dims_[1]) continue;
-        for (std::int64_t dx = -1; dx <= 1; ++dx) {
-          if (cx + dx < 0 || cx + dx >= dims_[0]) continue;
-          if (cell_flag_[cell_index(cx + dx, cy + dy, cz + dz)]) {
-            found = 1;
-            break;
-          }
-        }
-      }
-    }
-    near[i] = found;
+    near[i] = cell_near_[cell_of_[i]];
   }
 }
 

@@ -90,6 +90,7 @@ class CellList {
   std::vector<std::uint32_t> sorted_;      // particle indices sorted by cell
   std::vector<std::uint32_t> cursor_;      // counting-sort scratch
   std::vector<std::uint8_t> cell_flag_;    // mark_near scratch: cells that hold a source point
+  std::vector<std::uint8_t> cell_near_;    // ... and those that hold one or have a neighbour that does
   std::vector<std::uint8_t> source_cell_;  // bin_sources: cells that hold a source point
   std::vector<std::uint32_t> source_start_, source_sorted_;  // bin_sources: CSR of the source points
   std::size_t count_ = 0;
