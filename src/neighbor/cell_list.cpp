@@ -12,7 +12,11 @@ namespace ringflow {
 std::int64_t CellList::cell_coord(Real v, int axis) const {
   // Points outside the binned box (queries only) are clamped to the border cells: a border cell
   // plus its neighbour ring still covers every binned point within one cell size of them.
-  const auto c = static_cast<std::int64_t>(std::floor((v - origin_[axis]) * inv_cell_size_));
+  // floor() without the library call that x86-64's baseline instruction set needs for it (one per
+  // coordinate of every point, every build): truncate, then step down below a negative integer.
+  const Real t = std::clamp<Real>((v - origin_[axis]) * inv_cell_size_, -1.0, static_cast<Real>(dims_[axis]));
+  auto c = static_cast<std::int64_t>(t);
+  c -= t < static_cast<Real>(c);
   return std::clamp<std::int64_t>(c, 0, dims_[axis] - 1);
 }
 
@@ -23,22 +27,24 @@ void CellList::build(const Real* x, const Real* y, const Real* z, std::size_t co
   cell_size_ = cell_size;
   inv_cell_size_ = 1.0 / cell_size;
   count_ = count;
-  const Real* coords[3] = {x, y, z};
+  // The bounding box, every axis in one pass (one parallel region, not one per axis).
   Real lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
-  for (int a = 0; a < 3; ++a) {
-    if (count == 0 || (a == 2 && dimension == 2)) continue;
-    Real mn = std::numeric_limits<Real>::max(), mx = std::numeric_limits<Real>::lowest();
+  if (count > 0) {
+    const bool three_d = dimension == 3;
+    const Real big = std::numeric_limits<Real>::max();
+    Real mnx = big, mny = big, mnz = big, mxx = -big, mxy = -big, mxz = -big;
     int non_finite = 0;
-    const Real* c = coords[a];
-#pragma omp parallel for reduction(min : mn) reduction(max : mx) reduction(| : non_finite)
+#pragma omp parallel for reduction(min : mnx, mny, mnz) reduction(max : mxx, mxy, mxz) reduction(| : non_finite)
     for (std::size_t i = 0; i < count; ++i) {
-      non_finite |= !std::isfinite(c[i]);  // min/max alone would skip a NaN
-      mn = std::min(mn, c[i]);
-      mx = std::max(mx, c[i]);
+      const Real zi = three_d ? z[i] : 0.0;
+      non_finite |= !std::isfinite(x[i]) | !std::isfinite(y[i]) | !std::isfinite(zi);  // min/max would skip a NaN
+      mnx = std::min(mnx, x[i]), mxx = std::max(mxx, x[i]);
+      mny = std::min(mny, y[i]), mxy = std::max(mxy, y[i]);
+      mnz = std::min(mnz, zi), mxz = std::max(mxz, zi);
     }
     if (non_finite) throw NumericalError("non-finite particle position");
-    lo[a] = mn;
-    hi[a] = mx;
+    lo[0] = mnx, lo[1] = mny, hi[0] = mxx, hi[1] = mxy;
+    if (three_d) lo[2] = mnz, hi[2] = mxz;
   }
   std::size_t cells = 1;
   for (int a = 0; a < 3; ++a) {
