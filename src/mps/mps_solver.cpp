@@ -596,6 +596,9 @@ void MpsSolver::collide(Real dt) {
   const auto& nl = neighbors_;
   const bool loads = has_bodies();
   const Real impulse_to_force = -particle_mass() / dt;  // the body gets -m dv / dt
+  Real ke_change = 0.0;
+  // One parallel region: the velocity changes, then (after the loop's barrier: every pair has
+  // read the velocities) their application.
 #pragma omp parallel
   {
     Real* sums = loads ? reactions_.thread_sums(omp_get_thread_num()) : nullptr;
@@ -623,9 +626,7 @@ void MpsSolver::collide(Real dt) {
                      impulse_to_force * dv * ez);
     }
   }
-  }
-  Real ke_change = 0.0;
-#pragma omp parallel for schedule(static) reduction(+ : ke_change)
+#pragma omp for schedule(static) reduction(+ : ke_change)
   for (std::size_t i = 0; i < n; ++i) {
     if (!is_fluid(ps_.kind[i])) continue;
     if (loads) ke_change += ax_[i] * (2.0 * ps_.vx[i] + ax_[i]) + ay_[i] * (2.0 * ps_.vy[i] + ay_[i]) + az_[i] * (2.0 * ps_.vz[i] + az_[i]);
@@ -635,6 +636,7 @@ void MpsSolver::collide(Real dt) {
     ps_.x[i] += dt * ax_[i];
     ps_.y[i] += dt * ay_[i];
     ps_.z[i] += dt * az_[i];
+  }
   }
   collision_power_ = 0.5 * particle_mass() * ke_change / dt;
 }
