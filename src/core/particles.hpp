@@ -4,6 +4,8 @@
 #include <cstdint>
 #include <initializer_list>
 #include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "core/types.hpp"
@@ -87,6 +89,10 @@ class ParticleSet {
   std::uint32_t next_id_ = 0;
   std::uint64_t layout_ = 0;
 };
+
+// The Column values of the real columns are their places in real_columns(); the integer columns follow.
+static_assert(static_cast<std::size_t>(Column::Kind) ==
+              std::tuple_size_v<decltype(std::declval<ParticleSet&>().real_columns())>);
 
 inline bool is_fluid(std::uint8_t k) { return k == static_cast<std::uint8_t>(ParticleKind::Fluid); }
 inline bool is_wall(std::uint8_t k) { return k == static_cast<std::uint8_t>(ParticleKind::Wall); }
