@@ -771,69 +771,62 @@ void SphSolver::step(Real dt) {
   ++step_count_;
 }
 
-// Verlet (Verlet 1967, as in DualSPHysics): v^{n+1} = v^{n-1} + 2 dt a^n,
-// r^{n+1} = r^n + dt v^n + dt^2/2 a^n, rho^{n+1} = rho^{n-1} + 2 dt D^n; every verlet_steps
-// steps v^{n+1} = v^n + dt a^n, rho^{n+1} = rho^n + dt D^n, which keeps the two interleaved
-// solutions from drifting apart.
-SphSolver::VerletUpdate SphSolver::verlet_update_of(Real dt) {
-  VerletUpdate u;
-  u.first_order = step_count_ % s_.verlet_steps == 0;
-  u.walls_extrapolated = adami();  // their density is not integrated (extrapolate_walls)
-  u.measure = !has_bodies();       // the fluid is all that moves: the next list check reads worst
-  u.three_d = s_.dimension == 3;
-  u.dt = dt;
-  u.half_dt2 = 0.5 * dt * dt;
-  u.rho_dt = u.first_order ? dt : 2.0 * dt;
-  u.v_dt = u.first_order ? dt : 2.0 * dt;
-  u.x = ps_.x.data(), u.y = ps_.y.data(), u.z = ps_.z.data();
-  u.vx = ps_.vx.data(), u.vy = ps_.vy.data(), u.vz = ps_.vz.data();
-  u.vx_prev = ps_.vx_prev.data(), u.vy_prev = ps_.vy_prev.data(), u.vz_prev = ps_.vz_prev.data();
-  u.rho = ps_.rho.data(), u.rho_prev = ps_.rho_prev.data();
-  u.drho = drho_.data(), u.ax = ax_.data(), u.ay = ay_.data(), u.az = az_.data();
-  u.bx = bx_.data(), u.by = by_.data(), u.bz = bz_.data();
-  u.kind = ps_.kind.data();
-  u.tait = tait_update();
-  return u;
-}
-
-// In 2D z, v_z and their previous values stay 0 (each update added +0): they are left alone.
-inline void SphSolver::VerletUpdate::operator()(std::size_t i, Real& worst) const {
-  if (!walls_extrapolated || is_fluid(kind[i])) {
-    const Real rho_now = rho[i];
-    rho[i] = (first_order ? rho_now : rho_prev[i]) + rho_dt * drho[i];
-    rho_prev[i] = rho_now;
-  }
-  tait(i);
-  if (!is_fluid(kind[i])) return;
-  const Real ux = vx[i], uy = vy[i];
-  x[i] += dt * ux + half_dt2 * ax[i];
-  y[i] += dt * uy + half_dt2 * ay[i];
-  // first order: from v^n; otherwise the leapfrog from v^{n-1}
-  vx[i] = (first_order ? ux : vx_prev[i]) + v_dt * ax[i];
-  vy[i] = (first_order ? uy : vy_prev[i]) + v_dt * ay[i];
-  vx_prev[i] = ux;
-  vy_prev[i] = uy;
-  Real dz = 0.0;
-  if (three_d) {
-    const Real uz = vz[i];
-    z[i] += dt * uz + half_dt2 * az[i];
-    vz[i] = (first_order ? uz : vz_prev[i]) + v_dt * az[i];
-    vz_prev[i] = uz;
-    dz = z[i] - bz[i];
-  }
-  if (measure) {
-    const Real dx = x[i] - bx[i], dy = y[i] - by[i];
-    worst = std::max(worst, dx * dx + dy * dy + dz * dz);
-  }
-}
-
 void SphSolver::verlet_update(Real dt) {
   const std::size_t n = ps_.size();
-  const VerletUpdate update = verlet_update_of(dt);
+  // Verlet (Verlet 1967, as in DualSPHysics): v^{n+1} = v^{n-1} + 2 dt a^n,
+  // r^{n+1} = r^n + dt v^n + dt^2/2 a^n, rho^{n+1} = rho^{n-1} + 2 dt D^n; every verlet_steps
+  // steps v^{n+1} = v^n + dt a^n, rho^{n+1} = rho^n + dt D^n, which keeps the two interleaved
+  // solutions from drifting apart.
+  const bool first_order = step_count_ % s_.verlet_steps == 0;
+  const Real half_dt2 = 0.5 * dt * dt;
+  const Real rho_dt = first_order ? dt : 2.0 * dt, v_dt = first_order ? dt : 2.0 * dt;
+  Real* x = ps_.x.data();
+  Real* y = ps_.y.data();
+  Real* z = ps_.z.data();
+  Real* vx = ps_.vx.data();
+  Real* vy = ps_.vy.data();
+  Real* vz = ps_.vz.data();
+  Real* vx_prev = ps_.vx_prev.data();
+  Real* vy_prev = ps_.vy_prev.data();
+  Real* vz_prev = ps_.vz_prev.data();
+  Real* rho = ps_.rho.data();
+  Real* rho_prev = ps_.rho_prev.data();
+  const Real* drho = drho_.data();
+  const Real* ax = ax_.data();
+  const Real* ay = ay_.data();
+  const Real* az = az_.data();
+  const std::uint8_t* kind = ps_.kind.data();
+  const bool walls_extrapolated = adami();  // their density is not integrated (extrapolate_walls)
+  const bool three_d = s_.dimension == 3;   // in 2D z, v_z and their previous values stay 0: left alone
+  const bool measure = !has_bodies();       // the fluid is all that moves: the next list check reads worst
+  const TaitUpdate tait = tait_update();
   Real worst = 0.0;
 #pragma omp parallel for reduction(max : worst) schedule(static)
-  for (std::size_t i = 0; i < n; ++i) update(i, worst);
-  moved2_ = update.measure ? worst : -1.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!walls_extrapolated || is_fluid(kind[i])) {
+      const Real rho_now = rho[i];
+      rho[i] = (first_order ? rho_now : rho_prev[i]) + rho_dt * drho[i];
+      rho_prev[i] = rho_now;
+    }
+    tait(i);
+    if (!is_fluid(kind[i])) continue;
+    const Real ux = vx[i], uy = vy[i];
+    x[i] += dt * ux + half_dt2 * ax[i];
+    y[i] += dt * uy + half_dt2 * ay[i];
+    // first order: from v^n; otherwise the leapfrog from v^{n-1}
+    vx[i] = (first_order ? ux : vx_prev[i]) + v_dt * ax[i];
+    vy[i] = (first_order ? uy : vy_prev[i]) + v_dt * ay[i];
+    vx_prev[i] = ux;
+    vy_prev[i] = uy;
+    if (three_d) {
+      const Real uz = vz[i];
+      z[i] += dt * uz + half_dt2 * az[i];
+      vz[i] = (first_order ? uz : vz_prev[i]) + v_dt * az[i];
+      vz_prev[i] = uz;
+    }
+    if (measure) worst = std::max(worst, moved2(i));
+  }
+  moved2_ = measure ? worst : -1.0;
 }
 
 void SphSolver::symplectic_predictor(Real dt) {

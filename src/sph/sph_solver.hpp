@@ -127,17 +127,6 @@ class SphSolver {
     void operator()(std::size_t i) const;
   };
   TaitUpdate tait_update();
-  // One particle's Verlet step (verlet_update's loop body); `worst` gathers moved2() (measure).
-  struct VerletUpdate {
-    bool first_order, walls_extrapolated, measure, three_d;
-    Real dt, half_dt2, rho_dt, v_dt;
-    Real *x, *y, *z, *vx, *vy, *vz, *vx_prev, *vy_prev, *vz_prev, *rho, *rho_prev;
-    const Real *drho, *ax, *ay, *az, *bx, *by, *bz;
-    const std::uint8_t* kind;
-    TaitUpdate tait;
-    void operator()(std::size_t i, Real& worst) const;
-  };
-  VerletUpdate verlet_update_of(Real dt);
   void build_pipeline();
   void symplectic_predictor(Real dt);
   void symplectic_corrector(Real dt);
