@@ -105,7 +105,16 @@ BENCHMARK(BM_MpsStepViscosity)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 // One SPH interaction pass (density rate + acceleration, each pair once) on the SPH dam break at
 // t = 0.1 s, the neighbour list built: the hot path of cases/dam_break_2d_sph.toml.
+// Arg 0: the pair loop for any x86-64 (SSE2); 1: the AVX-512 (x86-64-v4) one, skipped where the
+// processor lacks it. The run time picks 1 where it can (sph::SphSolver::pair_loop_isa).
 static void BM_SphInteraction(benchmark::State& state) {
+  const sph::PairLoopIsa chosen = sph::SphSolver::pair_loop_isa();
+  const auto isa = state.range(0) ? sph::PairLoopIsa::X86_64_V4 : sph::PairLoopIsa::Baseline;
+  if (!sph::SphSolver::set_pair_loop_isa(isa)) {
+    state.SkipWithError("no AVX-512 (x86-64-v4) on this processor");
+    return;
+  }
+  state.SetLabel(sph::pair_loop_isa_name(isa));
   const Scene scene = load_scene(RINGFLOW_SOURCE_DIR "/cases/dam_break_2d_sph.toml");
   auto built = build_scene(scene);
   sph::SphSolver solver(sph_settings(scene, built.expected_max_speed), built.particles);
@@ -136,8 +145,9 @@ static void BM_SphInteraction(benchmark::State& state) {
   state.counters["interactions"] = 2.0 * static_cast<double>(inside);
   state.counters["threads"] = omp_get_max_threads();
   state.counters["ns_per_interaction"] = 1e9 * seconds_per_pass * omp_get_max_threads() / (2.0 * static_cast<double>(inside));
+  sph::SphSolver::set_pair_loop_isa(chosen);
 }
-BENCHMARK(BM_SphInteraction)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SphInteraction)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 static void BM_CellBuild(benchmark::State& state) {
   auto built = build_scene(dam_break_scene());

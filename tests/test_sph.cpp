@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <string>
 #include <tuple>
@@ -640,4 +641,97 @@ TEST(SphPairTerms, EachTermOnItsOwn) {
   Real gx = 0.0, gy = 0.0, gz = 0.0;
   sph::LaminarViscosity{false, 1.0}.add(shear, gx, gy, gz);
   EXPECT_EQ(gx, 0.0);
+}
+
+namespace {
+// Restores the process-wide pair-loop setting when a test ends.
+struct PairLoopIsaGuard {
+  sph::PairLoopIsa saved = sph::SphSolver::pair_loop_isa();
+  ~PairLoopIsaGuard() { sph::SphSolver::set_pair_loop_isa(saved); }
+};
+
+// A coarse 3D column for the pair loop's 3D instance: 6 x 6 x 12 fluid particles in a tank.
+std::string coarse_sph_dam_break_3d(double end_time, const std::string& extra_sph = "") {
+  std::ostringstream os;
+  os << "[simulation]\nmethod = \"sph\"\ndimension = 3\nspacing = 0.02\nend_time = " << end_time
+     << "\noutput_interval = 0.1\n[fluid]\nkinematic_viscosity = 0.0\ngravity = [0.0, -9.8, 0.0]\n[sph]\n"
+     << extra_sph << "\n[[fluid_region]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.12, 0.24, 0.12]\n"
+     << "[[wall]]\nshape = \"tank\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.4, 0.4, 0.12]\n";
+  return os.str();
+}
+}  // namespace
+
+std::string pair_loop_variant_name(const ::testing::TestParamInfo<std::tuple<int, std::vector<std::string>>>& info) {
+  static const char* const names[] = {"Verlet2D", "CubicMolteni2D", "AntuonoAdami2D", "NoSlipLaminarHyperbolic2D",
+                                      "Verlet3D", "NoSlipLaminarAdami3D"};
+  return names[info.index];
+}
+
+class SphPairLoop : public ::testing::TestWithParam<std::tuple<int, std::vector<std::string>>> {};
+
+TEST_P(SphPairLoop, TheAvx512LoopGivesTheBaselinesBits) {
+  // The interaction pass's pair loop runs as compiled for any x86-64 or, where the processor has
+  // AVX-512, as compiled for x86-64-v4; the build never fuses a multiply and an add, so both must
+  // leave the same state, to the bit, after 400 steps (their list builds included).
+  const auto& [dimension, overrides] = GetParam();
+  const PairLoopIsaGuard restore;
+  if (!sph::SphSolver::set_pair_loop_isa(sph::PairLoopIsa::X86_64_V4)) GTEST_SKIP() << "no AVX-512 (x86-64-v4) here";
+  const std::string text = dimension == 3 ? coarse_sph_dam_break_3d(0.1) : coarse_sph_dam_break(0.1);
+  const Scene scene = parse_scene_text(text, "isa.toml", overrides);
+  auto run = [&](sph::PairLoopIsa isa) {
+    EXPECT_TRUE(sph::SphSolver::set_pair_loop_isa(isa));
+    BuiltScene built = build_scene(scene);
+    ParticleSet& ps = built.particles;
+    sph::SphSolver solver(sph_settings(scene, built.expected_max_speed), ps);
+    solver.prepare();
+    for (int k = 0; k < 400; ++k) solver.step(1e-4);
+    EXPECT_GE(solver.list_builds(), 2);
+    std::vector<double> state;
+    for (const auto* column : {&ps.x, &ps.y, &ps.z, &ps.vx, &ps.vy, &ps.vz, &ps.rho, &ps.p})
+      state.insert(state.end(), column->begin(), column->end());
+    return state;
+  };
+  const auto baseline = run(sph::PairLoopIsa::Baseline);
+  const auto v4 = run(sph::PairLoopIsa::X86_64_V4);
+  ASSERT_EQ(baseline.size(), v4.size());
+  std::size_t differing = 0;
+  for (std::size_t i = 0; i < baseline.size(); ++i) differing += std::memcmp(&baseline[i], &v4[i], sizeof(double)) != 0;
+  EXPECT_EQ(differing, 0u) << "of " << baseline.size() << " values";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Variants, SphPairLoop,
+    ::testing::Values(std::tuple{2, std::vector<std::string>{"sph.integrator=verlet"}},
+                      std::tuple{2, std::vector<std::string>{"sph.kernel=cubic-spline", "sph.density_diffusion_term=molteni"}},
+                      std::tuple{2, std::vector<std::string>{"sph.density_diffusion_term=antuono", "sph.boundary=adami"}},
+                      std::tuple{2, std::vector<std::string>{"fluid.kinematic_viscosity=1e-3", "sph.wall_velocity=no-slip",
+                                                             "sph.kernel=hyperbolic"}},
+                      std::tuple{3, std::vector<std::string>{"sph.integrator=verlet"}},
+                      std::tuple{3, std::vector<std::string>{"fluid.kinematic_viscosity=1e-3", "sph.wall_velocity=no-slip",
+                                                             "sph.boundary=adami"}}),
+    pair_loop_variant_name);
+
+TEST(SphPairLoop, TheInstructionSetIsNamedAndAMissingOneRefused) {
+  const PairLoopIsaGuard restore;
+  EXPECT_TRUE(sph::SphSolver::set_pair_loop_isa(sph::PairLoopIsa::Baseline));
+  EXPECT_EQ(sph::SphSolver::pair_loop_isa(), sph::PairLoopIsa::Baseline);
+  EXPECT_STREQ(sph::pair_loop_isa_name(sph::PairLoopIsa::Baseline), "x86-64 (SSE2)");
+  EXPECT_STREQ(sph::pair_loop_isa_name(sph::PairLoopIsa::X86_64_V4), "x86-64-v4 (AVX-512)");
+  // Refused where the processor lacks it, and then the setting stays as it was.
+  const bool has_v4 = sph::SphSolver::set_pair_loop_isa(sph::PairLoopIsa::X86_64_V4);
+  EXPECT_EQ(sph::SphSolver::pair_loop_isa(), has_v4 ? sph::PairLoopIsa::X86_64_V4 : sph::PairLoopIsa::Baseline);
+  // The pipeline says which loop the pass runs.
+  sph::SphSolver::set_pair_loop_isa(sph::PairLoopIsa::Baseline);
+  ParticleSet ps;
+  const auto settings = sph_settings(parse_scene_text(coarse_sph_dam_break(0.1), "isa.toml"), 2.8);
+  const auto describe = [&] {
+    for (const auto& stage : sph::SphSolver(settings, ps).pipeline().stages())
+      if (stage.name == "interaction") return stage.description;
+    return std::string();
+  };
+  EXPECT_NE(describe().find("pair loop x86-64 (SSE2)"), std::string::npos) << describe();
+  if (has_v4) {
+    sph::SphSolver::set_pair_loop_isa(sph::PairLoopIsa::X86_64_V4);
+    EXPECT_NE(describe().find("pair loop x86-64-v4 (AVX-512)"), std::string::npos) << describe();
+  }
 }

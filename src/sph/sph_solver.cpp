@@ -4,9 +4,19 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <sstream>
+#include <string_view>
 #include <stdexcept>
 #include <type_traits>
+
+// GCC on x86-64 also compiles the SPH pair loop for x86-64-v4 (pair_rows_v4); elsewhere the
+// baseline loop alone.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define RINGFLOW_PAIR_LOOP_V4 1
+#else
+#define RINGFLOW_PAIR_LOOP_V4 0
+#endif
 
 namespace ringflow::sph {
 
@@ -41,6 +51,8 @@ void SphSolver::build_pipeline() {
     os << " (no density diffusion)";
   os << "; momentum: Tait pressure (c0 = " << s_.sound_speed << " m/s), artificial viscosity alpha = " << s_.alpha;
   os << (s_.viscosity > 0.0 ? ", laminar viscosity (Lo & Shao)" : ", no laminar viscosity") << ", gravity";
+  pair_loop_ = pair_loop_isa();
+  os << "; pair loop " << pair_loop_isa_name(pair_loop_);
   if (no_slip()) os << "; the laminar term's walls show the no-slip velocity";
   if (adami())
     os << "; boundaries: wall and dummy particles with the pressure extrapolated from the fluid (Adami et al. 2012), "
@@ -361,7 +373,7 @@ void SphSolver::extrapolate_walls() {
           wvz_[i] = vz[i];
         }
       }
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) nowait  // the region ends here: its join is the barrier
       for (std::size_t k = 0; k < slots; ++k) {
         const std::uint32_t j = wall_of_slot_[k];
         if (velocity) {
@@ -467,7 +479,7 @@ void SphSolver::density_gradient() {
       if (three_d) gather_rows(std::true_type{});
       else gather_rows(std::false_type{});
 #pragma omp barrier
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) nowait  // the region ends here: its join is the barrier
       for (std::size_t k = 0; k < slots; ++k) {
         const std::uint32_t i = fluid_of_slot_[k];
         grx_[i] = gry_[i] = grz_[i] = 0.0;
@@ -513,85 +525,78 @@ PairTerms SphSolver::pair_terms() const {
   return t;
 }
 
-// The interaction pass: each pair (i < j, or fluid i and boundary j) once, the terms of
-// pair_terms() applied in turn; both particles' sums go to the thread's own accumulators
-// (density rate, acceleration), added up afterwards in thread order: no races, no atomics, and
-// the same sums at a given thread count. In 2D (ThreeD false) every z is 0: the pass reads no z
-// component of j and adds none into j, and the pair's z differences are the constant 0, so that
-// the sums are the 3D pass's to the bit (each z term it added was 0 x 0).
+namespace {
+
+// The pair loop of the interaction pass over the rows [first, last) of the half list: the terms
+// of pair_terms() applied to each pair within the support in turn, both particles' sums added to
+// the thread's accumulators. In 2D (ThreeD false) every z is 0: the loop reads no z component of
+// j and adds none into j, and the pair's z differences are the constant 0, so that the sums are
+// the 3D loop's to the bit (each z term it added was 0 x 0). Compiled twice (pair_rows below).
 template <bool NoSlip, bool ThreeD, class K>
-void SphSolver::interact_with(const K& kernel) {
-  const Real* x = ps_.x.data();
-  const Real* y = ps_.y.data();
-  const Real* z = ps_.z.data();
-  const Real* vx = ps_.vx.data();
-  const Real* vy = ps_.vy.data();
-  const Real* vz = ps_.vz.data();
-  // What each particle shows the laminar term: its velocity, or a wall's no-slip u_w.
-  const Real* wvx = NoSlip ? wvx_.data() : vx;
-  const Real* wvy = NoSlip ? wvy_.data() : vy;
-  const Real* wvz = NoSlip ? wvz_.data() : vz;
-  const Real* rho = ps_.rho.data();
-  const Real* pt = pressure_term_.data();
-  const bool renormalised = renormalised_diffusion();
-  const Real* grx = renormalised ? grx_.data() : nullptr;
-  const Real* gry = renormalised ? gry_.data() : nullptr;
-  const Real* grz = renormalised ? grz_.data() : nullptr;
-  const Real* inv_rho = inv_rho_.data();
-  const std::uint8_t* kind = ps_.kind.data();
-  const auto& nl = neighbors_;
-  const Real support2 = s_.support * s_.support;
-  const Real eta2 = 0.01 * s_.h * s_.h;
-  const PairTerms terms = pair_terms();
-  const Real m = terms.m;
-  Real a_max2 = 0.0, mu_max = 0.0;
-  const int threads = prepare_scatter();
-#pragma omp parallel num_threads(threads) reduction(max : a_max2, mu_max)
-  {
-    // A static partition balanced by pair count: each thread sums its rows in a fixed order,
-    // so that a run is bit-reproducible at a given thread count.
-    Real* sums[4];
-    const std::pair<std::size_t, std::size_t> rows = thread_scatter(4, ps_.size(), sums);
+struct PairLoop {
+  const K* kernel;
+  const PairTerms* terms;
+  const Real *x, *y, *z, *vx, *vy, *vz;
+  const Real *wvx, *wvy, *wvz;  // what each particle shows the laminar term: its velocity, or a wall's u_w
+  const Real *rho, *pt, *inv_rho;
+  const Real *grx, *gry, *grz;  // the renormalised density gradients (Antuono), or null
+  const std::uint8_t* kind;
+  const std::uint32_t *offsets, *indices;
+  Real support2, eta2;
+
+  [[gnu::always_inline]] inline void rows(std::size_t first, std::size_t last, Real* const* sums, Real& mu_max_out) const {
+    // Locals, not members: a store into the sums cannot alias them, so nothing is reloaded per pair.
+    const Real *x_ = x, *y_ = y, *z_ = z, *vx_ = vx, *vy_ = vy, *vz_ = vz;
+    const Real *wvx_ = wvx, *wvy_ = wvy, *wvz_ = wvz, *rho_ = rho, *pt_ = pt, *inv_rho_ = inv_rho;
+    const Real *grx_ = grx, *gry_ = gry, *grz_ = grz;
+    const std::uint8_t* kind_ = kind;
+    const std::uint32_t *offsets_ = offsets, *indices_ = indices;
+    const Real support2_ = support2, eta2_ = eta2;
+    const bool renormalised = grx_ != nullptr;
+    const K k = *kernel;
+    const PairTerms t = *terms;
+    const Real m = t.m;
+    Real mu_max = mu_max_out;
     Real* a_rho = sums[0];
     Real* a_x = sums[1];
     Real* a_y = sums[2];
     Real* a_z = sums[3];
-    for (std::size_t i = rows.first; i < rows.second; ++i) {
-      const Real xi = x[i], yi = y[i], zi = z[i];
-      const Real vxi = vx[i], vyi = vy[i], vzi = vz[i];
-      const Real rhoi = rho[i], pti = pt[i], inv_rhoi = inv_rho[i];
+    for (std::size_t i = first; i < last; ++i) {
+      const Real xi = x_[i], yi = y_[i], zi = z_[i];
+      const Real vxi = vx_[i], vyi = vy_[i], vzi = vz_[i];
+      const Real rhoi = rho_[i], pti = pt_[i], inv_rhoi = inv_rho_[i];
       Real drho = 0.0, axi = 0.0, ayi = 0.0, azi = 0.0;
-      for (std::uint32_t s = nl.offsets[i]; s < nl.offsets[i + 1]; ++s) {
-        const std::uint32_t j = nl.indices[s];  // i is fluid; j a fluid particle after it or a boundary one
+      for (std::uint32_t s = offsets_[i]; s < offsets_[i + 1]; ++s) {
+        const std::uint32_t j = indices_[s];  // i is fluid; j a fluid particle after it or a boundary one
         Pair p;
-        p.dx = xi - x[j], p.dy = yi - y[j], p.dz = ThreeD ? zi - z[j] : 0.0;
+        p.dx = xi - x_[j], p.dy = yi - y_[j], p.dz = ThreeD ? zi - z_[j] : 0.0;
         p.r2 = ThreeD ? p.dx * p.dx + p.dy * p.dy + p.dz * p.dz : p.dx * p.dx + p.dy * p.dy;
         // A pair at r = 0 (two particles on one spot) needs no test: every term it adds is a
         // product with r^2 or a component of r_i - r_j, so +-0, which leaves every sum as it was.
-        if (p.r2 >= support2) continue;
-        p.f = kernel.f(std::sqrt(p.r2));
-        p.dvx = vxi - vx[j], p.dvy = vyi - vy[j], p.dvz = ThreeD ? vzi - vz[j] : 0.0;
+        if (p.r2 >= support2_) continue;
+        p.f = k.f(std::sqrt(p.r2));
+        p.dvx = vxi - vx_[j], p.dvy = vyi - vy_[j], p.dvz = ThreeD ? vzi - vz_[j] : 0.0;
         p.vdotr = ThreeD ? p.dvx * p.dx + p.dvy * p.dy + p.dvz * p.dz : p.dvx * p.dx + p.dvy * p.dy;
         if constexpr (NoSlip) {
-          p.wdvx = vxi - wvx[j], p.wdvy = vyi - wvy[j], p.wdvz = ThreeD ? vzi - wvz[j] : 0.0;
+          p.wdvx = vxi - wvx_[j], p.wdvy = vyi - wvy_[j], p.wdvz = ThreeD ? vzi - wvz_[j] : 0.0;
         } else {
           p.wdvx = p.dvx, p.wdvy = p.dvy, p.wdvz = p.dvz;
         }
-        p.inv_r2e = 1.0 / (p.r2 + eta2);
-        p.rho_i = rhoi, p.rho_j = rho[j], p.inv_rho_i = inv_rhoi, p.inv_rho_j = inv_rho[j];
-        p.fluid_j = is_fluid(kind[j]);
+        p.inv_r2e = 1.0 / (p.r2 + eta2_);
+        p.rho_i = rhoi, p.rho_j = rho_[j], p.inv_rho_i = inv_rhoi, p.inv_rho_j = inv_rho_[j];
+        p.fluid_j = is_fluid(kind_[j]);
         p.linear = renormalised && p.fluid_j
-                       ? 0.5 * ((grx[i] + grx[j]) * p.dx + (gry[i] + gry[j]) * p.dy +
-                                (ThreeD ? (grz[i] + grz[j]) * p.dz : 0.0))
+                       ? 0.5 * ((grx_[i] + grx_[j]) * p.dx + (gry_[i] + gry_[j]) * p.dy +
+                                (ThreeD ? (grz_[i] + grz_[j]) * p.dz : 0.0))
                        : 0.0;
-        const Real continuity = terms.continuity.rate(p);
+        const Real continuity = t.continuity.rate(p);
         drho += continuity;
         a_rho[j] += continuity;
-        terms.diffusion.template add<ThreeD>(p, drho, a_rho[j]);
-        Real bracket = terms.pressure.bracket(pti, pt[j]);
-        terms.artificial_viscosity.add(p, bracket, mu_max);
+        t.diffusion.template add<ThreeD>(p, drho, a_rho[j]);
+        Real bracket = t.pressure.bracket(pti, pt_[j]);
+        t.artificial_viscosity.add(p, bracket, mu_max);
         Real fx = -m * bracket * p.f * p.dx, fy = -m * bracket * p.f * p.dy, fz = -m * bracket * p.f * p.dz;
-        terms.laminar.add(p, fx, fy, fz);
+        t.laminar.add(p, fx, fy, fz);
         axi += fx;
         ayi += fy;
         azi += fz;
@@ -604,13 +609,116 @@ void SphSolver::interact_with(const K& kernel) {
       a_y[i] += ayi;
       if constexpr (ThreeD) a_z[i] += azi;
     }
+    mu_max_out = mu_max;
+  }
+};
+
+// The loop for any x86-64 (SSE2), and where the processor has AVX-512 (x86-64-v4) the same loop
+// compiled for it, chosen at run time. The scalar code is the same operations in the same order:
+// the build never contracts a * b + c into a fused multiply-add (-ffp-contract=off), so both give
+// the same bits (tested: SphPairLoop.*); the second has 32 vector registers instead of 16, so
+// fewer of the pair's live values spill.
+template <class Loop>
+[[gnu::noinline]] void pair_rows(const Loop& loop, std::size_t first, std::size_t last, Real* const* sums, Real& mu_max) {
+  loop.rows(first, last, sums, mu_max);
+}
+#if RINGFLOW_PAIR_LOOP_V4
+template <class Loop>
+[[gnu::noinline, gnu::target("arch=x86-64-v4")]] void pair_rows_v4(const Loop& loop, std::size_t first, std::size_t last,
+                                                                   Real* const* sums, Real& mu_max) {
+  loop.rows(first, last, sums, mu_max);
+}
+#endif
+
+PairLoopIsa default_pair_loop_isa() {
+#if RINGFLOW_PAIR_LOOP_V4
+  const char* forced = std::getenv("RINGFLOW_PAIR_LOOP");  // "baseline": the SSE2 loop (benchmarks)
+  if (forced != nullptr && std::string_view(forced) == "baseline") return PairLoopIsa::Baseline;
+  if (__builtin_cpu_supports("x86-64-v4")) return PairLoopIsa::X86_64_V4;
+#endif
+  return PairLoopIsa::Baseline;
+}
+
+PairLoopIsa& pair_loop_isa_setting() {
+  static PairLoopIsa isa = default_pair_loop_isa();
+  return isa;
+}
+
+}  // namespace
+
+PairLoopIsa SphSolver::pair_loop_isa() { return pair_loop_isa_setting(); }
+
+bool SphSolver::set_pair_loop_isa(PairLoopIsa isa) {
+  if (isa == PairLoopIsa::X86_64_V4) {
+#if RINGFLOW_PAIR_LOOP_V4
+    if (!__builtin_cpu_supports("x86-64-v4")) return false;
+#else
+    return false;
+#endif
+  }
+  pair_loop_isa_setting() = isa;
+  return true;
+}
+
+const char* pair_loop_isa_name(PairLoopIsa isa) {
+  return isa == PairLoopIsa::X86_64_V4 ? "x86-64-v4 (AVX-512)" : "x86-64 (SSE2)";
+}
+
+// The interaction pass: each pair (i < j, or fluid i and boundary j) once, through PairLoop; both
+// particles' sums go to the thread's own accumulators (density rate, acceleration), added up
+// afterwards in thread order: no races, no atomics, and the same sums at a given thread count.
+template <bool NoSlip, bool ThreeD, class K>
+void SphSolver::interact_with(const K& kernel) {
+  const bool renormalised = renormalised_diffusion();
+  const PairTerms terms = pair_terms();
+  const Real* vx = ps_.vx.data();
+  const Real* vy = ps_.vy.data();
+  const Real* vz = ps_.vz.data();
+  const PairLoop<NoSlip, ThreeD, K> loop{&kernel,
+                                         &terms,
+                                         ps_.x.data(),
+                                         ps_.y.data(),
+                                         ps_.z.data(),
+                                         vx,
+                                         vy,
+                                         vz,
+                                         NoSlip ? wvx_.data() : vx,
+                                         NoSlip ? wvy_.data() : vy,
+                                         NoSlip ? wvz_.data() : vz,
+                                         ps_.rho.data(),
+                                         pressure_term_.data(),
+                                         inv_rho_.data(),
+                                         renormalised ? grx_.data() : nullptr,
+                                         renormalised ? gry_.data() : nullptr,
+                                         renormalised ? grz_.data() : nullptr,
+                                         ps_.kind.data(),
+                                         neighbors_.offsets.data(),
+                                         neighbors_.indices.data(),
+                                         s_.support * s_.support,
+                                         0.01 * s_.h * s_.h};
+  const bool v4 = pair_loop_ == PairLoopIsa::X86_64_V4;  // as the pipeline says (build_pipeline)
+  Real a_max2 = 0.0, mu_max = 0.0;
+  const int threads = prepare_scatter();
+#pragma omp parallel num_threads(threads) reduction(max : a_max2, mu_max)
+  {
+    // A static partition balanced by pair count: each thread sums its rows in a fixed order,
+    // so that a run is bit-reproducible at a given thread count.
+    Real* sums[4];
+    const std::pair<std::size_t, std::size_t> rows = thread_scatter(4, ps_.size(), sums);
+#if RINGFLOW_PAIR_LOOP_V4
+    if (v4) pair_rows_v4(loop, rows.first, rows.second, sums, mu_max);
+    else pair_rows(loop, rows.first, rows.second, sums, mu_max);
+#else
+    (void)v4;
+    pair_rows(loop, rows.first, rows.second, sums, mu_max);
+#endif
 #pragma omp barrier
     reduce_accumulators(a_max2);
   }
   a_max_ = std::sqrt(a_max2);
   mu_max_ = mu_max;
   body_loads_of_pass();
-  if (has_bodies() && terms.laminar.on) laminar_body_loads(kernel, terms.laminar.coef, eta2);
+  if (has_bodies() && terms.laminar.on) laminar_body_loads(kernel, terms.laminar.coef, 0.01 * s_.h * s_.h);
 }
 
 // The sums over the threads' accumulators, gravity, and the largest acceleration (inside the
@@ -623,7 +731,7 @@ void SphSolver::reduce_accumulators(Real& a_max2) {
   const std::int32_t* body = ps_.body.data();
   const bool bodies = has_bodies();
   const Real gx = s_.gravity[0], gy = s_.gravity[1], gz = s_.gravity[2];
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) nowait  // the last loop of the pass's region: its join is the barrier
   for (std::int64_t ii = 0; ii < count; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
     Real d = 0.0, ax = 0.0, ay = 0.0, az = 0.0;
@@ -688,7 +796,7 @@ void SphSolver::laminar_body_loads(const K& kernel, Real lam_coef, Real eta2) {
 #pragma omp parallel
   {
     Real* sums = reactions_.thread_sums(omp_get_thread_num());
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) nowait  // the region ends here: its join is the barrier
     for (std::int64_t ii = 0; ii < count; ++ii) {
       const auto i = static_cast<std::size_t>(ii);
       const Vec3 xi{x[i], y[i], z[i]};

@@ -54,6 +54,11 @@ struct SphSettings {
   Real skin = 0.0;         // neighbour-list skin [m]
 };
 
+// The instruction set the interaction pass's pair loop runs in: any x86-64 (SSE2), or AVX-512
+// (x86-64-v4) where the processor has it, chosen at run time; both give the same bits.
+enum class PairLoopIsa { Baseline, X86_64_V4 };
+const char* pair_loop_isa_name(PairLoopIsa isa);
+
 class SphSolver {
  public:
   SphSolver(SphSettings settings, ParticleSet& particles);
@@ -102,6 +107,9 @@ class SphSolver {
   // the fluid particles and the density rate of all (what a step integrates; the benchmark
   // times the pass with it).
   void interact();
+  // The pair loop's instruction set (set_pair_loop_isa: false where the processor lacks it).
+  static PairLoopIsa pair_loop_isa();
+  static bool set_pair_loop_isa(PairLoopIsa isa);
   const std::vector<Real>& density_rate() const { return drho_; }
   const std::vector<Real>& ax() const { return ax_; }
   const std::vector<Real>& ay() const { return ay_; }
@@ -160,6 +168,7 @@ class SphSolver {
   CellList cells_;
   NeighborList neighbors_;   // each pair with a fluid end once, in the row of its lower index
   std::vector<std::vector<Real>> accumulators_;  // per thread: density rate, acceleration x, y, z
+  PairLoopIsa pair_loop_ = PairLoopIsa::Baseline;  // the pass's loop, chosen when the pipeline is built
   std::vector<std::size_t> partition_;  // per thread: its first row of the interaction pass (+ the end)
   long list_version_ = 0, partition_list_ = -1;  // list_at() calls; the one partition_ was made for
   std::vector<std::uint8_t> query_;
