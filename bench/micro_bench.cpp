@@ -195,21 +195,25 @@ BENCHMARK(BM_NeighborListEvolved);
 
 // The 3D dam break (cases/dam_break_3d.toml, 203,160 particles): cell bins and the MPS list.
 static void BM_NeighborList3D(benchmark::State& state) {
-  auto built = build_scene(load_scene(RINGFLOW_SOURCE_DIR "/cases/dam_break_3d.toml"));
+  const Scene scene = load_scene(RINGFLOW_SOURCE_DIR "/cases/dam_break_3d.toml");
+  auto built = build_scene(scene);
   auto& ps = built.particles;
-  const Real l0 = built.particles.size() > 0 ? load_scene(RINGFLOW_SOURCE_DIR "/cases/dam_break_3d.toml").simulation.spacing : 0.0;
+  const Real l0 = scene.simulation.spacing;
   CellList cells;
   NeighborList nl;
   std::vector<std::uint8_t> query(ps.size());
   for (std::size_t i = 0; i < ps.size(); ++i) query[i] = !is_dummy(ps.kind[i]);
+  const auto t0 = std::chrono::steady_clock::now();
   for (auto _ : state) {
     cells.build(ps.x.data(), ps.y.data(), ps.z.data(), ps.size(), 3.2 * l0, 3);
     cells.neighbor_list(ps.x.data(), ps.y.data(), ps.z.data(), 3.2 * l0, query.data(), nl, 2.2 * l0);
   }
+  const double seconds_per_build = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() /
+                                   static_cast<double>(state.iterations());
   state.counters["particles"] = static_cast<double>(ps.size());
   state.counters["pairs"] = static_cast<double>(nl.pairs());
-  state.counters["ns_per_pair"] = benchmark::Counter(static_cast<double>(nl.pairs()),
-                                                     benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  // Wall time (the threads together) per listed pair, the cell bins included.
+  state.counters["ns_per_pair"] = 1e9 * seconds_per_build / static_cast<double>(nl.pairs());
 }
 BENCHMARK(BM_NeighborList3D)->Unit(benchmark::kMillisecond);
 

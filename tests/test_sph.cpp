@@ -725,7 +725,8 @@ TEST(SphPairLoop, TheInstructionSetIsNamedAndAMissingOneRefused) {
   ParticleSet ps;
   const auto settings = sph_settings(parse_scene_text(coarse_sph_dam_break(0.1), "isa.toml"), 2.8);
   const auto describe = [&] {
-    for (const auto& stage : sph::SphSolver(settings, ps).pipeline().stages())
+    const sph::SphSolver solver(settings, ps);  // named: the loop below reads its pipeline
+    for (const auto& stage : solver.pipeline().stages())
       if (stage.name == "interaction") return stage.description;
     return std::string();
   };
