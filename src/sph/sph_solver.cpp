@@ -671,6 +671,7 @@ template <bool NoSlip, bool ThreeD, class K>
 void SphSolver::interact_with(const K& kernel) {
   const bool renormalised = renormalised_diffusion();
   const PairTerms terms = pair_terms();
+  const Real eta2 = 0.01 * s_.h * s_.h;  // the eta^2 of 1 / (r^2 + eta^2)
   const Real* vx = ps_.vx.data();
   const Real* vy = ps_.vy.data();
   const Real* vz = ps_.vz.data();
@@ -695,7 +696,7 @@ void SphSolver::interact_with(const K& kernel) {
                                          neighbors_.offsets.data(),
                                          neighbors_.indices.data(),
                                          s_.support * s_.support,
-                                         0.01 * s_.h * s_.h};
+                                         eta2};
   const bool v4 = pair_loop_ == PairLoopIsa::X86_64_V4;  // as the pipeline says (build_pipeline)
   Real a_max2 = 0.0, mu_max = 0.0;
   const int threads = prepare_scatter();
@@ -718,7 +719,7 @@ void SphSolver::interact_with(const K& kernel) {
   a_max_ = std::sqrt(a_max2);
   mu_max_ = mu_max;
   body_loads_of_pass();
-  if (has_bodies() && terms.laminar.on) laminar_body_loads(kernel, terms.laminar.coef, 0.01 * s_.h * s_.h);
+  if (has_bodies() && terms.laminar.on) laminar_body_loads(kernel, terms.laminar.coef, eta2);
 }
 
 // The sums over the threads' accumulators, gravity, and the largest acceleration (inside the
