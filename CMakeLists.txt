@@ -27,8 +27,9 @@ endif()
 # Nothing reads errno after a math call: without it std::sqrt is the one instruction (no branch to
 # the library for a negative argument), and loops over it vectorise; the results are the same.
 add_compile_options(-fno-math-errno)
-# Never a * b + c as one fused multiply-add: the same bits on every x86-64, whatever the instruction
-# set (-march=native, or the SPH pair loop's x86-64-v4 clone chosen at run time, src/sph).
+# Never a * b + c as one fused multiply-add: the code compiled here gives the baseline's bits in
+# any instruction set (-march=native, or the SPH pair loop's x86-64-v4 clone chosen at run time,
+# src/sph; the C library's own routines may still differ between processors).
 add_compile_options(-ffp-contract=off)
 if(RINGFLOW_NATIVE)
   add_compile_options(-march=native)

@@ -107,7 +107,9 @@ class SphSolver {
   // the fluid particles and the density rate of all (what a step integrates; the benchmark
   // times the pass with it).
   void interact();
-  // The pair loop's instruction set (set_pair_loop_isa: false where the processor lacks it).
+  // The pair loop's instruction set for the solvers built from now on (a solver keeps the one it
+  // was built with); set_pair_loop_isa returns false, and changes nothing, where the processor
+  // lacks it.
   static PairLoopIsa pair_loop_isa();
   static bool set_pair_loop_isa(PairLoopIsa isa);
   const std::vector<Real>& density_rate() const { return drho_; }
